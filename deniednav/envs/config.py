@@ -1,0 +1,142 @@
+"""The environment's keyword arguments as one typed, validated, frozen dataclass (SPEC 2 to 4)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+from typing import Any
+
+MODALITIES = ("lidar", "camera", "fusion")
+GOAL_MODES = ("random", "static")
+ZONE_PLACEMENTS = ("random", "static")
+LIDAR_EFFECTS = ("gaussian", "range_gaussian")
+CAMERA_EFFECTS = ("blackout",)
+MIN_IMAGE_SIZE = 8
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """Everything that defines one deniednav task. Every field is a keyword argument of the environments."""
+
+    modality: str = "lidar"
+    """Observation: ``lidar`` (24-vector), ``camera`` (RGB image) or ``fusion`` (both in a Dict)."""
+    map: str = "td3"
+    """A built-in map name (``td3``, ``empty``) or the path of a TOML / YAML map file."""
+    goal: str = "random"
+    """``random``: a new goal every episode; ``static``: always at ``goal_position``."""
+    goal_position: tuple[float, float] = (0.0, 0.0)
+    """The static goal [m]."""
+    goal_min_distance: float = 4.0
+    """Random goals are at least this far from the episode's spawn [m]."""
+    goal_radius: float = 0.5
+    """Success when the reference point is closer than this to the goal [m]."""
+    spawn_pose: tuple[float, float, float] | None = None
+    """A static spawn ``(x, y, yaw)`` [m, m, rad]; ``None`` samples one every episode."""
+    lidar_zone: float = 0.0
+    """Side of the square Lidar denial zone [m]; 0 = none."""
+    camera_zone: float = 0.0
+    """Side of the square camera denial zone [m]; 0 = none."""
+    zone_placement: str = "random"
+    """``random``: zone centres drawn every episode; ``static``: at ``zone_center``."""
+    zone_center: tuple[float, float] = (0.0, 0.0)
+    """Centre of static zones [m]."""
+    lidar_effect: str = "gaussian"
+    """What a Lidar zone does: ``gaussian`` (reference point-cloud noise) or ``range_gaussian``."""
+    lidar_effect_std: float = 3.0
+    """Standard deviation of the Lidar zone noise [m]."""
+    camera_effect: str = "blackout"
+    """What a camera zone does: ``blackout`` (every pixel 0)."""
+    lidar_noise_std: float = 0.0
+    """Everyday range noise on every sector, outside zones too [m]; the reference option is 0.008."""
+    image_size: int | tuple[int, int] = 160
+    """Camera image ``size`` or ``(height, width)`` [px]."""
+    max_steps: int = 50
+    """Steps after which an episode is truncated (TIMEOUT)."""
+    dt: float = 0.2
+    """Simulated time of one control step [s]."""
+    wheel_ramp: bool = True
+    """Limit each wheel's acceleration to 1.8 m/s^2."""
+    lidar_rays: int = 360
+    """Rays cast over the Lidar's 180 degrees, a multiple of 20."""
+
+    def __post_init__(self) -> None:
+        _choice("modality", self.modality, MODALITIES)
+        _choice("goal", self.goal, GOAL_MODES)
+        _choice("zone_placement", self.zone_placement, ZONE_PLACEMENTS)
+        _choice("lidar_effect", self.lidar_effect, LIDAR_EFFECTS)
+        _choice("camera_effect", self.camera_effect, CAMERA_EFFECTS)
+        if not isinstance(self.map, str) or not self.map:
+            raise ValueError(f"map must be a map name or a file path, got {self.map!r}")
+        _point("goal_position", self.goal_position, 2)
+        _point("zone_center", self.zone_center, 2)
+        if self.spawn_pose is not None:
+            _point("spawn_pose", self.spawn_pose, 3)
+        for name in ("lidar_zone", "camera_zone", "lidar_effect_std", "lidar_noise_std", "goal_min_distance"):
+            _non_negative(name, getattr(self, name))
+        _positive("goal_radius", self.goal_radius)
+        _positive("dt", self.dt)
+        if isinstance(self.max_steps, bool) or not isinstance(self.max_steps, int) or self.max_steps < 1:
+            raise ValueError(f"max_steps must be an integer >= 1, got {self.max_steps!r}")
+        if isinstance(self.lidar_rays, bool) or not isinstance(self.lidar_rays, int) or self.lidar_rays < 20 \
+                or self.lidar_rays % 20:  # fmt: skip
+            raise ValueError(f"lidar_rays must be a positive multiple of 20, got {self.lidar_rays!r}")
+        h, w = self.image_shape
+        if h < MIN_IMAGE_SIZE or w < MIN_IMAGE_SIZE:
+            raise ValueError(
+                f"image_size must be at least {MIN_IMAGE_SIZE} pixels on each side, got {self.image_size!r}"
+            )
+
+    @property
+    def image_shape(self) -> tuple[int, int]:
+        """``(height, width)`` of the camera image [px]."""
+        size = self.image_size
+        if isinstance(size, int) and not isinstance(size, bool):
+            return size, size
+        if isinstance(size, (tuple, list)) and len(size) == 2 and all(isinstance(v, int) for v in size):
+            return int(size[0]), int(size[1])
+        raise ValueError(f"image_size must be an int or a (height, width) pair of ints, got {size!r}")
+
+    @property
+    def step_penalty(self) -> float:
+        """Reward of a step that ends nothing: ``-1 / max_steps``, so a timeout returns exactly -1."""
+        return -1.0 / self.max_steps
+
+    @classmethod
+    def from_kwargs(cls, **kwargs: Any) -> EnvConfig:
+        """Build from keyword arguments, naming any that is not a field."""
+        names = {f.name for f in fields(cls)}
+        unknown = sorted(set(kwargs) - names)
+        if unknown:
+            raise TypeError(f"unknown environment argument(s) {unknown}; allowed: {sorted(names)}")
+        for key in ("goal_position", "zone_center", "spawn_pose", "image_size"):
+            if isinstance(kwargs.get(key), list):
+                kwargs[key] = tuple(kwargs[key])
+        return cls(**kwargs)
+
+
+def _choice(name: str, value: object, allowed: tuple[str, ...]) -> None:
+    if value not in allowed:
+        raise ValueError(f"{name}={value!r} is not allowed; choose one of {list(allowed)}")
+
+
+def _number(name: str, value: object) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ValueError(f"{name} must be a finite number, got {value!r}")
+    return float(value)
+
+
+def _non_negative(name: str, value: object) -> None:
+    if _number(name, value) < 0:
+        raise ValueError(f"{name} must be >= 0, got {value!r}")
+
+
+def _positive(name: str, value: object) -> None:
+    if _number(name, value) <= 0:
+        raise ValueError(f"{name} must be > 0, got {value!r}")
+
+
+def _point(name: str, value: object, n: int) -> None:
+    if not isinstance(value, (tuple, list)) or len(value) != n:
+        raise ValueError(f"{name} must be a sequence of {n} numbers, got {value!r}")
+    for v in value:
+        _number(name, v)

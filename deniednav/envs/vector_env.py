@@ -1,0 +1,254 @@
+"""The one implementation of deniednav: a natively batched ``gymnasium.vector.VectorEnv``."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from deniednav.denial import zones
+from deniednav.denial.zones import ZoneSpec
+from deniednav.envs.config import EnvConfig
+from deniednav.envs.docs import ENV_DOC
+from deniednav.envs.observations import Sensors, observation_space
+from deniednav.envs.task import Outcome, goal_vector, judge_step, sample_episodes
+from deniednav.sim.geometry import compile_map
+from deniednav.sim.maps import load_map
+from deniednav.sim.rng import seed_streams
+from deniednav.sim.robot import RobotParams, advance_robots
+from deniednav.sim.sampling import SamplingRegion
+
+ACTION_LOW = np.array([0.0, -1.0], dtype=np.float32)
+ACTION_HIGH = np.array([1.0, 1.0], dtype=np.float32)
+
+INFO_KEYS = ("outcome", "position", "yaw", "goal", "dist_to_goal", "angle_to_goal", "in_lidar_zone",
+             "in_camera_zone", "steps")  # fmt: skip
+
+
+class DeniedNavVectorEnv(VectorEnv):
+    __doc__ = ENV_DOC
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 5, "autoreset_mode": AutoresetMode.NEXT_STEP}
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        *,
+        render_mode: str | None = None,
+        autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
+        **kwargs: Any,
+    ) -> None:
+        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
+            raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode={render_mode!r} is not allowed; choose None or 'rgb_array'")
+        self.config = EnvConfig.from_kwargs(**kwargs)
+        self.map = load_map(self.config.map)
+        self.num_envs = int(num_envs)
+        self.render_mode = render_mode
+        self.autoreset_mode = AutoresetMode(autoreset_mode)
+        self.metadata = {**self.metadata, "autoreset_mode": self.autoreset_mode}
+        self.robot = RobotParams(wheel_ramp=self.config.wheel_ramp)
+        geometry = compile_map(self.map)
+        self.body = geometry.at_height(self.robot.body_height)
+        self.sensors = Sensors.build(self.config, geometry)
+        self.region = SamplingRegion.from_map(self.map)
+        self.lidar_zone = ZoneSpec(self.config.lidar_zone, self.config.zone_placement, self.config.zone_center)
+        self.camera_zone = ZoneSpec(self.config.camera_zone, self.config.zone_placement, self.config.zone_center)
+        self.lidar_zone.validate(self.region.bounds, "lidar")
+        self.camera_zone.validate(self.region.bounds, "camera")
+
+        self.single_observation_space = observation_space(self.config)
+        self.single_action_space = spaces.Box(ACTION_LOW, ACTION_HIGH, dtype=np.float32)
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+
+        n = self.num_envs
+        self.poses = np.zeros((n, 3))
+        self.wheels = np.zeros((n, 2))
+        self.prev_actions = np.zeros((n, 2))
+        self.goals = np.zeros((n, 2))
+        self.steps = np.zeros(n, dtype=np.int64)
+        self.lidar_centers = np.tile(np.asarray(self.config.zone_center, dtype=np.float64), (n, 1))
+        self.camera_centers = self.lidar_centers.copy()
+        self.episode_stream = np.zeros(n, dtype=np.uint64)
+        self.sensor_stream = np.zeros(n, dtype=np.uint64)
+        self._seeded = False
+        self._needs_reset = np.zeros(n, dtype=np.bool_)
+        self._dist = np.zeros(n)
+        self._angle = np.zeros(n)
+        self._outcome = np.zeros(n, dtype=np.int8)
+        self._all = np.ones(n, dtype=np.bool_)
+        self._all.flags.writeable = False
+
+    # ------------------------------------------------------------------ reset
+
+    def reset(
+        self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[Any, dict[str, Any]]:
+        """Start new episodes. ``seed=s`` seeds environment ``i`` with ``s + i``; ``options["reset_mask"]``
+        resets only the masked environments."""
+        mask = self._reset_mask(options)
+        if seed is not None or not self._seeded:
+            self._seed(seed, mask)
+        self._start_episodes(mask)
+        self._needs_reset[mask] = False
+        obs = self._observe()
+        return obs, self._info()
+
+    def _reset_mask(self, options: dict[str, Any] | None) -> np.ndarray:
+        if not options or options.get("reset_mask") is None:
+            return np.ones(self.num_envs, dtype=np.bool_)
+        mask = np.asarray(options["reset_mask"])
+        if mask.shape != (self.num_envs,) or mask.dtype != np.bool_:
+            raise ValueError(f"options['reset_mask'] must be a bool array of shape ({self.num_envs},), got {mask!r}")
+        return mask
+
+    def _seed(self, seed: int | list[int | None] | None, mask: np.ndarray) -> None:
+        if seed is None or isinstance(seed, (int, np.integer)):
+            seeds: list[int | None] = [None if seed is None else int(seed) + i for i in range(self.num_envs)]
+        else:
+            seeds = list(seed)
+            if len(seeds) != self.num_envs:
+                raise ValueError(f"seed must be an int or a list of {self.num_envs} seeds, got {len(seeds)}")
+        for i in np.flatnonzero(mask):
+            state = seed_streams(seeds[i])
+            self.episode_stream[i], self.sensor_stream[i] = state["episode"], state["sensor"]
+        self._seeded = True
+
+    def _start_episodes(self, mask: np.ndarray) -> None:
+        c, r = self.config, self.region
+        spawn = np.full(3, np.nan) if c.spawn_pose is None else np.asarray(c.spawn_pose, dtype=np.float64)
+        ok = sample_episodes(
+            mask, self.episode_stream, r.bounds, r.keep_in, r.keepout, r.clearance, r.boxes, r.circles, spawn,
+            c.goal == "random", np.asarray(c.goal_position, dtype=np.float64), c.goal_min_distance, c.goal_radius,
+            self.poses, self.goals,
+        )  # fmt: skip
+        if not ok:
+            raise RuntimeError(
+                f"no free spawn or goal point found on map {self.map.name!r} (goal_min_distance="
+                f"{c.goal_min_distance} m); the map's free space is too small for these settings"
+            )
+        for spec, centers in ((self.lidar_zone, self.lidar_centers), (self.camera_zone, self.camera_centers)):
+            if spec.active and spec.placement == "random":
+                zones.sample_centers(mask, self.episode_stream, spec.side, r.bounds, centers)
+        self.wheels[mask] = 0.0
+        self.prev_actions[mask] = 0.0
+        self.steps[mask] = 0
+        self._outcome[mask] = Outcome.NONE
+
+    # ------------------------------------------------------------------- step
+
+    def step(self, actions: Any) -> tuple[Any, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        """Advance every environment by one control step. Actions outside the box are clipped to it."""
+        if not self._seeded:
+            raise RuntimeError("call reset() before step()")
+        a = self._check_actions(actions)
+        if self.autoreset_mode == AutoresetMode.NEXT_STEP and self._needs_reset.any():
+            active = ~self._needs_reset
+            self._start_episodes(self._needs_reset)
+        else:
+            active = self._all
+        collided = advance_robots(self.poses, self.wheels, a, self.config.dt, self.robot, self.body, active)
+        self.prev_actions[active] = a[active]
+        goal_vector(self.poses, self.goals, self._dist, self._angle)
+        reward = np.empty(self.num_envs)
+        terminated = np.empty(self.num_envs, dtype=np.bool_)
+        truncated = np.empty(self.num_envs, dtype=np.bool_)
+        judge_step(
+            active, self._dist, collided, self.steps, self.config.goal_radius, self.config.max_steps,
+            self.config.step_penalty, self._outcome, reward, terminated, truncated,
+        )  # fmt: skip
+        done = terminated | truncated
+        obs = self._observe()
+        info = self._info()
+        if self.autoreset_mode == AutoresetMode.SAME_STEP and done.any():
+            obs, info = self._autoreset_same_step(obs, info, done)
+        elif self.autoreset_mode == AutoresetMode.NEXT_STEP:
+            self._needs_reset = done
+        return obs, reward, terminated, truncated, info
+
+    def _check_actions(self, actions: Any) -> np.ndarray:
+        a = np.asarray(actions, dtype=np.float64)
+        if a.shape != (self.num_envs, 2):
+            raise ValueError(f"actions must have shape ({self.num_envs}, 2) = (num_envs, [v, w]), got {a.shape}")
+        if not np.isfinite(a).all():
+            bad = np.flatnonzero(~np.isfinite(a).all(axis=1)).tolist()
+            raise ValueError(f"actions must be finite; NaN or inf in environment(s) {bad}: {a[bad].tolist()}")
+        return np.clip(a, ACTION_LOW, ACTION_HIGH)
+
+    def _autoreset_same_step(
+        self, obs: Any, info: dict[str, Any], done: np.ndarray
+    ) -> tuple[Any, dict[str, Any]]:
+        rows = np.flatnonzero(done)
+        final_obs = np.full(self.num_envs, None, dtype=object)
+        for i in rows:
+            final_obs[i] = {k: v[i].copy() for k, v in obs.items()} if isinstance(obs, dict) else obs[i].copy()
+        self._start_episodes(done)
+        fresh = self._observe(rows)
+        if isinstance(obs, dict):
+            for key in obs:
+                obs[key][rows] = fresh[key]
+        else:
+            obs[rows] = fresh
+        new_info = self._info()
+        new_info["final_obs"], new_info["_final_obs"] = final_obs, done
+        new_info["final_info"], new_info["_final_info"] = info, done
+        return obs, new_info
+
+    # ------------------------------------------------------ observation, info
+
+    def zone_flags(self) -> tuple[np.ndarray, np.ndarray]:
+        """Whether each robot's reference point is inside its Lidar zone and its camera zone."""
+        xy = self.poses[:, :2]
+        return (
+            zones.inside(xy, self.lidar_centers, self.lidar_zone.side),
+            zones.inside(xy, self.camera_centers, self.camera_zone.side),
+        )
+
+    def _observe(self, rows: np.ndarray | None = None) -> Any:
+        """Observations of all environments, or of the given rows only."""
+        goal_vector(self.poses, self.goals, self._dist, self._angle)
+        in_lidar, in_camera = self.zone_flags()
+        if rows is None:
+            return self.sensors.observe(
+                self.poses, self.goals, self.prev_actions, self._dist, self._angle, in_lidar, in_camera,
+                self.sensor_stream,
+            )  # fmt: skip
+        stream = self.sensor_stream[rows]
+        obs = self.sensors.observe(
+            self.poses[rows], self.goals[rows], self.prev_actions[rows], self._dist[rows], self._angle[rows],
+            in_lidar[rows], in_camera[rows], stream,
+        )  # fmt: skip
+        self.sensor_stream[rows] = stream  # the kernels advanced the copy
+        return obs
+
+    def _info(self) -> dict[str, Any]:
+        in_lidar, in_camera = self.zone_flags()
+        info: dict[str, Any] = {
+            "outcome": self._outcome.copy(),
+            "position": self.poses[:, :2].copy(),
+            "yaw": self.poses[:, 2].copy(),
+            "goal": self.goals.copy(),
+            "dist_to_goal": self._dist.copy(),
+            "angle_to_goal": self._angle.copy(),
+            "in_lidar_zone": in_lidar,
+            "in_camera_zone": in_camera,
+            "steps": self.steps.copy(),
+        }
+        for key in INFO_KEYS:
+            info["_" + key] = self._all
+        return info
+
+    # ----------------------------------------------------------------- render
+
+    def render(self) -> tuple[np.ndarray, ...] | None:
+        """Top-down RGB views, one per environment (``render_mode="rgb_array"``)."""
+        if self.render_mode is None:
+            return None
+        from deniednav.viz.topdown import render_topdown
+
+        return tuple(render_topdown(self, i) for i in range(self.num_envs))
