@@ -29,7 +29,9 @@ class ZoneSpec:
         """Raise a ``ValueError`` naming the argument if the zone does not fit the map's bounds."""
         size = min(bounds[1] - bounds[0], bounds[3] - bounds[2])
         if self.side < 0 or self.side > size:
-            raise ValueError(f"{sensor}_zone={self.side} m is not allowed: the side must be in [0, {size:g}] m (the map)")
+            raise ValueError(
+                f"{sensor}_zone={self.side} m is not allowed: the side must be in [0, {size:g}] m (the map's size)"
+            )
 
 
 def inside(positions: np.ndarray, centers: np.ndarray, side: float) -> np.ndarray:

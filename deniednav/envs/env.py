@@ -39,7 +39,7 @@ class DeniedNavEnv(gym.Env):
         obs, reward, terminated, truncated, info = self.vector.step(a[None])
         return _first(obs), float(reward[0]), bool(terminated[0]), bool(truncated[0]), _first_info(info)
 
-    def render(self) -> np.ndarray | None:  # type: ignore[override]
+    def render(self) -> np.ndarray | None:
         frames = self.vector.render()
         return None if frames is None else frames[0]
 

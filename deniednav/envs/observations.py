@@ -72,7 +72,8 @@ class Sensors:
 
     def images(self, poses: np.ndarray, goals: np.ndarray, in_zone: np.ndarray) -> np.ndarray:
         """RGB images (N, H, W, 3) uint8, with the camera effect applied where inside a zone."""
-        return perturb_camera(self.config.camera_effect, render_camera(self.geometry, poses, goals, self.camera), in_zone)
+        images = render_camera(self.geometry, poses, goals, self.camera)
+        return perturb_camera(self.config.camera_effect, images, in_zone)
 
     def observe(
         self, poses: np.ndarray, goals: np.ndarray, prev_actions: np.ndarray, dist: np.ndarray, angle: np.ndarray,

@@ -152,7 +152,7 @@ def parse_map(data: dict[str, Any], source: str = "<map>") -> Map:
     _check_keys(data, _TOP_KEYS, source)
     boxes = tuple(_parse_box(entry, i, source) for i, entry in enumerate(data.get("box", [])))
     circles = tuple(_parse_circle(entry, i, source) for i, entry in enumerate(data.get("circle", [])))
-    names = [o.name for o in (*boxes, *circles)]
+    names = [b.name for b in boxes] + [c.name for c in circles]
     duplicates = sorted({n for n in names if names.count(n) > 1})
     if duplicates:
         raise MapError(f"{source}: obstacle names must be unique, repeated: {duplicates}")

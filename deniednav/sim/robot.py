@@ -45,7 +45,9 @@ class RobotParams:
 
 
 RAMP_SUBSTEPS = 4
-CHORDS_PER_ARC = 2
+MIN_CHORDS = 2
+CHORD_ANGLE = 0.05
+"""Largest heading change along one chord of the checked path [rad]: sagitta below 1.5 mm per 0.23 m step."""
 
 
 def advance_robots(
@@ -149,7 +151,8 @@ def _advance(
         ramping = vl1 != vl0 or vr1 != vr0
         n_sub = RAMP_SUBSTEPS if ramping and accel < np.inf else 1
         # Broad phase: only obstacles within reach of this step's motion are checked chord by chord.
-        reach = radius + (max(abs(vl0), abs(vl1), abs(vr0), abs(vr1)) + 1e-9) * dt + offset * 2.0
+        vmax = max(abs(vl0), abs(vl1), abs(vr0), abs(vr1), abs(tl), abs(tr))
+        reach = radius + vmax * dt + offset * min(2.0 * vmax / sep * dt, 2.0) + 1e-9
         cx, cy = x - offset * math.cos(th), y - offset * math.sin(th)
         any_near = False
         for k in range(n_seg):
@@ -166,8 +169,9 @@ def _advance(
             a0, a1 = s * h, (s + 1) * h
             vl = _ramp_mean(vl0, tl, max_dv / dt, a0, a1) if n_sub > 1 else vl1
             vr = _ramp_mean(vr0, tr, max_dv / dt, a0, a1) if n_sub > 1 else vr1
-            for c in range(CHORDS_PER_ARC):
-                nx, ny, nth = _arc(x, y, th, vl, vr, h / CHORDS_PER_ARC, sep)
+            chords = max(MIN_CHORDS, int(math.ceil(abs(vr - vl) / sep * h / CHORD_ANGLE)))
+            for _ in range(chords):
+                nx, ny, nth = _arc(x, y, th, vl, vr, h / chords, sep)
                 if any_near:
                     p1x, p1y = nx - offset * math.cos(nth), ny - offset * math.sin(nth)
                     if _chord_hits(cx, cy, p1x, p1y, radius, segs, near, circles, near_c):

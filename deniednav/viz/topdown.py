@@ -16,6 +16,7 @@ matplotlib.use("Agg")  # headless by construction; a viewer that wants a window 
 import matplotlib.patches as mpatches
 import numpy as np
 from matplotlib.axes import Axes
+from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from deniednav.sensors.camera import MATERIAL_PARAMS
@@ -113,9 +114,9 @@ def camera_view(env: DeniedNavVectorEnv, i: int) -> np.ndarray:
 
 
 def _figure_to_array(fig: Figure) -> np.ndarray:
-    fig.canvas.draw()
-    rgba = np.asarray(fig.canvas.buffer_rgba())  # type: ignore[attr-defined]
-    return rgba[..., :3].copy()
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()
+    return np.asarray(canvas.buffer_rgba())[..., :3].copy()
 
 
 def render_topdown(env: DeniedNavVectorEnv, i: int = 0, size_px: int = 480) -> np.ndarray:

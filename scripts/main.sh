@@ -1,0 +1,12 @@
+#!/usr/bin/env bash
+# Set up and run the main job. Until training lands it renders the environment and runs the speed benchmark;
+# everything it writes goes to out/.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+export OMP_WAIT_POLICY=passive
+python -m pip install --quiet --disable-pip-version-check -e .
+mkdir -p out
+deniednav render --out out/td3.png --seed 0 --steps 2 --lidar-zone 3 --camera-zone 5
+deniednav render --out out/empty.png --map empty --goal static --camera-zone 3 --zone-placement static --seed 1
+python benchmarks/bench_env.py --quick --json out/bench_env.json
+echo "main job done: pictures out/td3.png and out/empty.png, speeds out/bench_env.json"
