@@ -7,15 +7,11 @@ the rows inside a zone.
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 
-from deniednav.denial.pointcloud import VelodyneConfig, sectors_from_points, velodyne_points
+from deniednav.denial.pointcloud import VELODYNE, perturb_lidar_gaussian
 from deniednav.sensors.lidar import add_range_noise
 from deniednav.sim.geometry import Geometry
-from deniednav.sim.rng import fill_normal
-
-VELODYNE = VelodyneConfig()
 
 
 def gaussian(
@@ -25,23 +21,9 @@ def gaussian(
 
     The point cloud of the reference Velodyne is simulated for each pose inside a zone (floor and obstacle
     hits, beams that pass over a wall give no point); the noisy points are binned as the reference does.
+    See :mod:`deniednav.denial.pointcloud`.
     """
-    out = readings.copy()
-    rows = np.flatnonzero(inside)
-    points = velodyne_points(geometry, poses[rows], VELODYNE)
-    _add_point_noise(points, rows, stream, std)
-    out[rows] = sectors_from_points(points, VELODYNE)
-    return out
-
-
-@numba.njit(cache=True, error_model="numpy")
-def _add_point_noise(points: np.ndarray, rows: np.ndarray, stream: np.ndarray, std: float) -> None:
-    noise = np.empty(points.shape[1] * 3)
-    for k in range(rows.shape[0]):
-        fill_normal(stream, rows[k], noise)
-        for p in range(points.shape[1]):
-            for a in range(3):
-                points[k, p, a] += std * noise[3 * p + a]
+    return perturb_lidar_gaussian(readings, poses, inside, stream, geometry, std, VELODYNE)
 
 
 def range_gaussian(
