@@ -76,15 +76,22 @@ def goal_vector(poses: np.ndarray, goals: np.ndarray, dist: np.ndarray, angle: n
 
 @numba.njit(cache=True, error_model="numpy")
 def judge_step(
-    active: np.ndarray, dist: np.ndarray, collided: np.ndarray, steps: np.ndarray, goal_radius: float,
-    max_steps: int, step_penalty: float, outcome: np.ndarray, reward: np.ndarray, terminated: np.ndarray,
+    active: np.ndarray, actions: np.ndarray, prev_actions: np.ndarray, poses: np.ndarray, goals: np.ndarray,
+    collided: np.ndarray, steps: np.ndarray, goal_radius: float, max_steps: int, step_penalty: float,
+    dist: np.ndarray, angle: np.ndarray, outcome: np.ndarray, reward: np.ndarray, terminated: np.ndarray,
     truncated: np.ndarray,
 ) -> None:  # fmt: skip
-    """Outcome and reward of the step just taken by every active environment (goal first, then collision)."""
+    """Goal vector, outcome and reward of the step just taken by every active environment, in place.
+
+    Goal first, then collision, then timeout. Active environments remember their (clipped) action.
+    """
+    goal_vector(poses, goals, dist, angle)
     for i in range(active.shape[0]):
         if not active[i]:
             outcome[i], reward[i], terminated[i], truncated[i] = 0, 0.0, False, False
             continue
+        prev_actions[i, 0] = min(max(actions[i, 0], 0.0), 1.0)
+        prev_actions[i, 1] = min(max(actions[i, 1], -1.0), 1.0)
         steps[i] += 1
         if dist[i] < goal_radius:
             outcome[i], reward[i], terminated[i], truncated[i] = 1, 1.0, True, False

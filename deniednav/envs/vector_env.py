@@ -83,6 +83,8 @@ class DeniedNavVectorEnv(VectorEnv):
         self._outcome = np.zeros(n, dtype=np.int8)
         self._all = np.ones(n, dtype=np.bool_)
         self._all.flags.writeable = False
+        self._none = np.zeros(n, dtype=np.bool_)
+        self._none.flags.writeable = False
 
     # ------------------------------------------------------------------ reset
 
@@ -96,8 +98,9 @@ class DeniedNavVectorEnv(VectorEnv):
             self._seed(seed, mask)
         self._start_episodes(mask)
         self._needs_reset[mask] = False
-        obs = self._observe()
-        return obs, self._info()
+        goal_vector(self.poses, self.goals, self._dist, self._angle)
+        flags = self.zone_flags()
+        return self._observe(flags), self._info(flags)
 
     def _reset_mask(self, options: dict[str, Any] | None) -> np.ndarray:
         if not options or options.get("reset_mask") is None:
@@ -153,18 +156,18 @@ class DeniedNavVectorEnv(VectorEnv):
         else:
             active = self._all
         collided = advance_robots(self.poses, self.wheels, a, self.config.dt, self.robot, self.body, active)
-        self.prev_actions[active] = a[active]
-        goal_vector(self.poses, self.goals, self._dist, self._angle)
         reward = np.empty(self.num_envs)
         terminated = np.empty(self.num_envs, dtype=np.bool_)
         truncated = np.empty(self.num_envs, dtype=np.bool_)
         judge_step(
-            active, self._dist, collided, self.steps, self.config.goal_radius, self.config.max_steps,
-            self.config.step_penalty, self._outcome, reward, terminated, truncated,
+            active, a, self.prev_actions, self.poses, self.goals, collided, self.steps, self.config.goal_radius,
+            self.config.max_steps, self.config.step_penalty, self._dist, self._angle, self._outcome, reward,
+            terminated, truncated,
         )  # fmt: skip
         done = terminated | truncated
-        obs = self._observe()
-        info = self._info()
+        flags = self.zone_flags()
+        obs = self._observe(flags)
+        info = self._info(flags)
         if self.autoreset_mode == AutoresetMode.SAME_STEP and done.any():
             obs, info = self._autoreset_same_step(obs, info, done)
         elif self.autoreset_mode == AutoresetMode.NEXT_STEP:
@@ -178,7 +181,7 @@ class DeniedNavVectorEnv(VectorEnv):
         if not np.isfinite(a).all():
             bad = np.flatnonzero(~np.isfinite(a).all(axis=1)).tolist()
             raise ValueError(f"actions must be finite; NaN or inf in environment(s) {bad}: {a[bad].tolist()}")
-        return np.clip(a, ACTION_LOW, ACTION_HIGH)
+        return a  # the kernels clip to the action box
 
     def _autoreset_same_step(
         self, obs: Any, info: dict[str, Any], done: np.ndarray
@@ -188,13 +191,15 @@ class DeniedNavVectorEnv(VectorEnv):
         for i in rows:
             final_obs[i] = {k: v[i].copy() for k, v in obs.items()} if isinstance(obs, dict) else obs[i].copy()
         self._start_episodes(done)
-        fresh = self._observe(rows)
+        goal_vector(self.poses, self.goals, self._dist, self._angle)
+        flags = self.zone_flags()
+        fresh = self._observe(flags, rows)
         if isinstance(obs, dict):
             for key in obs:
                 obs[key][rows] = fresh[key]
         else:
             obs[rows] = fresh
-        new_info = self._info()
+        new_info = self._info(flags)
         new_info["final_obs"], new_info["_final_obs"] = final_obs, done
         new_info["final_info"], new_info["_final_info"] = info, done
         return obs, new_info
@@ -205,14 +210,13 @@ class DeniedNavVectorEnv(VectorEnv):
         """Whether each robot's reference point is inside its Lidar zone and its camera zone."""
         xy = self.poses[:, :2]
         return (
-            zones.inside(xy, self.lidar_centers, self.lidar_zone.side),
-            zones.inside(xy, self.camera_centers, self.camera_zone.side),
+            zones.inside(xy, self.lidar_centers, self.lidar_zone.side) if self.lidar_zone.active else self._none,
+            zones.inside(xy, self.camera_centers, self.camera_zone.side) if self.camera_zone.active else self._none,
         )
 
-    def _observe(self, rows: np.ndarray | None = None) -> Any:
-        """Observations of all environments, or of the given rows only."""
-        goal_vector(self.poses, self.goals, self._dist, self._angle)
-        in_lidar, in_camera = self.zone_flags()
+    def _observe(self, flags: tuple[np.ndarray, np.ndarray], rows: np.ndarray | None = None) -> Any:
+        """Observations of all environments, or of the given rows only (goal vector and flags up to date)."""
+        in_lidar, in_camera = flags
         if rows is None:
             return self.sensors.observe(
                 self.poses, self.goals, self.prev_actions, self._dist, self._angle, in_lidar, in_camera,
@@ -226,8 +230,7 @@ class DeniedNavVectorEnv(VectorEnv):
         self.sensor_stream[rows] = stream  # the kernels advanced the copy
         return obs
 
-    def _info(self) -> dict[str, Any]:
-        in_lidar, in_camera = self.zone_flags()
+    def _info(self, flags: tuple[np.ndarray, np.ndarray]) -> dict[str, Any]:
         info: dict[str, Any] = {
             "outcome": self._outcome.copy(),
             "position": self.poses[:, :2].copy(),
@@ -235,8 +238,8 @@ class DeniedNavVectorEnv(VectorEnv):
             "goal": self.goals.copy(),
             "dist_to_goal": self._dist.copy(),
             "angle_to_goal": self._angle.copy(),
-            "in_lidar_zone": in_lidar,
-            "in_camera_zone": in_camera,
+            "in_lidar_zone": flags[0],
+            "in_camera_zone": flags[1],
             "steps": self.steps.copy(),
         }
         for key in INFO_KEYS:

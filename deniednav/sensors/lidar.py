@@ -128,7 +128,11 @@ def _cast(
             if half <= 0.5 * math.pi and ax <= 0.0 and bx <= 0.0:
                 continue  # entirely behind a field of view of at most 180 degrees
             ta, tb = fast_atan2(ay, ax), fast_atan2(by, bx)
-            d = (tb - ta + math.pi) % (2.0 * math.pi) - math.pi
+            d = tb - ta
+            if d > math.pi:
+                d -= 2.0 * math.pi
+            elif d < -math.pi:
+                d += 2.0 * math.pi
             lo = ta if d >= 0 else tb
             hi = lo + abs(d)
             ex, ey = bx - ax, by - ay

@@ -57,7 +57,7 @@ def advance_robots(
     """Move robots by one step in place.
 
     ``poses`` (N, 3) ``x, y, yaw`` [m, rad]; ``wheels`` (N, 2) left and right wheel speeds [m/s];
-    ``actions`` (N, 2) commanded ``v`` [m/s] and ``w`` [rad/s]; ``body`` the obstacles at body height;
+    ``actions`` (N, 2) commanded ``v`` [m/s] and ``w`` [rad/s], clipped to [0, 1] x [-1, 1]; ``body`` the obstacles at body height;
     ``active`` which robots move (default: all). Returns a boolean (N,) array: which robots collided during the step.
     """
     collided = np.zeros(len(poses), dtype=np.bool_)
@@ -144,8 +144,8 @@ def _advance(
             continue
         x, y, th = poses[i, 0], poses[i, 1], poses[i, 2]
         vl0, vr0 = wheels[i, 0], wheels[i, 1]
-        tl = actions[i, 0] - 0.5 * sep * actions[i, 1]
-        tr = actions[i, 0] + 0.5 * sep * actions[i, 1]
+        v, w = min(max(actions[i, 0], 0.0), 1.0), min(max(actions[i, 1], -1.0), 1.0)
+        tl, tr = v - 0.5 * sep * w, v + 0.5 * sep * w
         vl1 = vl0 + min(max(tl - vl0, -max_dv), max_dv)
         vr1 = vr0 + min(max(tr - vr0, -max_dv), max_dv)
         ramping = vl1 != vl0 or vr1 != vr0
