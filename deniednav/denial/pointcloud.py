@@ -26,8 +26,9 @@ from functools import lru_cache
 import numba
 import numpy as np
 
+from deniednav.sensors.lidar import fast_atan2
 from deniednav.sim.geometry import Geometry
-from deniednav.sim.rng import normal_pair
+from deniednav.sim.rng import normal
 
 _TWO_PI = 2.0 * math.pi
 
@@ -425,19 +426,26 @@ def _sector_row(points, edges, drop_z, sector_max, row):
 
 @numba.njit(cache=True, error_model="numpy")
 def _noisy_sector_row(points, stream, i, std, edges, drop_z, sector_max, row):
-    # The normals fill_normal(stream, i, ...) would give, three per returned point in cloud order.
-    c_min, d2_max = _skip_bounds(edges, sector_max)
-    row[:] = sector_max
-    noise = np.empty(3)
-    spare, have_spare = 0.0, False
+    # The normals fill_normal(stream, i, ...) would give, three per returned point in cloud order. Binning uses
+    # squared distances (one square root per sector, at the end) and the polynomial atan2 of the Lidar caster
+    # for beta = acos(x / |(x, y)|) sign(y) = atan2(y, x): a point within 2e-6 rad of a gap edge may fall in
+    # the neighbouring gap, which no statistic of a 3 m noise can see.
+    n = edges.shape[0] - 1
+    width = edges[2] - edges[1] if n > 1 else 1.0
+    d2_row = np.full(n, sector_max * sector_max)
     for p in range(points.shape[0]):
         if math.isnan(points[p, 0]):  # no return: no point, no draw
             continue
-        for axis in range(3):
-            if have_spare:
-                noise[axis], have_spare = spare, False
-            else:
-                noise[axis], spare = normal_pair(stream, i)
-                have_spare = True
-        _add_point(points[p, 0] + std * noise[0], points[p, 1] + std * noise[1], points[p, 2] + std * noise[2],
-                   edges, drop_z, c_min, d2_max, row)  # fmt: skip
+        x = points[p, 0] + std * normal(stream, i)
+        y = points[p, 1] + std * normal(stream, i)
+        z = points[p, 2] + std * normal(stream, i)
+        # Branch-free from here on: the noisy points are random, so branches would mostly mispredict.
+        beta = fast_atan2(y, x) if y != 0.0 else 0.0
+        keep = (z > drop_z) and (edges[0] <= beta) and (beta < edges[n])
+        j = min(n - 1, max(0, int(math.floor((beta - edges[1]) / width)) + 1))
+        j = j - 1 if beta < edges[j] else j
+        j = min(j + 1, n - 1) if beta >= edges[j + 1] else j
+        d2 = x * x + y * y + z * z if keep else np.inf
+        d2_row[j] = min(d2_row[j], d2)
+    for j in range(n):
+        row[j] = math.sqrt(d2_row[j])

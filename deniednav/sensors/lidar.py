@@ -92,10 +92,8 @@ def fast_atan2(y: float, x: float) -> float:
     a = min(ax, ay) / mx if mx > 0.0 else 0.0
     s = a * a
     r = a * (0.99997726 + s * (-0.33262347 + s * (0.19354346 + s * (-0.11643287 + s * (0.05265332 - s * 0.01172120)))))
-    if ay > ax:
-        r = 0.5 * math.pi - r
-    if x < 0.0:
-        r = math.pi - r
+    r = 0.5 * math.pi - r if ay > ax else r  # selects, not branches: inputs are often random
+    r = math.pi - r if x < 0.0 else r
     return -r if y < 0.0 else r
 
 

@@ -46,23 +46,64 @@ def uniform(state: np.ndarray, i: int, low: float, high: float) -> float:
     return low + (high - low) * (float(next_u64(state, i) >> _S11) * _INV53)
 
 
+def _ziggurat_tables() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Marsaglia and Tsang's 128-layer ziggurat for the standard normal (J. Stat. Softw. 5(8), 2000)."""
+    m1 = 2.0**31
+    dn = tn = 3.442619855899
+    vn = 9.91256303526217e-3
+    kn, wn, fn = np.zeros(128, dtype=np.int64), np.zeros(128), np.zeros(128)
+    q = vn / math.exp(-0.5 * dn * dn)
+    kn[0], kn[1] = int((dn / q) * m1), 0
+    wn[0], wn[127] = q / m1, dn / m1
+    fn[0], fn[127] = 1.0, math.exp(-0.5 * dn * dn)
+    for i in range(126, 0, -1):
+        dn = math.sqrt(-2.0 * math.log(vn / dn + math.exp(-0.5 * dn * dn)))
+        kn[i + 1] = int((dn / tn) * m1)
+        tn = dn
+        fn[i] = math.exp(-0.5 * dn * dn)
+        wn[i] = dn / m1
+    return kn, wn, fn
+
+
+_KN, _WN, _FN = _ziggurat_tables()
+_ZIG_R = 3.442619855899
+_S32, _S7 = np.uint64(32), np.uint64(127)
+_HALF32 = 2**31
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def normal(state: np.ndarray, i: int) -> float:
+    """A standard normal number from stream ``state[i]`` (ziggurat: one 64-bit draw in 97 % of calls)."""
+    z = next_u64(state, i)
+    iz = int(z & _S7)
+    hz = int(z >> _S32) - _HALF32  # a signed 32-bit integer from the high bits, the layer from the low ones
+    if abs(hz) < _KN[iz]:
+        return hz * _WN[iz]
+    return _normal_slow(state, i, iz, hz)
+
+
 @numba.njit(cache=True, error_model="numpy")
-def normal_pair(state: np.ndarray, i: int) -> tuple[float, float]:
-    """Two independent standard normal numbers (Marsaglia's polar method)."""
+def _normal_slow(state: np.ndarray, i: int, iz: int, hz: int) -> float:
+    """The ziggurat's rejection path: the tail, or a wedge between layers."""
     while True:
-        u = uniform(state, i, -1.0, 1.0)
-        v = uniform(state, i, -1.0, 1.0)
-        s = u * u + v * v
-        if 0.0 < s < 1.0:
-            f = math.sqrt(-2.0 * math.log(s) / s)
-            return u * f, v * f
+        x = hz * _WN[iz]
+        if iz == 0:  # the tail beyond R
+            while True:
+                tx = -math.log(1.0 - uniform(state, i, 0.0, 1.0)) / _ZIG_R
+                ty = -math.log(1.0 - uniform(state, i, 0.0, 1.0))
+                if ty + ty >= tx * tx:
+                    return _ZIG_R + tx if hz > 0 else -_ZIG_R - tx
+        if _FN[iz] + uniform(state, i, 0.0, 1.0) * (_FN[iz - 1] - _FN[iz]) < math.exp(-0.5 * x * x):
+            return x
+        z = next_u64(state, i)
+        iz = int(z & _S7)
+        hz = int(z >> _S32) - _HALF32
+        if abs(hz) < _KN[iz]:
+            return hz * _WN[iz]
 
 
 @numba.njit(cache=True, error_model="numpy")
 def fill_normal(state: np.ndarray, i: int, out: np.ndarray) -> None:
-    """Fill a 1-D float array with standard normal numbers from stream ``state[i]``."""
-    n = out.shape[0]
-    for k in range(0, n - 1, 2):
-        out[k], out[k + 1] = normal_pair(state, i)
-    if n % 2:
-        out[n - 1] = normal_pair(state, i)[0]
+    """Fill a 1-D float array with standard normal numbers from stream ``state[i]``, in order."""
+    for k in range(out.shape[0]):
+        out[k] = normal(state, i)

@@ -57,8 +57,9 @@ def advance_robots(
     """Move robots by one step in place.
 
     ``poses`` (N, 3) ``x, y, yaw`` [m, rad]; ``wheels`` (N, 2) left and right wheel speeds [m/s];
-    ``actions`` (N, 2) commanded ``v`` [m/s] and ``w`` [rad/s], clipped to [0, 1] x [-1, 1]; ``body`` the obstacles at body height;
-    ``active`` which robots move (default: all). Returns a boolean (N,) array: which robots collided during the step.
+    ``actions`` (N, 2) commanded ``v`` [m/s] and ``w`` [rad/s], clipped to [0, 1] x [-1, 1]; ``body`` the
+    obstacles at body height; ``active`` which robots move (default: all). Returns a boolean (N,) array:
+    which robots collided during the step.
     """
     collided = np.zeros(len(poses), dtype=np.bool_)
     if active is None:

@@ -298,7 +298,7 @@ def test_same_draws_give_the_reference_callback_exactly() -> None:
     noise = np.empty(clean.size)
     fill_normal(streams(42), 0, noise)
     noisy = clean + 3.0 * noise.reshape(clean.shape)
-    np.testing.assert_allclose(ours, reference_sectors(noisy[None]), rtol=1e-12)
+    np.testing.assert_allclose(ours, reference_sectors(noisy[None]), rtol=1e-12)  # no point this near an edge
 
 
 def test_rows_outside_are_unchanged_and_input_is_not_modified() -> None:
