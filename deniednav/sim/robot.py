@@ -156,8 +156,10 @@ def _advance(
         reach = radius + vmax * dt + offset * min(2.0 * vmax / sep * dt, 2.0) + 1e-9
         cx, cy = x - offset * math.cos(th), y - offset * math.sin(th)
         any_near = False
-        for k in range(n_seg):
-            near[k] = _point_segment_dist2(cx, cy, segs[k, 0], segs[k, 1], segs[k, 2], segs[k, 3]) <= reach * reach
+        for k in range(n_seg):  # a bounding-box test: conservative, and the chords below are exact
+            near[k] = (min(segs[k, 0], segs[k, 2]) - reach <= cx <= max(segs[k, 0], segs[k, 2]) + reach) and (
+                min(segs[k, 1], segs[k, 3]) - reach <= cy <= max(segs[k, 1], segs[k, 3]) + reach
+            )
             any_near |= near[k]
         for k in range(n_circ):
             rr = reach + circles[k, 2]
