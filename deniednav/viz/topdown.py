@@ -19,7 +19,7 @@ from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from deniednav.sensors.camera import MATERIAL_PARAMS
+from deniednav.sensors.camera import MATERIAL_COLOURS
 from deniednav.sim.maps import MATERIALS, Map
 
 if TYPE_CHECKING:
@@ -33,7 +33,7 @@ RAY_COLOUR = "#2ca02c"
 
 def material_colour(material: str) -> tuple[float, float, float]:
     """The base colour the camera gives a material, for a consistent legend."""
-    r, g, b = MATERIAL_PARAMS[MATERIALS.index(material), :3]
+    r, g, b = MATERIAL_COLOURS[MATERIALS.index(material), :3] / 255.0
     return float(r), float(g), float(b)
 
 
