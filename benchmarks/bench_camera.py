@@ -12,14 +12,14 @@ import os
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # idle BLAS threads would spin on the second core
 
-import argparse  # noqa: E402
-import time  # noqa: E402
+import argparse
+import time
 
-import numpy as np  # noqa: E402
+import numpy as np
 
-from deniednav.sensors.camera import CameraConfig, render_camera  # noqa: E402
-from deniednav.sim.geometry import compile_map, free_points  # noqa: E402
-from deniednav.sim.maps import load_map  # noqa: E402
+from deniednav.sensors.camera import CameraConfig, render_camera
+from deniednav.sim.geometry import compile_map, free_points
+from deniednav.sim.maps import load_map
 
 SIZES = (64, 160)
 BATCHES = (1, 16, 64, 256)

@@ -23,6 +23,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import Any
 
 import numba
 import numpy as np
@@ -176,9 +177,9 @@ def _tables(config: CameraConfig) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 _NORM = math.sqrt(sum(v * v for v in LIGHT_DIRECTION))
 _LX, _LY, _LZ = (-v / _NORM for v in LIGHT_DIRECTION)  # unit vector towards the light
 # No NRT: the kernel allocates nothing (the caller passes its workspace) and so counts no references.
-_JIT = {"cache": True, "error_model": "numpy", "fastmath": True, "_nrt": False}
+_JIT: dict[str, Any] = {"cache": True, "error_model": "numpy", "fastmath": True, "_nrt": False}
 # Helpers that take arrays and run per column or per hit are inlined (a call would cost reference counting).
-_INLINE = {**_JIT, "inline": "always"}
+_INLINE: dict[str, Any] = {**_JIT, "inline": "always"}
 # An event packs column << 40 | value; a value is 0xFFBBGGRR for a surface, 0 for floor / background, or has
 # _GOAL_EVENT set for the goal layer (bit 0: on or off).
 _GOAL_EVENT = 1 << 32
@@ -191,19 +192,19 @@ def _render(
     goals: np.ndarray, optics: np.ndarray, kcol: np.ndarray, yrow: np.ndarray, grey: np.ndarray,
     colours: np.ndarray, patterns: np.ndarray, work: tuple[np.ndarray, ...], out: np.ndarray,
 ) -> None:  # fmt: skip
-    cnt, col_t, col_o, objs, scratch, t_out, counts, events, rows, state = work
+    cnt, col_w, col_o, objs, scratch, w_out, counts, events, rows, state = work
     for i in range(out.shape[0]):
         fx, fy = math.cos(poses[i, 2]), math.sin(poses[i, 2])
         cam = (poses[i, 0] + optics[1] * fx, poses[i, 1] + optics[1] * fy, fx, fy)
         cnt[:] = 0
-        _collect_segments(segs, cam, optics, kcol, objs, cnt, col_t, col_o)
-        _collect_circles(circs, segs.shape[0], cam, optics, kcol, objs, cnt, col_t, col_o)
+        _collect_segments(segs, cam, optics, kcol, objs, cnt, col_w, col_o)
+        _collect_circles(circs, segs.shape[0], cam, optics, kcol, objs, cnt, col_w, col_o)
         counts[:] = 0
-        goal_seen = _shade_columns(
+        g0, g1 = _shade_columns(
             segs, seg_mat, circs, circ_mat, cam, goals[i, 0], goals[i, 1], optics, kcol, yrow, colours, patterns,
-            cnt, col_t, col_o, objs, scratch, t_out, counts, events,
+            cnt, col_w, col_o, objs, scratch, w_out, counts, events,
         )  # fmt: skip
-        _sweep(out[i].reshape(-1), counts, events, grey, rows, state, goal_seen)
+        _sweep(out[i].reshape(-1), counts, events, grey, rows, state, g0, g1)
 
 
 @numba.njit(**_JIT)
@@ -213,17 +214,17 @@ def _column_of(k: float, pw: float, wid: int) -> float:
 
 
 @numba.njit(**_JIT)
-def _circle_columns(f: float, l: float, r: float, pw: float, wid: int) -> tuple[int, int]:
-    """Columns whose rays may meet a disk of radius ``r`` at (f, l) in the camera frame; empty if c0 > c1."""
-    d2 = f * f + l * l
+def _circle_columns(f: float, lat: float, r: float, pw: float, wid: int) -> tuple[int, int]:
+    """Columns whose rays may meet a disk of radius ``r`` at (f, lat) in the camera frame; empty if c0 > c1."""
+    d2 = f * f + lat * lat
     if d2 <= r * r:
         return 0, wid - 1  # the camera is inside the disk
     if f > r:  # wholly in front: the two tangent slopes
         den = f * f - r * r
         sq = r * math.sqrt(d2 - r * r)
-        k_hi, k_lo = (f * l + sq) / den, (f * l - sq) / den
+        k_hi, k_lo = (f * lat + sq) / den, (f * lat - sq) / den
     else:  # beside or behind: the part of its angular interval in front of the camera
-        centre, spread = math.atan2(l, f), math.asin(r / math.sqrt(d2))
+        centre, spread = math.atan2(lat, f), math.asin(r / math.sqrt(d2))
         lo, hi = max(centre - spread, -0.5 * math.pi + 1e-9), min(centre + spread, 0.5 * math.pi - 1e-9)
         if lo >= hi:
             return 0, -1
@@ -234,25 +235,26 @@ def _circle_columns(f: float, l: float, r: float, pw: float, wid: int) -> tuple[
 
 
 @numba.njit(**_INLINE)
-def _insert(c: int, t: float, o: int, cnt: np.ndarray, col_t: np.ndarray, col_o: np.ndarray) -> None:
-    """Insert a hit (depth, object) into column ``c``'s depth-sorted list; a full list drops the farthest."""
+def _insert(c: int, w: float, o: int, cnt: np.ndarray, col_w: np.ndarray, col_o: np.ndarray) -> None:
+    """Insert a hit (inverse depth, object) into column ``c``'s list, nearest first; a full list drops the
+    farthest. (Inverse depths spare a division per hit: rows scale with 1 / depth.)"""
     j = cnt[c]
     if j == MAX_HITS:
-        if t >= col_t[c, j - 1]:
+        if w <= col_w[c, j - 1]:
             return
         j -= 1
     else:
         cnt[c] = j + 1
-    while j > 0 and col_t[c, j - 1] > t:
-        col_t[c, j], col_o[c, j] = col_t[c, j - 1], col_o[c, j - 1]
+    while j > 0 and col_w[c, j - 1] < w:
+        col_w[c, j], col_o[c, j] = col_w[c, j - 1], col_o[c, j - 1]
         j -= 1
-    col_t[c, j], col_o[c, j] = t, o
+    col_w[c, j], col_o[c, j] = w, o
 
 
 @numba.njit(**_INLINE)
 def _collect_segments(
     segs: np.ndarray, cam: tuple[float, float, float, float], optics: np.ndarray, kcol: np.ndarray,
-    objs: np.ndarray, cnt: np.ndarray, col_t: np.ndarray, col_o: np.ndarray,
+    objs: np.ndarray, cnt: np.ndarray, col_w: np.ndarray, col_o: np.ndarray,
 ) -> None:  # fmt: skip
     """Add every front-facing box edge's hit in every column it covers; keep its camera-frame data in objs.
 
@@ -260,7 +262,7 @@ def _collect_segments(
     edge from the front; every column then gets a hit at the near plane, whose top or bottom face reaches to
     where the ray leaves the box."""
     cx, cy, fx, fy = cam
-    mount_h, pw, max_d, wid = optics[0], optics[3], optics[6], kcol.shape[0]
+    mount_h, pw, w_min, wid = optics[0], optics[3], 1.0 / optics[6], kcol.shape[0]
     behind = 0
     for s in range(segs.shape[0]):
         ax, ay, nx, ny = segs[s, 0] - cx, segs[s, 1] - cy, segs[s, 4], segs[s, 5]
@@ -270,7 +272,7 @@ def _collect_segments(
             objs[s - 3, 0], objs[s - 3, 1], objs[s - 3, 2], objs[s - 3, 3] = -NEAR, -1.0, 0.0, 0.0
             objs[s - 3, 4], objs[s - 3, 5], objs[s - 3, 6] = 0.0, 0.0, 0.0
             for c in range(wid):
-                _insert(c, NEAR, s - 3, cnt, col_t, col_o)
+                _insert(c, 1.0 / NEAR, s - 3, cnt, col_w, col_o)
         if dist >= 0.0:
             continue  # back face: hidden behind its box's front faces
         bx, by = segs[s, 2] - cx, segs[s, 3] - cy
@@ -288,74 +290,76 @@ def _collect_segments(
         if c0 > c1:
             continue
         nf, nl = nx * fx + ny * fy, ny * fx - nx * fy
-        length = math.hypot(bx - ax, by - ay)
-        ex, ey = (bx - ax) / length, (by - ay) / length
+        ex, ey = -ny, nx  # the unit tangent, a to b (the edges run counter-clockwise)
+        length = (bx - ax) * ex + (by - ay) * ey
         objs[s, 0], objs[s, 1], objs[s, 2], objs[s, 3] = dist, nf, nl, -(ax * ex + ay * ey)
         objs[s, 4], objs[s, 5], objs[s, 6] = ex * fx + ey * fy, ey * fx - ex * fy, length
+        inv_dist = 1.0 / dist
         for c in range(c0, c1 + 1):
-            t = dist / min(nf + kcol[c] * nl, -1e-12)  # grazing rays give t > max_d
-            if t > NEAR and t <= max_d:
-                _insert(c, t, s, cnt, col_t, col_o)
+            w = (nf + kcol[c] * nl) * inv_dist  # 1 / depth; <= 0 for grazing rays
+            if w >= w_min and w < 1.0 / NEAR:
+                _insert(c, w, s, cnt, col_w, col_o)
 
 
 @numba.njit(**_INLINE)
 def _collect_circles(
     circs: np.ndarray, n_seg: int, cam: tuple[float, float, float, float], optics: np.ndarray, kcol: np.ndarray,
-    objs: np.ndarray, cnt: np.ndarray, col_t: np.ndarray, col_o: np.ndarray,
+    objs: np.ndarray, cnt: np.ndarray, col_w: np.ndarray, col_o: np.ndarray,
 ) -> None:  # fmt: skip
     """Add every cylinder's nearest hit in every column it covers; keep its camera-frame centre in objs."""
     cx, cy, fx, fy = cam
     for q in range(circs.shape[0]):
         ox, oy, r = circs[q, 0] - cx, circs[q, 1] - cy, circs[q, 2]
-        f, l = ox * fx + oy * fy, oy * fx - ox * fy
-        cc = f * f + l * l - r * r
+        f, lat = ox * fx + oy * fy, oy * fx - ox * fy
+        cc = f * f + lat * lat - r * r
         if cc <= 0.0:
             continue  # camera inside the cylinder
-        objs[n_seg + q, 0], objs[n_seg + q, 1], objs[n_seg + q, 2] = f, l, cc
-        c0, c1 = _circle_columns(f, l, r, optics[3], kcol.shape[0])
+        objs[n_seg + q, 0], objs[n_seg + q, 1], objs[n_seg + q, 2] = f, lat, cc
+        c0, c1 = _circle_columns(f, lat, r, optics[3], kcol.shape[0])
+        inv_cc, w_min = 1.0 / cc, 1.0 / optics[6]
         for c in range(c0, c1 + 1):
             k = kcol[c]
-            a, b = 1.0 + k * k, f + k * l
+            a, b = 1.0 + k * k, f + k * lat
             disc = b * b - a * cc
             if disc >= 0.0:
-                t = (b - math.sqrt(disc)) / a
-                if t > NEAR and t <= optics[6]:
-                    _insert(c, t, n_seg + q, cnt, col_t, col_o)
+                w = (b + math.sqrt(disc)) * inv_cc  # 1 / the nearer root: the roots multiply to cc / a
+                if w >= w_min and w < 1.0 / NEAR:
+                    _insert(c, w, n_seg + q, cnt, col_w, col_o)
 
 
 @numba.njit(**_JIT)
 def _shade_columns(
     segs: np.ndarray, seg_mat: np.ndarray, circs: np.ndarray, circ_mat: np.ndarray,
     cam: tuple[float, float, float, float], goal_x: float, goal_y: float, optics: np.ndarray, kcol: np.ndarray,
-    yrow: np.ndarray, colours: np.ndarray, patterns: np.ndarray, cnt: np.ndarray, col_t: np.ndarray,
-    col_o: np.ndarray, objs: np.ndarray, scratch: np.ndarray, t_out: np.ndarray, counts: np.ndarray,
+    yrow: np.ndarray, colours: np.ndarray, patterns: np.ndarray, cnt: np.ndarray, col_w: np.ndarray,
+    col_o: np.ndarray, objs: np.ndarray, scratch: np.ndarray, w_out: np.ndarray, counts: np.ndarray,
     events: np.ndarray,
-) -> bool:  # fmt: skip
-    """Turn each column's hits and the goal sphere into row events; returns whether the goal may show."""
+) -> tuple[int, int]:  # fmt: skip
+    """Turn each column's hits and the goal sphere into row events; returns the columns the goal may be in."""
     cx, cy, fx, fy = cam
-    mount_h, tv, pw, g_rad, hgt, wid = optics[0], optics[2], optics[3], optics[4], yrow.shape[0], kcol.shape[0]
+    mount_h, inv_tv, pw, g_rad = optics[0], 1.0 / optics[2], optics[3], optics[4]
+    hgt, wid = yrow.shape[0], kcol.shape[0]
     gx, gy = goal_x - cx, goal_y - cy
     sphere = (gx * fx + gy * fy, gy * fx - gx * fy, optics[5] - mount_h, g_rad)  # camera frame: fwd, left, up
     g0, g1 = _circle_columns(sphere[0], sphere[1], g_rad, pw, wid)
     if sphere[0] ** 2 + sphere[1] ** 2 + sphere[2] ** 2 <= g_rad * g_rad:
         g1 = -1  # camera inside the sphere: nothing to draw
-    goal_seen = g0 <= g1
     for c in range(wid):
-        n_pc = _visible_pieces(c, segs, circs, cam, optics, kcol, hgt, cnt, col_t, col_o, objs, scratch, t_out)
+        n_pc = _visible_pieces(c, segs, circs, cam, optics, kcol, hgt, cnt, col_w, col_o, objs, scratch, w_out)
         last = -1
         for p in range(n_pc):
             r0, r1, j = scratch[2, p], scratch[3, p], scratch[4, p]
-            t = col_t[c, j]
+            t = 1.0 / col_w[c, j]
             u, du, light, z0, z1, m = _appearance(col_o[c, j], t, kcol[c], segs, seg_mat, circs, circ_mat, objs,
                                                   cam, pw)  # fmt: skip
-            last = _emit_piece(c, r0, r1, t, z0, z1, u, du, light, m, colours, patterns, mount_h, tv, yrow, counts,
-                               events, last)  # fmt: skip
+            last = _emit_piece(c, r0, r1, t, col_w[c, j] * inv_tv, z0, z1, u, du, light, m, colours, patterns,
+                               mount_h, optics[2], yrow, counts, events, last)  # fmt: skip
             if r1 + 1 < hgt and (p + 1 == n_pc or scratch[2, p + 1] != r1 + 1):
                 last = _emit(counts, events, c, r1 + 1, 0, last)  # back to floor or background
         if g0 <= c <= g1:
-            _emit_goal(c, kcol[c], sphere, n_pc, scratch, col_t[c], col_o[c], t_out, segs, circs, optics, yrow,
+            _emit_goal(c, kcol[c], sphere, n_pc, scratch, col_w[c], col_o[c], w_out, segs, circs, optics, yrow,
                        counts, events)  # fmt: skip
-    return goal_seen
+    return g0, g1
 
 
 @numba.njit(**_INLINE)
@@ -436,29 +440,30 @@ def _add_piece(pieces: np.ndarray, n: int, first: int, last: int, j: int) -> int
 @numba.njit(**_INLINE)
 def _visible_pieces(
     c: int, segs: np.ndarray, circs: np.ndarray, cam: tuple[float, float, float, float], optics: np.ndarray,
-    kcol: np.ndarray, hgt: int, cnt: np.ndarray, col_t: np.ndarray, col_o: np.ndarray, objs: np.ndarray,
-    scratch: np.ndarray, t_out: np.ndarray,
+    kcol: np.ndarray, hgt: int, cnt: np.ndarray, col_w: np.ndarray, col_o: np.ndarray, objs: np.ndarray,
+    scratch: np.ndarray, w_out: np.ndarray,
 ) -> int:  # fmt: skip
     """Split column ``c`` into the row runs where each hit is the nearest surface: ``scratch[2:5, :count]`` =
-    first row, last row, hit index; sorted by first row. Also fills ``t_out`` (exit depth of each hit).
+    first row, last row, hit index; sorted by first row. Also fills ``w_out`` (1 / exit depth of each hit).
 
     Obstacles that span the camera's height all cover the horizon, so what they cover together is one run
     of rows (top, bottom) and each farther one can only add rows above or below it. An obstacle wholly above
     or below the camera (a table top) switches to general interval lists in ``scratch[0:2]``."""
-    mount_h, tv, k = optics[0], optics[2], kcol[c]
+    mount_h, inv_tv, k = optics[0], 1.0 / optics[2], kcol[c]
     n_pc, n_cov, top, bottom = 0, -1, hgt, -1  # n_cov < 0: still one run
     for j in range(cnt[c]):  # near to far
-        t, o = col_t[c, j], col_o[c, j]
+        w, o = col_w[c, j], col_o[c, j]
         z0, z1 = _heights(o, segs, circs)
-        t_out[j] = t
+        w_out[j] = w
         floating = z0 > mount_h or z1 < mount_h
         if floating:  # its top or bottom face is in view too, back to where the ray leaves it
+            t = 1.0 / w
             if o < segs.shape[0]:
-                t_out[j] = _box_exit(segs, o // 4, cam[0], cam[1], cam[2] - k * cam[3], cam[3] + k * cam[2], t)
+                t_exit = _box_exit(segs, o // 4, cam[0], cam[1], cam[2] - k * cam[3], cam[3] + k * cam[2], t)
             else:
-                t_out[j] = 2.0 * (objs[o, 0] + k * objs[o, 1]) / (1.0 + k * k) - t
-        inv_in = 1.0 / (t * tv)
-        inv_out = 1.0 / (t_out[j] * tv) if floating else inv_in
+                t_exit = 2.0 * (objs[o, 0] + k * objs[o, 1]) / (1.0 + k * k) - t
+            w_out[j] = 1.0 / t_exit
+        inv_in, inv_out = w * inv_tv, w_out[j] * inv_tv
         rt, rb = _row_span((z0 - mount_h) * (inv_out if z0 > mount_h else inv_in),
                            (z1 - mount_h) * (inv_out if z1 < mount_h else inv_in), hgt)  # fmt: skip
         if rt > rb:
@@ -534,14 +539,14 @@ def _on_line(q: float, w: float) -> bool:
 
 @numba.njit(**_INLINE)
 def _emit_piece(
-    c: int, r0: int, r1: int, t: float, z0: float, z1: float, u: float, du: float, light: float, m: int,
-    colours: np.ndarray, patterns: np.ndarray, mount_h: float, tv: float, yrow: np.ndarray, counts: np.ndarray,
-    events: np.ndarray, last: int,
+    c: int, r0: int, r1: int, t: float, inv: float, z0: float, z1: float, u: float, du: float, light: float,
+    m: int, colours: np.ndarray, patterns: np.ndarray, mount_h: float, tv: float, yrow: np.ndarray,
+    counts: np.ndarray, events: np.ndarray, last: int,
 ) -> int:  # fmt: skip
-    """Emit rows r0..r1 of one hit: its side face, and the plain shaded top or bottom face beside it."""
+    """Emit rows r0..r1 of one hit at depth ``t``: its side face, and the plain shaded top or bottom face beside
+    it. ``inv`` = 1 / (t tan(vfov / 2)): image height y per metre of height at that depth."""
     hgt = yrow.shape[0]
-    inv = 1.0 / (t * tv)
-    rs = 0.5 * hgt * inv  # rows per metre of height at this depth
+    rs = 0.5 * hgt * inv  # rows per metre of height
     inv_step = patterns[m, 6] * t * tv * (2.0 / hgt)  # courses per row
     row_z0 = 0.5 * hgt - 0.5 + mount_h * rs  # (fractional) row of height 0
     fade = max(1.0 - FALLOFF * t, MIN_DISTANCE_SHADE)
@@ -605,11 +610,11 @@ def _emit_face(
 @numba.njit(**_JIT)
 def _sweep(
     flat: np.ndarray, counts: np.ndarray, events: np.ndarray, grey: np.ndarray, rows: np.ndarray, state: np.ndarray,
-    goal_seen: bool,
+    g0: int, g1: int,
 ) -> None:  # fmt: skip
     """Write the image row by row: apply the row's events to the current row, then pick per byte the open
     surface or the floor / background grey (a branch-free select that LLVM vectorises). ``state`` holds per
-    column the surface value under the goal and whether the goal is showing."""
+    column the surface value under the goal and whether the goal is showing (for columns g0..g1)."""
     colour, opaque = rows[0], rows[1]
     opaque[:] = 0
     state[:] = 0
@@ -617,7 +622,7 @@ def _sweep(
     for r in range(grey.shape[0]):
         for q in range(counts[r]):
             c, v = events[r, q] >> 40, events[r, q] & _VALUE_MASK
-            if not goal_seen:
+            if c < g0 or c > g1:
                 pass
             elif v & _GOAL_EVENT:
                 state[1, c] = v & 1
@@ -647,13 +652,13 @@ def _unpack(v: int) -> tuple[int, int, int]:
 
 @numba.njit(**_INLINE)
 def _depth_at(
-    r: int, y: float, n_pc: int, scratch: np.ndarray, col_t: np.ndarray, col_o: np.ndarray, segs: np.ndarray,
+    r: int, y: float, n_pc: int, scratch: np.ndarray, col_w: np.ndarray, col_o: np.ndarray, segs: np.ndarray,
     circs: np.ndarray, mount_h: float,
 ) -> float:  # fmt: skip
     """Depth of the nearest surface at row ``r`` of a column (``y``: the row's tangent of elevation)."""
     for p in range(n_pc):
         if scratch[2, p] <= r <= scratch[3, p]:
-            t = col_t[scratch[4, p]]
+            t = 1.0 / col_w[scratch[4, p]]
             z0, z1 = _heights(col_o[scratch[4, p]], segs, circs)
             if z0 <= mount_h + t * y <= z1:
                 return t
@@ -673,7 +678,7 @@ def _emit_run(counts: np.ndarray, events: np.ndarray, c: int, r0: int, r1: int, 
 @numba.njit(**_INLINE)
 def _emit_goal_rows(
     c: int, r0: int, r1: int, k: float, sphere: tuple[float, float, float, float], n_pc: int, scratch: np.ndarray,
-    col_t: np.ndarray, col_o: np.ndarray, segs: np.ndarray, circs: np.ndarray, optics: np.ndarray,
+    col_w: np.ndarray, col_o: np.ndarray, segs: np.ndarray, circs: np.ndarray, optics: np.ndarray,
     yrow: np.ndarray, counts: np.ndarray, events: np.ndarray, last: int,
 ) -> int:  # fmt: skip
     """Goal-layer events for rows r0..r1 of column ``c``, ray tracing the sphere and depth testing each row."""
@@ -688,7 +693,7 @@ def _emit_goal_rows(
         seen = False
         if d >= 0.0:
             ts = (b - math.sqrt(d)) / a
-            seen = NEAR < ts < _depth_at(r, y, n_pc, scratch, col_t, col_o, segs, circs, optics[0])
+            seen = NEAR < ts < _depth_at(r, y, n_pc, scratch, col_w, col_o, segs, circs, optics[0])
         if seen and start < 0:
             start = r
         elif not seen and start >= 0:
@@ -702,7 +707,7 @@ def _emit_goal_rows(
 @numba.njit(**_INLINE)
 def _emit_goal(
     c: int, k: float, sphere: tuple[float, float, float, float], n_pc: int, scratch: np.ndarray,
-    col_t: np.ndarray, col_o: np.ndarray, t_out: np.ndarray, segs: np.ndarray, circs: np.ndarray,
+    col_w: np.ndarray, col_o: np.ndarray, w_out: np.ndarray, segs: np.ndarray, circs: np.ndarray,
     optics: np.ndarray, yrow: np.ndarray, counts: np.ndarray, events: np.ndarray,
 ) -> None:  # fmt: skip
     """Goal-layer events of column ``c``: the rows where the goal sphere is the nearest surface.
@@ -719,7 +724,7 @@ def _emit_goal(
     disc = beta * beta - 4.0 * alpha * gamma
     if abs(alpha) < 1e-12 or (alpha < 0.0 and disc < 0.0):
         if abs(alpha) < 1e-12:  # a degenerate quadratic: trace every row
-            _emit_goal_rows(c, 0, hgt - 1, k, sphere, n_pc, scratch, col_t, col_o, segs, circs, optics, yrow,
+            _emit_goal_rows(c, 0, hgt - 1, k, sphere, n_pc, scratch, col_w, col_o, segs, circs, optics, yrow,
                             counts, events, -1)  # fmt: skip
         return
     root = math.sqrt(max(disc, 0.0))
@@ -744,21 +749,21 @@ def _emit_goal(
     last = -1
     if alpha < 0.0:  # one range of rays, [lo, hi]
         last = _emit_goal_span(c, k, max(lo, keep_lo), min(hi, keep_hi), near, far, exact, sphere, n_pc, scratch,
-                               col_t, col_o, t_out, segs, circs, optics, yrow, counts, events, last)  # fmt: skip
+                               col_w, col_o, w_out, segs, circs, optics, yrow, counts, events, last)  # fmt: skip
     else:  # all rays, or those above hi and below lo; the upper ones first (rows grow downwards)
         up, down = (hi, lo) if disc > 0.0 else (-math.inf, math.inf)
-        last = _emit_goal_span(c, k, max(up, keep_lo), keep_hi, near, far, exact, sphere, n_pc, scratch, col_t,
-                               col_o, t_out, segs, circs, optics, yrow, counts, events, last)  # fmt: skip
+        last = _emit_goal_span(c, k, max(up, keep_lo), keep_hi, near, far, exact, sphere, n_pc, scratch, col_w,
+                               col_o, w_out, segs, circs, optics, yrow, counts, events, last)  # fmt: skip
         if disc > 0.0:
-            _emit_goal_span(c, k, keep_lo, min(down, keep_hi), near, far, exact, sphere, n_pc, scratch, col_t,
-                            col_o, t_out, segs, circs, optics, yrow, counts, events, last)  # fmt: skip
+            _emit_goal_span(c, k, keep_lo, min(down, keep_hi), near, far, exact, sphere, n_pc, scratch, col_w,
+                            col_o, w_out, segs, circs, optics, yrow, counts, events, last)  # fmt: skip
 
 
 @numba.njit(**_INLINE)
 def _emit_goal_span(
     c: int, k: float, y_lo: float, y_hi: float, near: float, far: float, exact: bool,
-    sphere: tuple[float, float, float, float], n_pc: int, scratch: np.ndarray, col_t: np.ndarray,
-    col_o: np.ndarray, t_out: np.ndarray, segs: np.ndarray, circs: np.ndarray, optics: np.ndarray,
+    sphere: tuple[float, float, float, float], n_pc: int, scratch: np.ndarray, col_w: np.ndarray,
+    col_o: np.ndarray, w_out: np.ndarray, segs: np.ndarray, circs: np.ndarray, optics: np.ndarray,
     yrow: np.ndarray, counts: np.ndarray, events: np.ndarray, last: int,
 ) -> int:  # fmt: skip
     """Goal-layer events for the rows whose rays, with Y in [y_lo, y_hi], meet the sphere in front. A
@@ -769,20 +774,20 @@ def _emit_goal_span(
     if s0 > s1:
         return last
     if not exact:
-        return _emit_goal_rows(c, s0, s1, k, sphere, n_pc, scratch, col_t, col_o, segs, circs, optics, yrow, counts,
+        return _emit_goal_rows(c, s0, s1, k, sphere, n_pc, scratch, col_w, col_o, segs, circs, optics, yrow, counts,
                                events, last)  # fmt: skip
     row = s0
     for p in range(n_pc):
         p0, p1, j = scratch[2, p], scratch[3, p], scratch[4, p]
-        if p1 < row or col_t[j] >= far:
+        if p1 < row or col_w[j] * far <= 1.0:
             continue  # above the rows left, or wholly behind the sphere
         if p0 > s1:
             break
         first, final = max(p0, row), min(p1, s1)
         if first > row:
             last = _emit_run(counts, events, c, row, first - 1, last)
-        if t_out[j] > near:  # the surface cuts through the sphere
-            last = _emit_goal_rows(c, first, final, k, sphere, n_pc, scratch, col_t, col_o, segs, circs, optics,
+        if near <= 0.0 or w_out[j] * near < 1.0:  # the surface cuts through the sphere (exits beyond near)
+            last = _emit_goal_rows(c, first, final, k, sphere, n_pc, scratch, col_w, col_o, segs, circs, optics,
                                    yrow, counts, events, last)  # fmt: skip
         row = final + 1
     if row <= s1:
