@@ -7,6 +7,7 @@ export OMP_WAIT_POLICY=passive
 python -m pip install --quiet --disable-pip-version-check -e .
 mkdir -p out
 deniednav render --out out/td3.png --seed 0 --steps 2 --lidar-zone 3 --camera-zone 5
-deniednav render --out out/empty.png --map empty --goal static --camera-zone 3 --zone-placement static --seed 1
+deniednav render --out out/empty.png --map empty --goal static --camera-zone 3 --zone-placement static \
+  --spawn-pose -3.0 1.5 -0.46
 python benchmarks/bench_env.py --quick --json out/bench_env.json
 echo "main job done: pictures out/td3.png and out/empty.png, speeds out/bench_env.json"
