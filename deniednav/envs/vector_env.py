@@ -60,6 +60,10 @@ class DeniedNavVectorEnv(VectorEnv):
         self.camera_zone = ZoneSpec(self.config.camera_zone, self.config.zone_placement, self.config.zone_center)
         self.lidar_zone.validate(self.region.bounds, "lidar")
         self.camera_zone.validate(self.region.bounds, "camera")
+        self._check_inside_map("goal_position", self.config.goal_position)
+        self._check_inside_map("zone_center", self.config.zone_center)
+        if self.config.spawn_pose is not None:
+            self._check_inside_map("spawn_pose", self.config.spawn_pose[:2])
 
         self.single_observation_space = observation_space(self.config)
         self.single_action_space = spaces.Box(ACTION_LOW, ACTION_HIGH, dtype=np.float32)
@@ -86,6 +90,14 @@ class DeniedNavVectorEnv(VectorEnv):
         self._none = np.zeros(n, dtype=np.bool_)
         self._none.flags.writeable = False
 
+    def _check_inside_map(self, name: str, point: tuple[float, ...]) -> None:
+        x0, x1, y0, y1 = self.region.bounds
+        if not (x0 <= point[0] <= x1 and y0 <= point[1] <= y1):
+            raise ValueError(
+                f"{name}={tuple(point)} lies outside map {self.map.name!r}: x must be in [{x0:g}, {x1:g}] and "
+                f"y in [{y0:g}, {y1:g}] m"
+            )
+
     # ------------------------------------------------------------------ reset
 
     def reset(
@@ -95,7 +107,7 @@ class DeniedNavVectorEnv(VectorEnv):
         resets only the masked environments."""
         mask = self._reset_mask(options)
         if seed is not None or not self._seeded:
-            self._seed(seed, mask)
+            self._seed(seed, mask if self._seeded else np.ones(self.num_envs, dtype=np.bool_))
         self._start_episodes(mask)
         self._needs_reset[mask] = False
         goal_vector(self.poses, self.goals, self._dist, self._angle)

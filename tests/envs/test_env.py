@@ -186,6 +186,8 @@ def test_render_rgb_array():
         ({"max_steps": 0}, "max_steps"),
         ({"dt": -0.1}, "dt must be > 0"),
         ({"render_mode": "human"}, "render_mode='human'"),
+        ({"spawn_pose": (7.0, 0.0, 0.0)}, r"spawn_pose=\(7.0, 0.0\) lies outside map 'td3'"),
+        ({"goal_position": (0.0, -6.0)}, "goal_position"),
     ],
 )
 def test_bad_arguments_raise_value_error_naming_them(kwargs, message):
