@@ -34,8 +34,8 @@ def sample_episodes(
     """Draw spawn and goal of every masked environment from its episode stream, in place.
 
     ``spawn_pose`` is ``x, y, yaw`` or NaNs to sample. Draw order per environment: spawn point, yaw, goal.
-    A sampled spawn keeps ``goal_min_distance`` from the goal sampled after it (random goal) or at least
-    ``goal_radius`` from the static goal, so no episode starts solved. Returns False if sampling failed.
+    A random goal keeps ``goal_min_distance`` from the episode's spawn; a sampled spawn keeps at least
+    ``goal_radius`` from a static goal, so no episode starts solved. Returns False if sampling failed.
     """
     sampled_spawn = math.isnan(spawn_pose[0])
     for i in range(mask.shape[0]):

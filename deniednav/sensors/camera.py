@@ -144,13 +144,13 @@ def render_camera(
 @lru_cache(maxsize=8)
 def _workspace(n_objects: int, hgt: int, wid: int) -> tuple[np.ndarray, ...]:
     """Scratch arrays of the kernel: per-column hit lists (count, depth, object), per-object camera-frame data,
-    one column's row runs, exit depths, the row event lists and the current row. Reused between calls: the
-    kernel holds the GIL, so no two calls run at once in a process."""
+    one column's row runs, exit depths, the row event lists, the current row, goal state per column and the
+    mortar line pixels. Reused between calls: the kernel holds the GIL, so no two calls run at once."""
     return (
         np.zeros(wid, np.int64), np.empty((wid, MAX_HITS)), np.empty((wid, MAX_HITS), np.int64),
         np.empty((n_objects, 7)), np.empty((5, hgt + 1), np.int64),
         np.empty(MAX_HITS), np.zeros(hgt, np.int64), np.empty((hgt, 2 * wid), np.int64),
-        np.zeros((2, 3 * wid), np.uint8), np.zeros((2, wid), np.int64),
+        np.zeros((2, 3 * wid), np.uint8), np.zeros((2, wid), np.int64), np.zeros(wid * hgt + 1, np.int64),
     )  # fmt: skip
 
 
@@ -192,7 +192,7 @@ def _render(
     goals: np.ndarray, optics: np.ndarray, kcol: np.ndarray, yrow: np.ndarray, grey: np.ndarray,
     colours: np.ndarray, patterns: np.ndarray, work: tuple[np.ndarray, ...], out: np.ndarray,
 ) -> None:  # fmt: skip
-    cnt, col_w, col_o, objs, scratch, w_out, counts, events, rows, state = work
+    cnt, col_w, col_o, objs, scratch, w_out, counts, events, rows, state, lines = work
     for i in range(out.shape[0]):
         fx, fy = math.cos(poses[i, 2]), math.sin(poses[i, 2])
         cam = (poses[i, 0] + optics[1] * fx, poses[i, 1] + optics[1] * fy, fx, fy)
@@ -200,11 +200,17 @@ def _render(
         _collect_segments(segs, cam, optics, kcol, objs, cnt, col_w, col_o)
         _collect_circles(circs, segs.shape[0], cam, optics, kcol, objs, cnt, col_w, col_o)
         counts[:] = 0
+        lines[0] = 0
         g0, g1 = _shade_columns(
             segs, seg_mat, circs, circ_mat, cam, goals[i, 0], goals[i, 1], optics, kcol, yrow, colours, patterns,
-            cnt, col_w, col_o, objs, scratch, w_out, counts, events,
+            cnt, col_w, col_o, objs, scratch, w_out, counts, events, lines,
         )  # fmt: skip
-        _sweep(out[i].reshape(-1), counts, events, grey, rows, state, g0, g1)
+        flat = out[i].reshape(-1)
+        _sweep(flat, counts, events, grey, rows, state, g0, g1)
+        for j in range(1, lines[0] + 1):
+            p, v = lines[j] >> 32, lines[j]
+            if not (flat[p] == 255 and flat[p + 1] == 0 and flat[p + 2] == 255):  # unless the goal is in front
+                flat[p], flat[p + 1], flat[p + 2] = v & 255, (v >> 8) & 255, (v >> 16) & 255
 
 
 @numba.njit(**_JIT)
@@ -333,9 +339,10 @@ def _shade_columns(
     cam: tuple[float, float, float, float], goal_x: float, goal_y: float, optics: np.ndarray, kcol: np.ndarray,
     yrow: np.ndarray, colours: np.ndarray, patterns: np.ndarray, cnt: np.ndarray, col_w: np.ndarray,
     col_o: np.ndarray, objs: np.ndarray, scratch: np.ndarray, w_out: np.ndarray, counts: np.ndarray,
-    events: np.ndarray,
+    events: np.ndarray, lines: np.ndarray,
 ) -> tuple[int, int]:  # fmt: skip
-    """Turn each column's hits and the goal sphere into row events; returns the columns the goal may be in."""
+    """Turn each column's hits and the goal sphere into row events (and mortar line pixels); returns the
+    columns the goal may be in."""
     cx, cy, fx, fy = cam
     mount_h, inv_tv, pw, g_rad = optics[0], 1.0 / optics[2], optics[3], optics[4]
     hgt, wid = yrow.shape[0], kcol.shape[0]
@@ -353,7 +360,7 @@ def _shade_columns(
             u, du, light, z0, z1, m = _appearance(col_o[c, j], t, kcol[c], segs, seg_mat, circs, circ_mat, objs,
                                                   cam, pw)  # fmt: skip
             last = _emit_piece(c, r0, r1, t, col_w[c, j] * inv_tv, z0, z1, u, du, light, m, colours, patterns,
-                               mount_h, optics[2], yrow, counts, events, last)  # fmt: skip
+                               mount_h, optics[2], yrow, counts, events, lines, last)  # fmt: skip
             if r1 + 1 < hgt and (p + 1 == n_pc or scratch[2, p + 1] != r1 + 1):
                 last = _emit(counts, events, c, r1 + 1, 0, last)  # back to floor or background
         if g0 <= c <= g1:
@@ -541,7 +548,7 @@ def _on_line(q: float, w: float) -> bool:
 def _emit_piece(
     c: int, r0: int, r1: int, t: float, inv: float, z0: float, z1: float, u: float, du: float, light: float,
     m: int, colours: np.ndarray, patterns: np.ndarray, mount_h: float, tv: float, yrow: np.ndarray,
-    counts: np.ndarray, events: np.ndarray, last: int,
+    counts: np.ndarray, events: np.ndarray, lines: np.ndarray, last: int,
 ) -> int:  # fmt: skip
     """Emit rows r0..r1 of one hit at depth ``t``: its side face, and the plain shaded top or bottom face beside
     it. ``inv`` = 1 / (t tan(vfov / 2)): image height y per metre of height at that depth."""
@@ -553,14 +560,14 @@ def _emit_piece(
     ft, fb = _row_span((z0 - mount_h) * inv, (z1 - mount_h) * inv, hgt)
     if r0 >= ft and r1 <= fb:
         return _emit_face(c, r0, r1, rs, inv_step, row_z0, u, du, light * fade, m, colours, patterns, counts, events,
-                          last)  # fmt: skip
+                          lines, last)  # fmt: skip
     cap = _packed(colours, m, 0, (AMBIENT + (DIFFUSE * _LZ if z1 < mount_h else 0.0)) * fade)
     if r0 < ft:
         last = _emit(counts, events, c, r0, cap, last)
     ft, fb = max(ft, r0), min(fb, r1)
     if ft <= fb:
         last = _emit_face(c, ft, fb, rs, inv_step, row_z0, u, du, light * fade, m, colours, patterns, counts, events,
-                          last)  # fmt: skip
+                          lines, last)  # fmt: skip
     if r1 > fb:
         last = _emit(counts, events, c, max(r0, fb + 1), cap, last)
     return last
@@ -569,12 +576,15 @@ def _emit_piece(
 @numba.njit(**_INLINE)
 def _emit_face(
     c: int, r0: int, r1: int, rs: float, inv_step: float, row_z0: float, u: float, du: float, shade: float,
-    m: int, colours: np.ndarray, patterns: np.ndarray, counts: np.ndarray, events: np.ndarray, last: int,
+    m: int, colours: np.ndarray, patterns: np.ndarray, counts: np.ndarray, events: np.ndarray, lines: np.ndarray,
+    last: int,
 ) -> int:  # fmt: skip
     """Emit rows r0..r1 of a side face whose height z lies at row ``row_z0 - z rs``.
 
-    Lines along the face (joints, planks) are constant in a column; lines across it (courses) are runs of
-    rows. Lines closer than three pixels are left out rather than aliased."""
+    Lines along the face (joints, planks) are constant in a column. Lines across it (mortar between courses)
+    are a pixel or two high: they go to ``lines`` (count in lines[0]; pixel offset << 32 | colour) to be
+    written after the sweep, sparing two events each; a course changes colour only where a joint lies on
+    every other course. Lines closer than three pixels are left out rather than aliased."""
     pu, pz, hw, grain, inv_pu = patterns[m, 0], patterns[m, 1], patterns[m, 2], patterns[m, 4], patterns[m, 5]
     if grain != 0.0:
         shade *= 1.0 + grain * (u * 7.0 - math.floor(u * 7.0) - 0.5)  # a saw tooth along the face
@@ -593,17 +603,20 @@ def _emit_face(
     k = math.floor((row_z0 - r0 + half) * inv_step)  # the first line whose rows reach r0
     centre = row_z0 - k * step
     top = math.ceil(centre - half)
-    start = line if top <= r0 else (course_odd if int(k) & 1 else course_even)
-    last = _emit(counts, events, c, r0, start, last)
+    last = _emit(counts, events, c, r0, course_odd if int(k) & 1 else course_even, last)
+    n, row_bytes, line = lines[0], 3 * (events.shape[1] // 2), line & 0xFFFFFF
     while top <= r1:
         bottom = int(math.floor(centre + half))
-        if top > r0:
-            last = _emit(counts, events, c, int(top), line, last)
+        for r in range(max(int(top), r0), min(bottom, r1) + 1):
+            n += 1
+            lines[n] = (r * row_bytes + 3 * c) << 32 | line
         if bottom >= r1:
             break
-        last = _emit(counts, events, c, bottom + 1, course_even if int(k) & 1 else course_odd, last)
+        if course_even != course_odd:
+            last = _emit(counts, events, c, bottom + 1, course_even if int(k) & 1 else course_odd, last)
         k, centre = k - 1, centre + step
         top = math.ceil(centre - half)
+    lines[0] = n
     return last
 
 

@@ -3,7 +3,7 @@
 :func:`advance_robots` moves every robot of a batch by one control step in place. Inside a step the motion
 is an exact arc for constant wheel speeds; while a wheel is still ramping towards its commanded speed the
 step is cut into sub-steps, each an arc at that sub-step's mean wheel speeds. The body disk's centre path is
-checked against every obstacle as a polyline of chords (sagitta below a millimetre at these speeds), so a
+checked against every obstacle as a polyline of chords (at most ``CHORD_ANGLE`` of heading each), so a
 fast turn next to a wall cannot pass through it. A robot that collides is left at the last collision-free
 point of its path.
 """
