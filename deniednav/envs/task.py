@@ -30,8 +30,10 @@ def sample_episodes(
     mask: np.ndarray, stream: np.ndarray, bounds: np.ndarray, keep_in: np.ndarray, keepout: np.ndarray,
     clearance: float, boxes: np.ndarray, circles: np.ndarray, spawn_pose: np.ndarray, random_goal: bool,
     goal_position: np.ndarray, goal_min_distance: float, goal_radius: float, poses: np.ndarray, goals: np.ndarray,
+    wheels: np.ndarray, prev_actions: np.ndarray, steps: np.ndarray, outcome: np.ndarray,
 ) -> bool:  # fmt: skip
-    """Draw spawn and goal of every masked environment from its episode stream, in place.
+    """Start a new episode in every masked environment, in place: spawn and goal drawn from its episode stream,
+    wheels stopped, previous action, step count and outcome zeroed.
 
     ``spawn_pose`` is ``x, y, yaw`` or NaNs to sample. Draw order per environment: spawn point, yaw, goal.
     A random goal keeps ``goal_min_distance`` from the episode's spawn; a sampled spawn keeps at least
@@ -53,6 +55,8 @@ def sample_episodes(
         if math.isnan(x):
             return False
         poses[i, 0], poses[i, 1], poses[i, 2] = x, y, yaw
+        wheels[i, 0], wheels[i, 1], prev_actions[i, 0], prev_actions[i, 1] = 0.0, 0.0, 0.0, 0.0
+        steps[i], outcome[i] = 0, 0
         if random_goal:
             gx, gy = sample_free_point(
                 stream, i, bounds, keep_in, keepout, clearance, boxes, circles, x, y, goal_min_distance

@@ -14,7 +14,7 @@ from deniednav.denial.zones import ZoneSpec
 from deniednav.envs.config import EnvConfig
 from deniednav.envs.docs import ENV_DOC
 from deniednav.envs.observations import Sensors, observation_space
-from deniednav.envs.task import Outcome, goal_vector, judge_step, sample_episodes
+from deniednav.envs.task import goal_vector, judge_step, sample_episodes
 from deniednav.sim.geometry import compile_map
 from deniednav.sim.maps import load_map
 from deniednav.sim.rng import seed_streams
@@ -89,6 +89,9 @@ class DeniedNavVectorEnv(VectorEnv):
         self._all.flags.writeable = False
         self._none = np.zeros(n, dtype=np.bool_)
         self._none.flags.writeable = False
+        spawn = self.config.spawn_pose
+        self._spawn = np.full(3, np.nan) if spawn is None else np.asarray(spawn, dtype=np.float64)
+        self._goal_position = np.asarray(self.config.goal_position, dtype=np.float64)
 
     def _check_inside_map(self, name: str, point: tuple[float, ...]) -> None:
         x0, x1, y0, y1 = self.region.bounds
@@ -136,11 +139,10 @@ class DeniedNavVectorEnv(VectorEnv):
 
     def _start_episodes(self, mask: np.ndarray) -> None:
         c, r = self.config, self.region
-        spawn = np.full(3, np.nan) if c.spawn_pose is None else np.asarray(c.spawn_pose, dtype=np.float64)
         ok = sample_episodes(
-            mask, self.episode_stream, r.bounds, r.keep_in, r.keepout, r.clearance, r.boxes, r.circles, spawn,
-            c.goal == "random", np.asarray(c.goal_position, dtype=np.float64), c.goal_min_distance, c.goal_radius,
-            self.poses, self.goals,
+            mask, self.episode_stream, r.bounds, r.keep_in, r.keepout, r.clearance, r.boxes, r.circles,
+            self._spawn, c.goal == "random", self._goal_position, c.goal_min_distance, c.goal_radius, self.poses,
+            self.goals, self.wheels, self.prev_actions, self.steps, self._outcome,
         )  # fmt: skip
         if not ok:
             raise RuntimeError(
@@ -150,10 +152,6 @@ class DeniedNavVectorEnv(VectorEnv):
         for spec, centers in ((self.lidar_zone, self.lidar_centers), (self.camera_zone, self.camera_centers)):
             if spec.active and spec.placement == "random":
                 zones.sample_centers(mask, self.episode_stream, spec.side, r.bounds, centers)
-        self.wheels[mask] = 0.0
-        self.prev_actions[mask] = 0.0
-        self.steps[mask] = 0
-        self._outcome[mask] = Outcome.NONE
 
     # ------------------------------------------------------------------- step
 

@@ -172,7 +172,8 @@ def _advance(
             a0, a1 = s * h, (s + 1) * h
             vl = _ramp_mean(vl0, tl, max_dv / dt, a0, a1) if n_sub > 1 else vl1
             vr = _ramp_mean(vr0, tr, max_dv / dt, a0, a1) if n_sub > 1 else vr1
-            chords = max(MIN_CHORDS, int(math.ceil(abs(vr - vl) / sep * h / CHORD_ANGLE)))
+            # Far from every obstacle one exact arc per sub-step is enough; near one, the path is checked in chords.
+            chords = max(MIN_CHORDS, int(math.ceil(abs(vr - vl) / sep * h / CHORD_ANGLE))) if any_near else 1
             for _ in range(chords):
                 nx, ny, nth = _arc(x, y, th, vl, vr, h / chords, sep)
                 if any_near:
