@@ -1,16 +1,22 @@
 """The forward camera: a column ray caster that draws every obstacle over its height range (SPEC 3.2, 1.4).
 
 Every obstacle is a vertical extrusion, so one ray per image column, cast in the floor plane, finds all that
-column can see: each front-facing box edge or circle the ray crosses covers a contiguous run of rows (its
-side face, plus its top or bottom cap when the camera is above or below the obstacle). Runs are painted far
-to near (painter's order), so a 2 m wall shows above a 1 m wall in front of it and the table top floats above
-the floor. The goal sphere is the only surface that is not an extrusion; it is ray traced per pixel and depth
-tested against the nearest run or the floor.
+column can see: each front-facing box edge or circle the ray crosses covers one run of rows (its side face,
+plus its top or bottom face when the camera is above or below the obstacle). Taken near to far, each hit
+keeps the rows no nearer hit covers (a 2 m wall shows above a 1 m wall in front of it; the table top floats
+above the floor with its legs below). The goal sphere, the only surface that is not an extrusion, is cut
+into row runs per column from a quadratic and depth tested against those runs and the floor.
 
-The caster loops over obstacles (outer) and only the columns inside each obstacle's projected interval
-(inner). Hits go into a fixed per-column buffer kept sorted by depth; runs hidden behind nearer runs are
-trimmed before painting, so most pixels are written twice at most: once by the floor and background template,
-once by the surface that is in front.
+The work per image, one kernel call for the whole batch, single-threaded:
+
+1. Collect: obstacles outer, only the columns inside each one's projected interval inner (back faces
+   culled, edges clipped at the near plane); hits go into a fixed per-column list sorted by inverse depth.
+2. Shade columns: each column's visible runs become row events ("from row r on, column c shows colour v",
+   or floor / background); material patterns are cut into runs too (mortar lines are a pixel or two high and
+   are kept as single pixels instead).
+3. Sweep: rows top to bottom; apply the row's events to the current row, then one vectorised select per row
+   writes it, taking the floor / background grey of that row where no surface is open. Cost grows with what
+   is in view (columns x visible runs), not with pixels x obstacles.
 
 Conventions: column 0 is the image's left, i.e. the robot's left (+y in the robot frame); row 0 is the top.
 The output is RGB (the reference delivered BGR). The ray of column ``c`` is ``(1, k_c)`` in the camera frame
@@ -171,7 +177,6 @@ def _tables(config: CameraConfig) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     for a in (kcol, yrow, grey):
         a.setflags(write=False)
     return kcol, yrow, grey
-
 
 
 _NORM = math.sqrt(sum(v * v for v in LIGHT_DIRECTION))
@@ -597,25 +602,22 @@ def _emit_face(
         if _on_line(q + patterns[m, 3], w):
             course_odd = line
     step = pz * rs  # rows per course
-    if not step >= 3.0:
-        return _emit(counts, events, c, r0, course_even, last)
+    if not step >= 3.0:  # courses too thin to show: so are joints that alternate between them
+        return _emit(counts, events, c, r0, course_even if course_even == course_odd else base, last)
     half = max(hw * rs, 0.5)  # half width of a line across the face [rows]
-    k = math.floor((row_z0 - r0 + half) * inv_step)  # the first line whose rows reach r0
-    centre = row_z0 - k * step
-    top = math.ceil(centre - half)
+    k = math.floor((row_z0 - r0 + half) * inv_step)  # the first line whose rows reach r0 ...
+    k_last = math.ceil((row_z0 - r1 - half) * inv_step)  # ... and the last one reaching r1
     last = _emit(counts, events, c, r0, course_odd if int(k) & 1 else course_even, last)
-    n, row_bytes, line = lines[0], 3 * (events.shape[1] // 2), line & 0xFFFFFF
-    while top <= r1:
-        bottom = int(math.floor(centre + half))
-        for r in range(max(int(top), r0), min(bottom, r1) + 1):
+    n, row_bytes, line, joints = lines[0], 3 * (events.shape[1] // 2), line & 0xFFFFFF, course_even != course_odd
+    centre = row_z0 - k * step
+    for i in range(int(k - k_last) + 1):
+        top, bottom = max(int(math.ceil(centre - half)), r0), min(int(math.floor(centre + half)), r1)
+        for r in range(top, bottom + 1):
             n += 1
             lines[n] = (r * row_bytes + 3 * c) << 32 | line
-        if bottom >= r1:
-            break
-        if course_even != course_odd:
-            last = _emit(counts, events, c, bottom + 1, course_even if int(k) & 1 else course_odd, last)
-        k, centre = k - 1, centre + step
-        top = math.ceil(centre - half)
+        if joints and bottom < r1:  # the course below starts
+            last = _emit(counts, events, c, bottom + 1, course_even if int(k - i) & 1 else course_odd, last)
+        centre += step
     lines[0] = n
     return last
 
