@@ -96,6 +96,42 @@ def test_goal_in_view_is_magenta_and_centred():
     assert rows.max() > 80 > rows.min()  # centre 0.07 m below the camera: straddles the horizon
 
 
+def test_goal_is_cut_by_the_floor():
+    img = render(compile_map(load_map("empty")), [-3.0, 0.0, 0.0], [0.0, 0.0])
+    rows = np.nonzero(magenta(img)[:, 80])[0]
+    # The lowest ray that sees the sphere passes through its nearest point on the floor.
+    r, gh, d = CONFIG.goal_radius, CONFIG.goal_height, 3.0 - CONFIG.mount_offset
+    y = -CONFIG.mount_height / ((d - math.sqrt(r * r - gh * gh)) * math.tan(CONFIG.vfov / 2))
+    assert rows.max() == math.floor((1 - y) * 80 - 0.5)
+    assert np.all(np.diff(rows) == 1)
+
+
+def test_goal_in_front_of_a_patterned_wall_is_whole():
+    wall = custom(boxes=[((1.2, 0.0), 90.0, (4.0, 0.2), (0.0, 2.0), "bricks")])
+    img = render(wall, [-0.5, 0.0, 0.0], [0.3, 0.0])
+    mask = magenta(img)
+    assert mask.sum() > 500
+    for c in np.nonzero(mask.any(0))[0]:  # one run per column: no mortar line drawn across the goal
+        rows = np.nonzero(mask[:, c])[0]
+        assert np.all(np.diff(rows) == 1)
+
+
+@pytest.mark.parametrize(
+    "material, courses, joints", [("bricks", 0.12, True), ("tiles", 0.25, True), ("red", 0, False)]
+)
+def test_near_walls_show_their_pattern(material, courses, joints):
+    wall = custom(boxes=[((1.5, 0.0), 90.0, (4.0, 0.2), (0.0, 1.0), material)])
+    img = render(wall, [0.0, 0.0, 0.0]).astype(int)
+    column = img[:, 80]
+    wall_rows = np.nonzero(~is_plain_grey(img[:, 80]))[0]
+    lum = column[wall_rows].sum(1)
+    light = lum > np.median(lum) + 40 if material == "bricks" else lum < np.median(lum) - 40  # mortar or grout
+    runs = np.count_nonzero(np.diff(light.astype(int)) == 1) + light[0]
+    assert runs == pytest.approx(1.0 / courses if courses else 0, abs=1.5)  # one line per course boundary
+    across = [np.ptp(img[r, 20:140].sum(1)) for r in wall_rows[:: max(len(wall_rows) // 6, 1)]]
+    assert (max(across) > 40) == joints  # joints along rows of the wall
+
+
 def test_goal_behind_the_robot_or_behind_a_wall_is_not_drawn():
     empty = compile_map(load_map("empty"))
     assert not magenta(render(empty, [-3.0, 0.0, math.pi], [0.0, 0.0])).any()
@@ -131,12 +167,15 @@ def test_nearer_low_wall_in_front_of_a_taller_far_wall():
                              ((5.0, 0.0), 90.0, (4.0, 0.1), (0.0, 2.0), "grey")])  # fmt: skip
     column = render(geometry, [0.0, 0.0, 0.0])[:, 80]
     red, grey, plain = is_red(column), is_grey_material(column), is_plain_grey(column)
-    near = np.nonzero(red)[0]
-    far = np.nonzero(grey)[0]
-    assert len(near) > 10 and len(far) > 5
-    assert np.all(np.diff(near) == 1)  # one run
+    near, far = np.nonzero(red)[0], np.nonzero(grey)[0]
+    assert np.all(np.diff(near) == 1) and np.all(np.diff(far) == 1)  # one run each
     assert far.max() == near.min() - 1  # the far wall continues right above the near wall's top row
     assert plain[: far.min()].all() and plain[near.max() + 1 :].all()  # background above, floor below
+    # Rows whose centres see each wall's top and the near wall's foot, from the pinhole model.
+    tv, depth_near, depth_far = math.tan(CONFIG.vfov / 2), 2.95 - 0.025, 4.95 - 0.025
+    assert near.min() == math.ceil((1 - 0.68 / (depth_near * tv)) * 80 - 0.5)
+    assert near.max() == math.floor((1 + 0.32 / (depth_near * tv)) * 80 - 0.5)
+    assert far.min() == math.ceil((1 - 1.68 / (depth_far * tv)) * 80 - 0.5)
 
 
 def test_floor_below_and_background_above_the_horizon():
