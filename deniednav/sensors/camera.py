@@ -183,7 +183,7 @@ _NORM = math.sqrt(sum(v * v for v in LIGHT_DIRECTION))
 _LX, _LY, _LZ = (-v / _NORM for v in LIGHT_DIRECTION)  # unit vector towards the light
 # No NRT: the kernel allocates nothing (the caller passes its workspace) and so counts no references.
 _JIT: dict[str, Any] = {"cache": True, "error_model": "numpy", "fastmath": True, "_nrt": False}
-# Helpers that take arrays and run per column or per hit are inlined (a call would cost reference counting).
+# Helpers that take arrays and run per column or per hit are inlined into their caller (measured faster).
 _INLINE: dict[str, Any] = {**_JIT, "inline": "always"}
 # An event packs column << 40 | value; a value is 0xFFBBGGRR for a surface, 0 for floor / background, or has
 # _GOAL_EVENT set for the goal layer (bit 0: on or off).
@@ -197,6 +197,7 @@ def _render(
     goals: np.ndarray, optics: np.ndarray, kcol: np.ndarray, yrow: np.ndarray, grey: np.ndarray,
     colours: np.ndarray, patterns: np.ndarray, work: tuple[np.ndarray, ...], out: np.ndarray,
 ) -> None:  # fmt: skip
+    """Render ``out[i]`` for each pose: collect hits, turn columns into row events, sweep the rows."""
     cnt, col_w, col_o, objs, scratch, w_out, counts, events, rows, state, lines = work
     for i in range(out.shape[0]):
         fx, fy = math.cos(poses[i, 2]), math.sin(poses[i, 2])
@@ -562,6 +563,9 @@ def _emit_piece(
     inv_step = patterns[m, 6] * t * tv * (2.0 / hgt)  # courses per row
     row_z0 = 0.5 * hgt - 0.5 + mount_h * rs  # (fractional) row of height 0
     fade = max(1.0 - FALLOFF * t, MIN_DISTANCE_SHADE)
+    if z0 <= mount_h <= z1:  # no top or bottom face in view: all rows are the side face
+        return _emit_face(c, r0, r1, rs, inv_step, row_z0, u, du, light * fade, m, colours, patterns, counts, events,
+                          lines, last)  # fmt: skip
     ft, fb = _row_span((z0 - mount_h) * inv, (z1 - mount_h) * inv, hgt)
     if r0 >= ft and r1 <= fb:
         return _emit_face(c, r0, r1, rs, inv_step, row_z0, u, du, light * fade, m, colours, patterns, counts, events,
@@ -593,7 +597,10 @@ def _emit_face(
     pu, pz, hw, grain, inv_pu = patterns[m, 0], patterns[m, 1], patterns[m, 2], patterns[m, 4], patterns[m, 5]
     if grain != 0.0:
         shade *= 1.0 + grain * (u * 7.0 - math.floor(u * 7.0) - 0.5)  # a saw tooth along the face
-    base, line = _packed(colours, m, 0, shade), _packed(colours, m, 3, shade)
+    base = line = _packed(colours, m, 0, shade)
+    step = pz * rs  # rows per course
+    if pu > 3.0 * du or step >= 3.0:
+        line = _packed(colours, m, 3, shade)
     course_even = course_odd = base
     if pu > 3.0 * du:
         w, q = max(hw, 0.5 * du) * inv_pu, u * inv_pu
@@ -601,7 +608,6 @@ def _emit_face(
             course_even = line
         if _on_line(q + patterns[m, 3], w):
             course_odd = line
-    step = pz * rs  # rows per course
     if not step >= 3.0:  # courses too thin to show: so are joints that alternate between them
         return _emit(counts, events, c, r0, course_even if course_even == course_odd else base, last)
     half = max(hw * rs, 0.5)  # half width of a line across the face [rows]
