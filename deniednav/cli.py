@@ -65,15 +65,21 @@ def add_dataclass_arguments(parser: argparse.ArgumentParser, cls: type, skip: Se
 
 def dataclass_from_args(cls: type, ns: argparse.Namespace, **fixed: Any) -> Any:
     """Build the dataclass from parsed flags; flags left unset keep the field's default."""
-    kwargs = dict(fixed)
+    kwargs = {**given_fields(cls, ns), **fixed}
+    return cls.from_kwargs(**kwargs) if hasattr(cls, "from_kwargs") else cls(**kwargs)
+
+
+def given_fields(cls: type, ns: argparse.Namespace) -> dict[str, Any]:
+    """The dataclass fields that were given as flags, with list values as the field expects them."""
+    kwargs: dict[str, Any] = {}
     for f in dataclasses.fields(cls):
         value = getattr(ns, f.name, None)
-        if value is None or f.name in kwargs:
+        if value is None:
             continue
         if isinstance(value, list):
             value = tuple(value) if len(value) > 1 or f.name != "image_size" else value[0]
         kwargs[f.name] = value
-    return cls.from_kwargs(**kwargs) if hasattr(cls, "from_kwargs") else cls(**kwargs)
+    return kwargs
 
 
 # ------------------------------------------------------------------------------------------------- render
@@ -100,6 +106,95 @@ def _render_command(ns: argparse.Namespace) -> None:
     print(f"wrote {path}")
 
 
+# -------------------------------------------------------------------------------------------------- train
+
+TRAIN_RUN_FLAGS = ("algo", "steps", "preset", "seed", "lr", "hp", "out", "checkpoint_every",
+                   "eval_every", "eval_episodes", "device", "n_envs")  # fmt: skip
+
+
+def parse_assignments(items: Sequence[str]) -> dict[str, Any]:
+    """``["batch_size=64", "net_arch=[256, 256]"]`` -> ``{"batch_size": 64, "net_arch": [256, 256]}`` (YAML values)."""
+    import yaml
+
+    values: dict[str, Any] = {}
+    for item in items:
+        key, sep, text = item.partition("=")
+        if not sep or not key:
+            raise ValueError(f"--hp takes KEY=VALUE, got {item!r}")
+        try:
+            values[key.strip().replace("-", "_")] = yaml.safe_load(text)
+        except yaml.YAMLError as exc:
+            raise ValueError(f"--hp {item!r}: the value is not valid YAML ({exc})") from exc
+    return values
+
+
+def _train_command(ns: argparse.Namespace) -> None:
+    from deniednav.experiments.config import TrainConfig, make_train_config
+    from deniednav.experiments.run_dir import RunDir
+    from deniednav.experiments.train import train
+
+    if ns.resume:
+        given = [f for f in TRAIN_RUN_FLAGS if getattr(ns, f) not in (None, [])]
+        given += [f.name for f in dataclasses.fields(EnvConfig) if getattr(ns, f.name, None) is not None]
+        if given:
+            raise ValueError(f"--resume continues the run as configured in its config.yaml; drop {sorted(given)}")
+        run = RunDir(ns.resume)
+        if not run.is_run():
+            raise FileNotFoundError(f"there is no run to resume in {run.path} (no config.yaml)")
+        config = TrainConfig.load(run.config)
+        config = dataclasses.replace(config, out=str(run.path))
+    else:
+        if ns.algo is None:
+            raise ValueError("--algo is required (or --resume RUN_DIR)")
+        env = given_fields(EnvConfig, ns)
+        modality = env.pop("modality", "lidar")
+        params = parse_assignments(ns.hp or [])
+        for flag, key in (("lr", "learning_rate"), ("n_envs", "n_envs"), ("device", "device")):
+            if getattr(ns, flag) is not None:
+                params[key] = getattr(ns, flag)
+        run_fields = {f: getattr(ns, f) for f in ("checkpoint_every", "eval_every", "eval_episodes", "out")
+                      if getattr(ns, f) is not None}  # fmt: skip
+        config = make_train_config(
+            ns.algo, modality, steps=100_000 if ns.steps is None else ns.steps,
+            preset="cpu" if ns.preset is None else ns.preset, seed=0 if ns.seed is None else ns.seed, env=env,
+            params=params, **run_fields,
+        )  # fmt: skip
+    if ns.threads:
+        import torch
+
+        torch.set_num_threads(ns.threads)
+    path = train(config, resume=bool(ns.resume), force=ns.force, progress=not ns.no_progress)
+    print(f"run directory: {path}")
+
+
+def _add_train_parser(sub: Any) -> None:
+    from deniednav.agents.params import ALGORITHMS
+    from deniednav.experiments.presets import PRESET_NOTES
+
+    p = sub.add_parser("train", help="train TD3, PPO or RecurrentPPO into a run directory (or resume one)",
+                       description="Train one algorithm on one task. Every environment argument is a flag; "
+                                   "hyper-parameters come from --preset, overridden by --lr and --hp.")  # fmt: skip
+    p.add_argument("--algo", choices=sorted(ALGORITHMS), help="the algorithm (required unless --resume)")
+    p.add_argument("--steps", type=int, help="environment steps to train for (default: 100000)")
+    p.add_argument("--preset", help="; ".join(f"{k}: {v}" for k, v in PRESET_NOTES.items()) + " (default: cpu)")
+    p.add_argument("--seed", type=int, help="seed of environments, networks and exploration (default: 0)")
+    p.add_argument("--lr", type=float, help="learning rate, overriding the preset's (the learning-rate study)")
+    p.add_argument("--n-envs", type=int, help="environments side by side, overriding the preset's")
+    p.add_argument("--device", help="PyTorch device: auto, cpu, cuda (default: auto)")
+    p.add_argument("--hp", action="append", metavar="KEY=VALUE",
+                   help="override a hyper-parameter of the preset: --hp batch_size=64 --hp 'net_arch=[256,256]'")
+    p.add_argument("--out", help="run directory (default: runs/<algo>-<modality>-<preset>-seed<seed>)")
+    p.add_argument("--checkpoint-every", type=int, help="steps between checkpoints (default: 50000)")
+    p.add_argument("--eval-every", type=int, help="steps between deterministic evaluations, 0 = never (default: 50000)")
+    p.add_argument("--eval-episodes", type=int, help="episodes of each evaluation (default: 50)")
+    p.add_argument("--resume", metavar="RUN_DIR", help="continue the run in RUN_DIR from its last checkpoint")
+    p.add_argument("--force", action="store_true", help="delete the run already in --out and start over")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--threads", type=int, default=None, help="PyTorch CPU threads (default: PyTorch's choice)")
+    add_dataclass_arguments(p, EnvConfig)
+    p.set_defaults(func=_train_command)
+
+
 # --------------------------------------------------------------------------------------------------- main
 
 
@@ -114,6 +209,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="which environment of a batch seeded --seed to draw (default: 0)")  # fmt: skip
     add_dataclass_arguments(p, EnvConfig)
     p.set_defaults(func=_render_command)
+    _add_train_parser(sub)
     return parser
 
 

@@ -1,0 +1,94 @@
+"""Build, save and load the SB3 models of TD3, PPO and RecurrentPPO on any modality (SPEC 5)."""
+
+from __future__ import annotations
+
+import zipfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from stable_baselines3 import PPO, TD3
+from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.noise import NormalActionNoise
+from stable_baselines3.common.vec_env import VecEnv
+
+from deniednav.agents.features import FusionExtractor, PaperCNN
+from deniednav.agents.params import AlgoParams, PPOParams, RecurrentPPOParams, TD3Params, params_class
+
+POLICIES = {
+    "lidar": ("MlpPolicy", "MlpLstmPolicy"),
+    "camera": ("CnnPolicy", "CnnLstmPolicy"),
+    "fusion": ("MultiInputPolicy", "MultiInputLstmPolicy"),
+}
+"""SB3's policy name per modality: (feed-forward, recurrent)."""
+
+
+def algorithm_class(algo: str) -> type[BaseAlgorithm]:
+    """The SB3 / sb3-contrib class of an algorithm name."""
+    params_class(algo)  # names the known algorithms if this one is not
+    if algo == "recurrent_ppo":
+        from sb3_contrib import RecurrentPPO
+
+        return RecurrentPPO
+    return TD3 if algo == "td3" else PPO
+
+
+def policy_kwargs(params: AlgoParams, modality: str) -> dict[str, Any]:
+    """Network shapes and, for images, the paper's CNN as the features extractor."""
+    arch = list(params.net_arch)
+    kwargs: dict[str, Any] = {
+        "net_arch": {"pi": arch, "qf": arch} if isinstance(params, TD3Params) else {"pi": arch, "vf": arch}
+    }
+    if modality == "camera":
+        kwargs["features_extractor_class"] = PaperCNN
+    elif modality == "fusion":
+        kwargs["features_extractor_class"] = FusionExtractor
+    if isinstance(params, RecurrentPPOParams):
+        kwargs.update(lstm_hidden_size=params.lstm_hidden_size, n_lstm_layers=params.n_lstm_layers,
+                      enable_critic_lstm=params.enable_critic_lstm)  # fmt: skip
+    return kwargs
+
+
+def algorithm_kwargs(params: AlgoParams) -> dict[str, Any]:
+    """The constructor arguments of the SB3 class that the hyper-parameters map to one to one."""
+    common = {"learning_rate": params.learning_rate, "gamma": params.gamma, "device": params.device}
+    if isinstance(params, PPOParams):
+        return {**common, "n_steps": params.n_steps, "batch_size": params.batch_size, "n_epochs": params.n_epochs,
+                "gae_lambda": params.gae_lambda, "clip_range": params.clip_range, "ent_coef": params.ent_coef,
+                "vf_coef": params.vf_coef, "max_grad_norm": params.max_grad_norm}  # fmt: skip
+    if isinstance(params, TD3Params):
+        sigma = params.action_noise_sigma
+        noise = NormalActionNoise(np.zeros(2), np.full(2, sigma)) if sigma > 0 else None
+        return {**common, "buffer_size": params.buffer_size, "learning_starts": params.learning_starts,
+                "batch_size": params.batch_size, "tau": params.tau, "train_freq": params.train_freq,
+                "gradient_steps": params.gradient_steps, "action_noise": noise, "policy_delay": params.policy_delay,
+                "target_policy_noise": params.target_policy_noise,
+                "target_noise_clip": params.target_noise_clip}  # fmt: skip
+    raise TypeError(f"no SB3 mapping for {type(params).__name__}")
+
+
+def build_model(
+    algo: str, params: AlgoParams, env: VecEnv, modality: str, seed: int, tensorboard_log: str | None = None
+) -> BaseAlgorithm:
+    """A new, untrained SB3 model of ``algo`` on ``env``."""
+    if not isinstance(params, params_class(algo)):
+        raise TypeError(f"{algo} needs {params_class(algo).__name__}, got {type(params).__name__}")
+    if modality not in POLICIES:
+        raise ValueError(f"unknown modality {modality!r}; choose one of {sorted(POLICIES)}")
+    policy = POLICIES[modality][algo == "recurrent_ppo"]
+    cls = algorithm_class(algo)
+    return cls(policy, env, policy_kwargs=policy_kwargs(params, modality), seed=seed, verbose=0,
+               tensorboard_log=tensorboard_log, **algorithm_kwargs(params))  # fmt: skip
+
+
+def load_model(algo: str, path: Path, env: VecEnv | None = None, device: str = "auto") -> BaseAlgorithm:
+    """Load a saved model, with a clear error when the file is missing, not a model, or of another algorithm."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"no model file at {path}")
+    if not zipfile.is_zipfile(path):
+        raise ValueError(f"{path} is not a saved SB3 model (not a zip archive): the file is corrupt or truncated")
+    try:
+        return algorithm_class(algo).load(path, env=env, device=device)
+    except (zipfile.BadZipFile, KeyError, EOFError, RuntimeError, ValueError) as exc:
+        raise ValueError(f"could not load the {algo} model {path}: {exc}") from exc

@@ -1,0 +1,1 @@
+"""Evaluating policies on fixed, seeded episode sets."""

@@ -1,0 +1,1 @@
+"""Training runs: typed configs, presets, run directories, and the train loop."""

@@ -1,0 +1,114 @@
+"""The SB3 callback of a run: episode log, progress bar, periodic checkpoints and evaluations, best model."""
+
+from __future__ import annotations
+
+import time
+from collections import deque
+from dataclasses import asdict, replace
+from typing import Any
+
+import numpy as np
+from stable_baselines3.common.callbacks import BaseCallback
+from tqdm.auto import tqdm
+
+from deniednav.envs.task import Outcome
+from deniednav.evaluation.rollout import run_episodes
+from deniednav.experiments.config import TrainConfig
+from deniednav.experiments.run_dir import EPISODE_COLUMNS, EVALUATION_COLUMNS, RunDir, RunState
+
+EVAL_SEED = 10_000
+"""Seed offset of the periodic evaluation's episode set (fixed for the run, distinct from training)."""
+FLUSH_EVERY_S = 5.0
+"""The episode log is written to disk at least this often [s]."""
+RECENT_EPISODES = 100
+"""The progress bar's success rate is over this many recent training episodes."""
+
+
+class RunCallback(BaseCallback):
+    """Writes everything of a run to its directory while SB3 trains. Checkpoints and evaluations happen at the
+    end of a rollout, so that a resumed PPO run restarts on a rollout boundary and reaches the same total."""
+
+    def __init__(self, config: TrainConfig, run: RunDir, state: RunState, progress: bool = True) -> None:
+        super().__init__(verbose=0)
+        self.config, self.run, self.state = config, run, state
+        self.progress = progress
+        self._rows: list[dict[str, Any]] = []
+        self._recent: deque[bool] = deque(maxlen=RECENT_EPISODES)
+        self._bar: Any = None
+        self._flushed = time.perf_counter()
+        self._session_start = time.perf_counter()
+        self._next_checkpoint = state.steps + config.checkpoint_every
+        every = config.eval_every
+        self._next_eval = (state.steps // every + 1) * every if every else None
+
+    def _on_training_start(self) -> None:
+        self._bar = tqdm(total=self.config.steps, initial=self.num_timesteps, unit="step", disable=not self.progress,
+                         dynamic_ncols=True, desc=f"{self.config.algo} {self.config.env.modality}")  # fmt: skip
+
+    def _on_step(self) -> bool:
+        for i, info in enumerate(self.locals["infos"]):
+            episode = info.get("episode")
+            if episode is None:
+                continue
+            outcome = Outcome(info["outcome"])
+            self._rows.append({"step": self.num_timesteps, "env": i, "return": round(episode["r"], 6),
+                               "length": episode["l"], "outcome": outcome.name})  # fmt: skip
+            self._recent.append(outcome == Outcome.SUCCESS)
+        if self._bar is not None:
+            self._bar.update(self.num_timesteps - self._bar.n)
+            if self._recent and self._bar.n % 2048 < self.training_env.num_envs:
+                self._bar.set_postfix(success=f"{np.mean(self._recent):.0%}", refresh=False)
+        if time.perf_counter() - self._flushed > FLUSH_EVERY_S:
+            self.flush()
+        return True
+
+    def _on_rollout_end(self) -> None:
+        if self._next_eval is not None and self.num_timesteps >= self._next_eval:
+            self.evaluate()
+            self._next_eval = (self.num_timesteps // self.config.eval_every + 1) * self.config.eval_every
+        if self.num_timesteps >= self._next_checkpoint and self.num_timesteps < self.config.steps:
+            self.checkpoint()
+            self._next_checkpoint = self.num_timesteps + self.config.checkpoint_every
+
+    def _on_training_end(self) -> None:
+        self.flush()
+        if self._bar is not None:
+            self._bar.close()
+
+    # ------------------------------------------------------------------------
+
+    def flush(self) -> None:
+        """Append the finished episodes to ``episodes.csv`` and log the rolling success rate."""
+        if self._rows:
+            self.run.append_rows(self.run.episodes, EPISODE_COLUMNS, self._rows)
+            self._rows = []
+        if self._recent:
+            self.logger.record("rollout/success_rate_recent", float(np.mean(self._recent)))
+        self._flushed = time.perf_counter()
+
+    def wall_s(self) -> float:
+        return self.state.wall_s + time.perf_counter() - self._session_start
+
+    def checkpoint(self) -> None:
+        self.flush()
+        self.state = self.run.save_checkpoint(self.model, self.num_timesteps, replace(self.state, wall_s=self.wall_s()))
+
+    def evaluate(self) -> None:
+        """A deterministic evaluation on the run's fixed episode set; a better one becomes ``best_model.zip``."""
+        c = self.config
+        results = run_episodes(self.model, c.env, c.eval_episodes, seed=EVAL_SEED + c.seed,
+                               num_envs=min(16, c.eval_episodes))  # fmt: skip
+        success, mean_return = results.rate(Outcome.SUCCESS), float(np.mean(results.returns))
+        row = {"step": self.num_timesteps, "episodes": c.eval_episodes, "success": success,
+               "collision": results.rate(Outcome.COLLISION), "timeout": results.rate(Outcome.TIMEOUT),
+               "mean_return": round(mean_return, 6), "mean_length": float(np.mean(results.lengths))}  # fmt: skip
+        self.run.append_rows(self.run.evaluations, EVALUATION_COLUMNS, [row])
+        for key in ("success", "collision", "timeout", "mean_return"):
+            self.logger.record(f"eval/{key}", row[key])
+        if (success, mean_return) > (self.state.best_success, self.state.best_return):
+            self.model.save(self.run.best_model)
+            self.state = RunState(**{**asdict(self.state), "best_success": success, "best_return": mean_return})
+            self.run.write_state(self.state)
+        if self._bar is not None:
+            self._bar.write(f"step {self.num_timesteps}: deterministic evaluation, {success:.0%} success "
+                            f"over {c.eval_episodes} episodes (best {self.state.best_success:.0%})")  # fmt: skip

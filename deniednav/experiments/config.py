@@ -1,0 +1,138 @@
+"""One training run as a typed, frozen dataclass, built from a preset plus overrides, and its YAML form."""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from deniednav.agents.params import AlgoParams, build_params, params_class
+from deniednav.envs.config import MODALITIES, EnvConfig
+from deniednav.experiments.presets import preset_overlay
+
+PAPER_GOAL = {"lidar": "random", "camera": "static", "fusion": "random"}
+"""The goal mode of each modality in the paper's experiments, used when none is given."""
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """Everything that defines a training run. Built by :func:`make_train_config`; saved as ``config.yaml``."""
+
+    algo: str
+    """``td3``, ``ppo`` or ``recurrent_ppo``."""
+    env: EnvConfig
+    """The training task: modality, map, goal mode, zones and effects."""
+    params: AlgoParams
+    """The algorithm's hyper-parameters, preset and overrides resolved."""
+    steps: int
+    """Environment steps to train for, summed over the batch."""
+    seed: int = 0
+    """Seed of the environments, the networks and the exploration."""
+    preset: str = "cpu"
+    """The preset the parameters started from (``paper`` or ``cpu``)."""
+    checkpoint_every: int = 50_000
+    """Save a checkpoint (model, and replay buffer for TD3) about every this many steps."""
+    eval_every: int = 50_000
+    """Evaluate deterministically about every this many steps, keeping the best model; 0 = never."""
+    eval_episodes: int = 50
+    """Episodes of each periodic evaluation (a fixed seeded set, the same every time)."""
+    out: str = ""
+    """The run directory; empty = ``runs/<algo>-<modality>-<preset>-seed<seed>``."""
+
+    def __post_init__(self) -> None:
+        params_class(self.algo)
+        if not isinstance(self.params, params_class(self.algo)):
+            raise ValueError(f"algo {self.algo!r} needs {params_class(self.algo).__name__}, got "
+                             f"{type(self.params).__name__}")  # fmt: skip
+        for name in ("steps", "checkpoint_every", "eval_episodes"):
+            _integer(name, getattr(self, name), 1)
+        _integer("eval_every", self.eval_every, 0)
+        _integer("seed", self.seed, 0)
+
+    @property
+    def run_dir(self) -> Path:
+        """Where the run writes everything."""
+        return Path(self.out or f"runs/{self.algo}-{self.env.modality}-{self.preset}-seed{self.seed}")
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain data (lists, not tuples) for YAML."""
+        return _plain(dataclasses.asdict(self))
+
+    def same_run(self, other: TrainConfig) -> bool:
+        """Whether two configs describe the same run (the output directory aside)."""
+        mine, theirs = self.to_dict(), other.to_dict()
+        mine.pop("out")
+        theirs.pop("out")
+        return mine == theirs
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> TrainConfig:
+        """The inverse of :meth:`to_dict`, naming any unknown or missing key."""
+        if not isinstance(data, dict):
+            raise ValueError(f"a training config must be a mapping, got {type(data).__name__}")
+        names = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(data) - names)
+        if unknown:
+            raise ValueError(f"unknown training config key(s) {unknown}; allowed: {sorted(names)}")
+        missing = sorted({"algo", "env", "params", "steps"} - set(data))
+        if missing:
+            raise ValueError(f"training config lacks {missing}")
+        values = dict(data)
+        values["env"] = EnvConfig.from_kwargs(**(data["env"] or {}))
+        values["params"] = build_params(data["algo"], data["params"] or {})
+        return cls(**values)
+
+    def save(self, path: Path) -> None:
+        path.write_text(yaml.safe_dump(self.to_dict(), sort_keys=False))
+
+    @classmethod
+    def load(cls, path: Path) -> TrainConfig:
+        """Read ``config.yaml``; a broken file is a ``ValueError`` naming it."""
+        try:
+            data = yaml.safe_load(Path(path).read_text())
+            return cls.from_dict(data)
+        except (yaml.YAMLError, TypeError, ValueError) as exc:
+            raise ValueError(f"{path} is not a valid training config: {exc}") from exc
+
+
+def make_train_config(
+    algo: str,
+    modality: str = "lidar",
+    *,
+    steps: int,
+    preset: str = "cpu",
+    seed: int = 0,
+    env: dict[str, Any] | None = None,
+    params: dict[str, Any] | None = None,
+    **run: Any,
+) -> TrainConfig:
+    """A run of ``algo`` on ``modality``: the preset's values, then ``env`` and ``params`` overrides on top.
+
+    ``env`` holds :class:`EnvConfig` fields (the goal mode defaults to the paper's for the modality);
+    ``params`` holds fields of the algorithm's hyper-parameter class, ``learning_rate`` for instance;
+    ``run`` holds the other :class:`TrainConfig` fields (``out``, ``checkpoint_every``, ...).
+    """
+    if modality not in MODALITIES:
+        raise ValueError(f"unknown modality {modality!r}; choose one of {list(MODALITIES)}")
+    params_class(algo)
+    overlay = preset_overlay(preset, algo, modality)
+    env_values = {"goal": PAPER_GOAL[modality], **overlay.get("env", {}), **(env or {}), "modality": modality}
+    param_values = {**overlay.get("params", {}), **(params or {})}
+    return TrainConfig(algo=algo, env=EnvConfig.from_kwargs(**env_values), params=build_params(algo, param_values),
+                       steps=steps, seed=seed, preset=preset, **run)  # fmt: skip
+
+
+def _integer(name: str, value: object, minimum: int) -> None:
+    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+
+
+def _plain(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, (tuple, list)):
+        return [_plain(v) for v in value]
+    return value

@@ -1,0 +1,166 @@
+"""The layout of a run directory, its state file and checkpoints. Every file that matters is written atomically.
+
+::
+
+    RUN/
+      config.yaml         the resolved TrainConfig
+      state.json          running | done, steps at the last checkpoint, best evaluation, wall time
+      episodes.csv        one row per finished training episode: step, env, return, length, outcome
+      evaluations.csv     one row per periodic deterministic evaluation
+      tb/                 TensorBoard logs (SB3's logger)
+      checkpoints/step_000050000/model.zip (+ replay_buffer.pkl for TD3, kept at the latest checkpoint only)
+      best_model.zip      the model of the best periodic evaluation
+      final_model.zip     the model at the end of training
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import shutil
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
+
+EPISODE_COLUMNS = ("step", "env", "return", "length", "outcome")
+EVALUATION_COLUMNS = ("step", "episodes", "success", "collision", "timeout", "mean_return", "mean_length")
+
+
+@dataclass(frozen=True)
+class RunState:
+    """What ``state.json`` holds."""
+
+    status: str = "running"
+    """``running`` (or killed) or ``done``."""
+    steps: int = 0
+    """Environment steps at the last checkpoint (or at the end, once done)."""
+    checkpoint: str = ""
+    """The last checkpoint directory, relative to the run directory; empty = none yet."""
+    best_success: float = -1.0
+    """Success rate of the best periodic evaluation so far; -1 = none yet."""
+    best_return: float = float("-inf")
+    """Mean return of that evaluation (breaks ties between equal success rates)."""
+    wall_s: float = 0.0
+    """Training wall time so far, over every session of the run [s]."""
+
+
+class RunDir:
+    """Paths and files of one run directory."""
+
+    def __init__(self, path: Path | str) -> None:
+        self.path = Path(path)
+        self.config = self.path / "config.yaml"
+        self.state_file = self.path / "state.json"
+        self.episodes = self.path / "episodes.csv"
+        self.evaluations = self.path / "evaluations.csv"
+        self.tensorboard = self.path / "tb"
+        self.checkpoints = self.path / "checkpoints"
+        self.best_model = self.path / "best_model.zip"
+        self.final_model = self.path / "final_model.zip"
+
+    def is_run(self) -> bool:
+        return self.config.is_file()
+
+    def read_state(self) -> RunState:
+        if not self.state_file.is_file():
+            return RunState()
+        try:
+            return RunState(**json.loads(self.state_file.read_text()))
+        except (json.JSONDecodeError, TypeError) as exc:
+            raise ValueError(f"{self.state_file} is corrupt ({exc}); it is not a state file deniednav wrote") from exc
+
+    def write_state(self, state: RunState) -> None:
+        _atomic_write(self.state_file, json.dumps(asdict(state), indent=2))
+
+    def clear(self) -> None:
+        """Remove what a run writes (``--force``), leaving files deniednav does not know alone."""
+        for path in (self.config, self.state_file, self.episodes, self.evaluations, self.best_model,
+                     self.final_model):  # fmt: skip
+            path.unlink(missing_ok=True)
+        for folder in (self.tensorboard, self.checkpoints):
+            shutil.rmtree(folder, ignore_errors=True)
+
+    # ----------------------------------------------------------- checkpoints
+
+    def save_checkpoint(self, model: BaseAlgorithm, steps: int, state: RunState) -> RunState:
+        """Write ``checkpoints/step_N`` (model, and the replay buffer for off-policy algorithms) and point
+        ``state.json`` at it. Only then are older replay buffers deleted."""
+        name = f"step_{steps:09d}"
+        tmp = self.checkpoints / f".{name}.tmp"
+        shutil.rmtree(tmp, ignore_errors=True)
+        tmp.mkdir(parents=True)
+        model.save(tmp / "model.zip")
+        if isinstance(model, OffPolicyAlgorithm):
+            model.save_replay_buffer(tmp / "replay_buffer.pkl")
+        final = self.checkpoints / name
+        shutil.rmtree(final, ignore_errors=True)
+        os.replace(tmp, final)
+        state = RunState(**{**asdict(state), "steps": steps, "checkpoint": f"checkpoints/{name}"})
+        self.write_state(state)
+        for old in self.checkpoints.glob("step_*/replay_buffer.pkl"):
+            if old.parent != final:
+                old.unlink()
+        return state
+
+    def checkpoint_files(self, state: RunState) -> tuple[Path, Path | None]:
+        """The model and (if any) replay buffer of the state's checkpoint, with a clear error if missing."""
+        folder = self.path / state.checkpoint
+        model = folder / "model.zip"
+        if not model.is_file():
+            raise FileNotFoundError(f"the checkpoint {folder} named in {self.state_file} has no model.zip")
+        buffer = folder / "replay_buffer.pkl"
+        return model, buffer if buffer.is_file() else None
+
+    # ------------------------------------------------------------------ logs
+
+    def append_rows(self, path: Path, columns: tuple[str, ...], rows: list[dict[str, Any]]) -> None:
+        """Append rows to a CSV log, writing its header first if the file is new."""
+        new = not path.is_file()
+        with path.open("a", newline="") as f:
+            writer = csv.DictWriter(f, fieldnames=columns)
+            if new:
+                writer.writeheader()
+            writer.writerows(rows)
+
+    def truncate_logs(self, steps: int) -> None:
+        """Drop log rows after ``steps`` (written after the checkpoint a resumed run starts from)."""
+        for path in (self.episodes, self.evaluations):
+            if not path.is_file():
+                continue
+            with path.open(newline="") as f:
+                reader = csv.DictReader(f)
+                columns = reader.fieldnames or []
+                kept = [row for row in reader if int(row["step"]) <= steps]
+            with _atomic_open(path) as f:
+                writer = csv.DictWriter(f, fieldnames=columns)
+                writer.writeheader()
+                writer.writerows(kept)
+
+
+def _atomic_write(path: Path, text: str) -> None:
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+class _atomic_open:
+    """``with _atomic_open(path) as f``: write a sibling temporary file, then move it over ``path``."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        self.tmp = path.with_name(f".{path.name}.tmp")
+
+    def __enter__(self) -> Any:
+        self.file = self.tmp.open("w", newline="")
+        return self.file
+
+    def __exit__(self, exc_type: object, *args: object) -> None:
+        self.file.close()
+        if exc_type is None:
+            os.replace(self.tmp, self.path)
+        else:
+            self.tmp.unlink(missing_ok=True)

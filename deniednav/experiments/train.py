@@ -1,0 +1,119 @@
+"""``deniednav.train(config) -> Path``: train one run into its directory, or resume it. The CLI calls this."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import replace
+from pathlib import Path
+
+from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
+
+from deniednav.agents.builders import build_model, load_model
+from deniednav.agents.vec_env import DeniedNavSB3VecEnv
+from deniednav.experiments.callback import RunCallback
+from deniednav.experiments.config import TrainConfig
+from deniednav.experiments.run_dir import RunDir, RunState
+
+TB_NAME = "train"
+
+
+def train(config: TrainConfig, *, resume: bool = False, force: bool = False, progress: bool = True) -> Path:
+    """Train ``config`` into ``config.run_dir`` and return that directory.
+
+    A directory that already holds a run is refused, unless ``resume`` (continue the same run from its last
+    checkpoint to the same total; a finished run is returned as it is) or ``force`` (delete that run's files and
+    start over). Nothing is overwritten before these checks pass.
+    """
+    run = RunDir(config.run_dir)
+    state = _prepare(run, config, resume=resume, force=force)
+    if state.status == "done":
+        print(f"{run.path} is already trained to {state.steps} steps; nothing to do")
+        return run.path
+    env = DeniedNavSB3VecEnv(config.env, config.params.n_envs)
+    try:
+        model = _model(config, run, state, env)
+        callback = RunCallback(config, run, state, progress=progress)
+        remaining = config.steps - model.num_timesteps
+        started = time.perf_counter()
+        try:
+            model.learn(remaining, callback=callback, tb_log_name=TB_NAME, reset_num_timesteps=not state.checkpoint)
+        except KeyboardInterrupt:
+            callback.flush()
+            print(f"\ninterrupted; continue with: deniednav train --resume {run.path}")
+            raise
+        if config.eval_every and _last_evaluation_step(run) != model.num_timesteps:
+            callback.evaluate()
+        model.save(run.final_model)
+        wall = callback.state.wall_s + time.perf_counter() - started
+        run.write_state(replace(callback.state, status="done", steps=model.num_timesteps, wall_s=wall))
+    finally:
+        env.close()
+    return run.path
+
+
+def _prepare(run: RunDir, config: TrainConfig, *, resume: bool, force: bool) -> RunState:
+    """Check the directory against the request and return the state to start from."""
+    if run.is_run() and not force:
+        saved = TrainConfig.load(run.config)
+        if not saved.same_run(config):
+            raise ValueError(f"{run.path} holds a different run ({_differences(saved, config)}); choose another "
+                             f"output directory, or pass --force to delete that run and start over")  # fmt: skip
+        if not resume:
+            raise ValueError(f"{run.path} already holds this run; pass --resume to continue it or --force to start "
+                             "over")  # fmt: skip
+        state = run.read_state()
+        if state.checkpoint:
+            run.checkpoint_files(state)  # a missing checkpoint is an error before anything is written
+        run.truncate_logs(state.steps)
+        return state
+    if resume and not force:
+        raise FileNotFoundError(f"there is no run to resume in {run.path} (no config.yaml)")
+    if run.path.is_dir() and any(run.path.iterdir()) and not run.is_run() and not force:
+        raise ValueError(f"{run.path} is not empty and is not a deniednav run; choose another output directory "
+                         "or pass --force")  # fmt: skip
+    run.clear()
+    run.path.mkdir(parents=True, exist_ok=True)
+    config.save(run.config)
+    state = RunState()
+    run.write_state(state)
+    return state
+
+
+def _model(config: TrainConfig, run: RunDir, state: RunState, env: DeniedNavSB3VecEnv) -> BaseAlgorithm:
+    """A fresh model, or the checkpoint's with its replay buffer, on ``env``."""
+    if not state.checkpoint:
+        return build_model(config.algo, config.params, env, config.env.modality, config.seed,
+                           tensorboard_log=str(run.tensorboard))  # fmt: skip
+    model_file, buffer_file = run.checkpoint_files(state)
+    model = load_model(config.algo, model_file, env=env, device=config.params.device)
+    if isinstance(model, OffPolicyAlgorithm) and buffer_file is not None:
+        try:
+            model.load_replay_buffer(buffer_file)
+        except Exception as exc:  # pickle raises many kinds
+            raise ValueError(f"could not load the replay buffer {buffer_file}: {exc}") from exc
+    model.tensorboard_log = str(run.tensorboard)
+    env.seed(config.seed + state.steps)  # new episodes, not a replay of the run's first ones
+    return model
+
+
+def _last_evaluation_step(run: RunDir) -> int | None:
+    """The step of the last periodic evaluation, if any."""
+    if not run.evaluations.is_file():
+        return None
+    lines = run.evaluations.read_text().strip().splitlines()
+    return int(lines[-1].split(",")[0]) if len(lines) > 1 else None
+
+
+def _differences(a: TrainConfig, b: TrainConfig) -> str:
+    da, db = a.to_dict(), b.to_dict()
+    diffs = []
+    for key in da:
+        if key == "out":
+            continue
+        if isinstance(da[key], dict):
+            diffs += [f"{key}.{k}: {da[key][k]!r} there, {db[key].get(k)!r} asked" for k in da[key]
+                      if da[key][k] != db[key].get(k)]  # fmt: skip
+        elif da[key] != db[key]:
+            diffs.append(f"{key}: {da[key]!r} there, {db[key]!r} asked")
+    return "; ".join(diffs[:4]) or "different"
