@@ -1,0 +1,95 @@
+"""Training configs: presets as data, overrides, validation, and the YAML round trip."""
+
+import pytest
+
+from deniednav.agents.params import PPOParams, RecurrentPPOParams, TD3Params
+from deniednav.experiments.config import TrainConfig, make_train_config
+from deniednav.experiments.presets import PRESETS
+
+
+def test_paper_preset_is_spec_5():
+    td3 = make_train_config("td3", "lidar", steps=10, preset="paper").params
+    assert isinstance(td3, TD3Params)
+    assert (td3.learning_rate, td3.batch_size, td3.buffer_size, td3.learning_starts, td3.tau, td3.gamma,
+            td3.action_noise_sigma, td3.net_arch, td3.n_envs) == (3e-4, 16384, 1_000_000, 5000, 0.005, 0.99, 0.3,
+                                                                   (400, 300), 1)  # fmt: skip
+    td3c = make_train_config("td3", "camera", steps=10, preset="paper")
+    assert (td3c.params.batch_size, td3c.params.buffer_size, td3c.params.learning_starts) == (256, 1000, 2500)
+    ppo = make_train_config("ppo", "lidar", steps=10, preset="paper").params
+    assert (ppo.learning_rate, ppo.n_steps, ppo.batch_size, ppo.net_arch, ppo.n_envs) == (3e-3, 256, 256, (64, 64), 1)
+    ppoc = make_train_config("ppo", "camera", steps=10, preset="paper")
+    assert ppoc.params.learning_rate == 3e-4 and ppoc.env.image_size == 160
+    rppo = make_train_config("recurrent_ppo", "lidar", steps=10, preset="paper").params
+    assert isinstance(rppo, RecurrentPPOParams) and (rppo.lstm_hidden_size, rppo.n_lstm_layers) == (256, 1)
+    assert rppo.learning_rate == 3e-3
+
+
+def test_every_preset_entry_builds():
+    for preset, table in PRESETS.items():
+        for algo, kind in table:
+            config = make_train_config(algo, "lidar" if kind == "vector" else "camera", steps=10, preset=preset)
+            assert config.preset == preset
+
+
+def test_cpu_preset_uses_64_pixel_images_and_batched_envs():
+    config = make_train_config("ppo", "camera", steps=10, preset="cpu")
+    assert config.env.image_size == 64 and config.params.n_envs > 1
+
+
+def test_paper_goal_mode_per_modality_and_override():
+    assert make_train_config("ppo", "lidar", steps=1).env.goal == "random"
+    assert make_train_config("ppo", "camera", steps=1).env.goal == "static"
+    assert make_train_config("ppo", "camera", steps=1, env={"goal": "random"}).env.goal == "random"
+
+
+def test_overrides_win_over_the_preset():
+    config = make_train_config("ppo", "lidar", steps=1, preset="paper", params={"learning_rate": 3e-5, "n_envs": 4},
+                               env={"lidar_zone": 3.0, "image_size": 48})  # fmt: skip
+    assert config.params.learning_rate == 3e-5 and config.params.n_envs == 4 and config.params.n_steps == 256
+    assert config.env.lidar_zone == 3.0 and config.env.image_size == 48
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"algo": "sac"}, "unknown algorithm 'sac'"),
+        ({"modality": "sonar"}, "unknown modality 'sonar'"),
+        ({"preset": "gpu"}, "unknown preset 'gpu'"),
+        ({"params": {"learning_rate": 0.0}}, "learning_rate must be a positive"),
+        ({"params": {"learning_rate": -3e-4}}, "learning_rate must be a positive"),
+        ({"params": {"batch_sizes": 4}}, "unknown ppo hyper-parameter"),
+        ({"params": {"buffer_size": 10}}, "unknown ppo hyper-parameter"),
+        ({"steps": 0}, "steps must be an integer >= 1"),
+        ({"steps": -5}, "steps must be an integer >= 1"),
+        ({"env": {"lidar_zone": -1.0}}, "lidar_zone must be >= 0"),
+        ({"params": {"net_arch": ()}}, "net_arch"),
+    ],
+)
+def test_bad_input_names_what_is_wrong(kwargs, message):
+    args = {"algo": "ppo", "modality": "lidar", "steps": 100, **kwargs}
+    with pytest.raises(ValueError, match=message):
+        make_train_config(args.pop("algo"), args.pop("modality"), **args)
+
+
+def test_yaml_round_trip(tmp_path):
+    config = make_train_config("recurrent_ppo", "fusion", steps=1000, seed=3, params={"net_arch": [32, 32]},
+                               env={"camera_zone": 3.0}, out=str(tmp_path / "r"))  # fmt: skip
+    config.save(tmp_path / "c.yaml")
+    again = TrainConfig.load(tmp_path / "c.yaml")
+    assert again == config and again.params.net_arch == (32, 32)
+
+
+def test_broken_yaml_is_a_clear_error(tmp_path):
+    path = tmp_path / "c.yaml"
+    path.write_text("algo: ppo\nenv: {modality: lidar}\nparams: {learning_rat: 1}\nsteps: 10\n")
+    with pytest.raises(ValueError, match=r"c.yaml is not a valid training config.*learning_rat"):
+        TrainConfig.load(path)
+    path.write_text("algo: [unclosed\n")
+    with pytest.raises(ValueError, match="not a valid training config"):
+        TrainConfig.load(path)
+
+
+def test_params_class_must_match_algorithm():
+    config = make_train_config("ppo", "lidar", steps=1)
+    with pytest.raises(ValueError, match=r"algo .td3. needs TD3Params, got PPOParams"):
+        TrainConfig(algo="td3", env=config.env, params=PPOParams(), steps=1)
