@@ -1,5 +1,7 @@
 """deniednav: a benchmark for deep reinforcement learning navigation when sensors are denied."""
 
+from typing import Any
+
 from deniednav.envs import DeniedNavEnv, DeniedNavVectorEnv, EnvConfig, Outcome
 from deniednav.envs.registration import ENV_IDS, register_envs
 from deniednav.sim.maps import load_map
@@ -8,4 +10,17 @@ __version__ = "0.1.0"
 
 register_envs()
 
-__all__ = ["ENV_IDS", "DeniedNavEnv", "DeniedNavVectorEnv", "EnvConfig", "Outcome", "__version__", "load_map"]
+_TRAINING = {"train": "train", "TrainConfig": "config", "make_train_config": "config"}
+"""Training names, imported on first use so that ``import deniednav`` does not load PyTorch."""
+
+
+def __getattr__(name: str) -> Any:
+    if name in _TRAINING:
+        import importlib
+
+        return getattr(importlib.import_module(f"deniednav.experiments.{_TRAINING[name]}"), name)
+    raise AttributeError(f"module 'deniednav' has no attribute {name!r}")
+
+
+__all__ = ["ENV_IDS", "DeniedNavEnv", "DeniedNavVectorEnv", "EnvConfig", "Outcome", "TrainConfig", "__version__",
+           "load_map", "make_train_config", "train"]  # fmt: skip

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Set up and run the main job. Until training lands it renders the environment and runs the speed benchmark;
-# everything it writes goes to out/.
+# Set up and run the main job: render the environment, run the speed benchmark, train PPO on the Lidar task
+# with the cpu preset and evaluate it. Everything it writes goes to out/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export OMP_WAIT_POLICY=passive
@@ -10,4 +10,8 @@ deniednav render --out out/td3.png --seed 0 --steps 2 --lidar-zone 3 --camera-zo
 deniednav render --out out/empty.png --map empty --goal static --camera-zone 3 --zone-placement static \
   --spawn-pose -3.0 1.5 -0.46
 python benchmarks/bench_env.py --quick --json out/bench_env.json
-echo "main job done: pictures out/td3.png and out/empty.png, speeds out/bench_env.json"
+deniednav train --algo ppo --modality lidar --preset cpu --steps 300000 --seed 0 --eval-every 100000 \
+  --eval-episodes 100 --threads 1 --force --out out/runs/ppo-lidar
+echo "deterministic evaluations of the PPO run (100 episodes each):"
+cat out/runs/ppo-lidar/evaluations.csv
+echo "main job done: pictures out/td3.png and out/empty.png, speeds out/bench_env.json, run out/runs/ppo-lidar"

@@ -1,0 +1,18 @@
+"""The top-level package: the Python API beside the CLI, and a light import."""
+
+import subprocess
+import sys
+
+import deniednav
+from deniednav.experiments import train as train_module
+
+
+def test_train_api_is_the_function_the_cli_calls():
+    assert deniednav.train is train_module.train
+    assert deniednav.make_train_config("ppo", steps=10).algo == "ppo"
+
+
+def test_import_does_not_load_torch():
+    code = "import sys, deniednav; print('torch' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "False"
