@@ -32,7 +32,8 @@ def train(config: TrainConfig, *, resume: bool = False, force: bool = False, pro
         return run.path
     env = DeniedNavSB3VecEnv(config.env, config.params.n_envs)
     try:
-        model = _model(config, run, state, env)
+        model = _model(config, run, state, env)  # a corrupt checkpoint raises here, before any write
+        run.truncate_logs(state.steps)
         callback = RunCallback(config, run, state, progress=progress)
         remaining = config.steps - model.num_timesteps
         started = time.perf_counter()
@@ -65,7 +66,6 @@ def _prepare(run: RunDir, config: TrainConfig, *, resume: bool, force: bool) -> 
         state = run.read_state()
         if state.checkpoint:
             run.checkpoint_files(state)  # a missing checkpoint is an error before anything is written
-        run.truncate_logs(state.steps)
         return state
     if resume and not force:
         raise FileNotFoundError(f"there is no run to resume in {run.path} (no config.yaml)")

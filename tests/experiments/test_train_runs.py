@@ -125,8 +125,10 @@ def test_missing_checkpoint_is_a_clear_error(tmp_path, monkeypatch):
 def test_corrupt_checkpoint_is_a_clear_error(tmp_path, monkeypatch):
     config, run = stopped_run(tmp_path, monkeypatch)
     (run.path / run.read_state().checkpoint / "model.zip").write_bytes(b"not a zip")
+    before = run.state_file.read_text(), run.episodes.read_text()
     with pytest.raises(ValueError, match="not a saved SB3 model"):
         train(config, resume=True, progress=False)
+    assert (run.state_file.read_text(), run.episodes.read_text()) == before
     run.state_file.write_text("{broken")
     with pytest.raises(ValueError, match=r"state\.json is corrupt"):
         train(config, resume=True, progress=False)
