@@ -6,7 +6,7 @@
       config.yaml         the resolved TrainConfig
       state.json          running | done, steps at the last checkpoint, best evaluation, wall time
       episodes.csv        one row per finished training episode: step, env, return, length, outcome
-      evaluations.csv     one row per periodic deterministic evaluation
+      evaluations.csv     one row per periodic deterministic evaluation (with the training wall time so far)
       tb/                 TensorBoard logs (SB3's logger)
       checkpoints/step_000050000/model.zip (+ replay_buffer.pkl for TD3, kept at the latest checkpoint only)
       best_model.zip      the model of the best periodic evaluation
@@ -27,7 +27,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
 EPISODE_COLUMNS = ("step", "env", "return", "length", "outcome")
-EVALUATION_COLUMNS = ("step", "episodes", "success", "collision", "timeout", "mean_return", "mean_length")
+EVALUATION_COLUMNS = ("step", "wall_s", "episodes", "success", "collision", "timeout", "mean_return", "mean_length")
 
 
 @dataclass(frozen=True)
