@@ -99,9 +99,10 @@ class RunCallback(BaseCallback):
         results = run_episodes(self.model, c.env, c.eval_episodes, seed=EVAL_SEED + c.seed,
                                num_envs=min(16, c.eval_episodes))  # fmt: skip
         success, mean_return = results.rate(Outcome.SUCCESS), float(np.mean(results.returns))
-        row = {"step": self.num_timesteps, "wall_s": round(self.wall_s(), 2), "episodes": c.eval_episodes, "success": success,
-               "collision": results.rate(Outcome.COLLISION), "timeout": results.rate(Outcome.TIMEOUT),
-               "mean_return": round(mean_return, 6), "mean_length": float(np.mean(results.lengths))}  # fmt: skip
+        row = {"step": self.num_timesteps, "wall_s": round(self.wall_s(), 2), "episodes": c.eval_episodes,
+               "success": success, "collision": results.rate(Outcome.COLLISION),
+               "timeout": results.rate(Outcome.TIMEOUT), "mean_return": round(mean_return, 6),
+               "mean_length": float(np.mean(results.lengths))}  # fmt: skip
         self.run.append_rows(self.run.evaluations, EVALUATION_COLUMNS, [row])
         for key in ("success", "collision", "timeout", "mean_return"):
             self.logger.record(f"eval/{key}", row[key])
