@@ -37,6 +37,7 @@ class RunCallback(BaseCallback):
         self._bar: Any = None
         self._flushed = time.perf_counter()
         self._session_start = time.perf_counter()
+        self._wall_before = state.wall_s  # training time of earlier sessions of this run
         self._next_checkpoint = state.steps + config.checkpoint_every
         every = config.eval_every
         self._next_eval = (state.steps // every + 1) * every if every else None
@@ -87,7 +88,8 @@ class RunCallback(BaseCallback):
         self._flushed = time.perf_counter()
 
     def wall_s(self) -> float:
-        return self.state.wall_s + time.perf_counter() - self._session_start
+        """Training wall time of the run so far, over all its sessions [s]."""
+        return self._wall_before + time.perf_counter() - self._session_start
 
     def checkpoint(self) -> None:
         self.flush()

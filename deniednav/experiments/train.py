@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import time
 from dataclasses import replace
 from pathlib import Path
 
@@ -36,7 +35,6 @@ def train(config: TrainConfig, *, resume: bool = False, force: bool = False, pro
         run.truncate_logs(state.steps)
         callback = RunCallback(config, run, state, progress=progress)
         remaining = config.steps - model.num_timesteps
-        started = time.perf_counter()
         try:
             model.learn(remaining, callback=callback, tb_log_name=TB_NAME, reset_num_timesteps=not state.checkpoint)
         except KeyboardInterrupt:
@@ -46,8 +44,7 @@ def train(config: TrainConfig, *, resume: bool = False, force: bool = False, pro
         if config.eval_every and _last_evaluation_step(run) != model.num_timesteps:
             callback.evaluate()
         model.save(run.final_model)
-        wall = callback.state.wall_s + time.perf_counter() - started
-        run.write_state(replace(callback.state, status="done", steps=model.num_timesteps, wall_s=wall))
+        run.write_state(replace(callback.state, status="done", steps=model.num_timesteps, wall_s=callback.wall_s()))
     finally:
         env.close()
     return run.path

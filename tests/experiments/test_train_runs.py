@@ -1,5 +1,7 @@
 """Run directories: determinism, stop and resume, refusing to overwrite, broken checkpoints, the CLI."""
 
+import time
+
 import pandas as pd
 import pytest
 
@@ -49,6 +51,7 @@ def test_same_seed_same_run(tmp_path):
 def test_resume_after_a_stop_reaches_the_same_total_with_a_continuous_log(tmp_path, monkeypatch, algo):
     whole = RunDir(train(tiny_config(algo, steps=512, out=tmp_path / "whole"), progress=False))
     config = tiny_config(algo, steps=512, out=tmp_path / "resumed")
+    started = time.perf_counter()
     stop_at(monkeypatch, 330)
     with pytest.raises(KeyboardInterrupt):
         train(config, progress=False)
@@ -60,6 +63,7 @@ def test_resume_after_a_stop_reaches_the_same_total_with_a_continuous_log(tmp_pa
     train(config, resume=True, progress=False)
     state = run.read_state()
     assert state.status == "done" and state.steps == whole.read_state().steps
+    assert 0 < stopped.wall_s < state.wall_s <= time.perf_counter() - started  # summed over sessions, once
     log, reference = pd.read_csv(run.episodes), pd.read_csv(whole.episodes)
     assert log["step"].is_monotonic_increasing and log["step"].max() <= state.steps
     before = log[log["step"] <= stopped.steps]
