@@ -127,14 +127,16 @@ class RunDir:
             writer.writerows(rows)
 
     def truncate_logs(self, steps: int) -> None:
-        """Drop log rows after ``steps`` (written after the checkpoint a resumed run starts from)."""
+        """Drop log rows after ``steps`` (written after the checkpoint a resumed run starts from), and a last row
+        cut short by a kill."""
         for path in (self.episodes, self.evaluations):
             if not path.is_file():
                 continue
             with path.open(newline="") as f:
                 reader = csv.DictReader(f)
                 columns = reader.fieldnames or []
-                kept = [row for row in reader if int(row["step"]) <= steps]
+                kept = [row for row in reader if None not in row.values() and "" not in row.values()
+                        and int(row["step"]) <= steps]  # fmt: skip
             with _atomic_open(path) as f:
                 writer = csv.DictWriter(f, fieldnames=columns)
                 writer.writeheader()

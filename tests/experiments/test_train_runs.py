@@ -1,5 +1,8 @@
 """Run directories: determinism, stop and resume, refusing to overwrite, broken checkpoints, the CLI."""
 
+import signal
+import subprocess
+import sys
 import time
 
 import pandas as pd
@@ -157,3 +160,31 @@ def test_cli_trains_resumes_and_reports_errors(tmp_path, capsys):
     assert main(["train", "--algo", "ppo", "--preset", "gpu", "--out", str(tmp_path / "x")]) == 2
     assert not (tmp_path / "x").exists()
 
+
+
+def test_resume_after_sigkill_of_the_cli(tmp_path):
+    out = tmp_path / "killed"
+    args = [sys.executable, "-m", "deniednav.cli", "train", "--algo", "ppo", "--steps", "8192", "--out", str(out),
+            "--no-progress", "--eval-every", "0", "--checkpoint-every", "128", "--threads", "1"]  # fmt: skip
+    for key, value in TINY_PARAMS["ppo"].items():
+        args += ["--hp", f"{key}={list(value) if isinstance(value, tuple) else value}"]
+    proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    run = RunDir(out)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and proc.poll() is None:
+        if run.state_file.is_file() and run.read_state().steps >= 256:
+            break
+        time.sleep(0.05)
+    assert proc.poll() is None, proc.stderr.read().decode() if proc.stderr else ""
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    with run.episodes.open("a") as f:
+        f.write("999999,1,-1.0")  # a row cut short by the kill
+    stopped = run.read_state()
+    assert stopped.status == "running" and 256 <= stopped.steps < 8192
+
+    assert main(["train", "--resume", str(out), "--no-progress"]) == 0
+    state = run.read_state()
+    assert state.status == "done" and state.steps == 8192  # 64 rollouts of 4 x 32 steps, as without the kill
+    log = pd.read_csv(run.episodes)
+    assert log["step"].is_monotonic_increasing and log["step"].max() <= 8192 and not log.isna().any().any()
