@@ -24,6 +24,7 @@ def train(config: TrainConfig, *, resume: bool = False, force: bool = False, pro
     checkpoint to the same total; a finished run is returned as it is) or ``force`` (delete that run's files and
     start over). Nothing is overwritten before these checks pass.
     """
+    _check_device(config.params.device)
     run = RunDir(config.run_dir)
     state = _prepare(run, config, resume=resume, force=force)
     if state.status == "done":
@@ -92,6 +93,14 @@ def _model(config: TrainConfig, run: RunDir, state: RunState, env: DeniedNavSB3V
     model.tensorboard_log = str(run.tensorboard)
     env.seed(config.seed + state.steps)  # new episodes, not a replay of the run's first ones
     return model
+
+
+def _check_device(device: str) -> None:
+    """A CUDA device on a machine without one is an error before the run directory is touched."""
+    import torch
+
+    if device.startswith("cuda") and not torch.cuda.is_available():
+        raise ValueError(f"device={device!r} was asked for, but PyTorch sees no CUDA GPU here; use cpu or auto")
 
 
 def _last_evaluation_step(run: RunDir) -> int | None:

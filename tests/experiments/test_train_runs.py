@@ -1,5 +1,6 @@
 """Run directories: determinism, stop and resume, refusing to overwrite, broken checkpoints, the CLI."""
 
+import dataclasses
 import signal
 import subprocess
 import sys
@@ -7,6 +8,7 @@ import time
 
 import pandas as pd
 import pytest
+import torch
 
 from deniednav.agents.builders import build_model
 from deniednav.agents.vec_env import DeniedNavSB3VecEnv
@@ -188,3 +190,12 @@ def test_resume_after_sigkill_of_the_cli(tmp_path):
     assert state.status == "done" and state.steps == 8192  # 64 rollouts of 4 x 32 steps, as without the kill
     log = pd.read_csv(run.episodes)
     assert log["step"].is_monotonic_increasing and log["step"].max() <= 8192 and not log.isna().any().any()
+
+
+@pytest.mark.skipif(torch.cuda.is_available(), reason="needs a machine without CUDA")
+def test_cuda_without_a_gpu_is_refused_before_writing(tmp_path):
+    config = tiny_config("ppo", out=tmp_path / "gpu")
+    config = dataclasses.replace(config, params=dataclasses.replace(config.params, device="cuda"))
+    with pytest.raises(ValueError, match="PyTorch sees no CUDA GPU"):
+        train(config, progress=False)
+    assert not (tmp_path / "gpu").exists()
