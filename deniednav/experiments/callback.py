@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import time
 from collections import deque
-from dataclasses import asdict, replace
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -109,8 +109,8 @@ class RunCallback(BaseCallback):
         for key in ("success", "collision", "timeout", "mean_return"):
             self.logger.record(f"eval/{key}", row[key])
         if (success, mean_return) > (self.state.best_success, self.state.best_return):
-            self.model.save(self.run.best_model)
-            self.state = RunState(**{**asdict(self.state), "best_success": success, "best_return": mean_return})
+            self.run.save_model(self.model, self.run.best_model)
+            self.state = replace(self.state, best_success=success, best_return=mean_return)
             self.run.write_state(self.state)
         if self._bar is not None:
             self._bar.write(f"step {self.num_timesteps}: deterministic evaluation, {success:.0%} success "

@@ -19,7 +19,7 @@ import csv
 import json
 import os
 import shutil
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -86,6 +86,12 @@ class RunDir:
 
     # ----------------------------------------------------------- checkpoints
 
+    def save_model(self, model: BaseAlgorithm, path: Path) -> None:
+        """Save a model so that a kill mid-write leaves the previous file whole."""
+        tmp = path.with_name(f".{path.stem}.tmp.zip")
+        model.save(tmp)
+        os.replace(tmp, path)
+
     def save_checkpoint(self, model: BaseAlgorithm, steps: int, state: RunState) -> RunState:
         """Write ``checkpoints/step_N`` (model, and the replay buffer for off-policy algorithms) and point
         ``state.json`` at it. Only then are older replay buffers deleted."""
@@ -99,7 +105,7 @@ class RunDir:
         final = self.checkpoints / name
         shutil.rmtree(final, ignore_errors=True)
         os.replace(tmp, final)
-        state = RunState(**{**asdict(state), "steps": steps, "checkpoint": f"checkpoints/{name}"})
+        state = replace(state, steps=steps, checkpoint=f"checkpoints/{name}")
         self.write_state(state)
         for old in self.checkpoints.glob("step_*/replay_buffer.pkl"):
             if old.parent != final:

@@ -44,7 +44,7 @@ def train(config: TrainConfig, *, resume: bool = False, force: bool = False, pro
             raise
         if config.eval_every and _last_evaluation_step(run) != model.num_timesteps:
             callback.evaluate()
-        model.save(run.final_model)
+        run.save_model(model, run.final_model)
         run.write_state(replace(callback.state, status="done", steps=model.num_timesteps, wall_s=callback.wall_s()))
     finally:
         env.close()
