@@ -169,7 +169,10 @@ def _train_command(ns: argparse.Namespace) -> None:
 
 def _add_train_parser(sub: Any) -> None:
     from deniednav.agents.params import ALGORITHMS
+    from deniednav.experiments.config import TrainConfig
     from deniednav.experiments.presets import PRESET_NOTES
+
+    default = {f.name: f.default for f in dataclasses.fields(TrainConfig)}
 
     p = sub.add_parser("train", help="train TD3, PPO or RecurrentPPO into a run directory (or resume one)",
                        description="Train one algorithm on one task. Every environment argument is a flag; "
@@ -184,9 +187,12 @@ def _add_train_parser(sub: Any) -> None:
     p.add_argument("--hp", action="append", metavar="KEY=VALUE",
                    help="override a hyper-parameter of the preset: --hp batch_size=64 --hp 'net_arch=[256,256]'")
     p.add_argument("--out", help="run directory (default: runs/<algo>-<modality>-<preset>-seed<seed>)")
-    p.add_argument("--checkpoint-every", type=int, help="steps between checkpoints (default: 50000)")
-    p.add_argument("--eval-every", type=int, help="steps between deterministic evaluations, 0 = never (default: 50000)")
-    p.add_argument("--eval-episodes", type=int, help="episodes of each evaluation (default: 50)")
+    p.add_argument("--checkpoint-every", type=int,
+                   help=f"steps between checkpoints (default: {default['checkpoint_every']})")
+    p.add_argument("--eval-every", type=int,
+                   help=f"steps between deterministic evaluations, 0 = never (default: {default['eval_every']})")
+    p.add_argument("--eval-episodes", type=int,
+                   help=f"episodes of each evaluation (default: {default['eval_episodes']})")
     p.add_argument("--resume", metavar="RUN_DIR", help="continue the run in RUN_DIR from its last checkpoint")
     p.add_argument("--force", action="store_true", help="delete the run already in --out and start over")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -221,6 +227,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (ValueError, TypeError, FileNotFoundError) as exc:
         print(f"deniednav {ns.command}: error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        return 130  # what was written is kept; the train command says how to resume
     return 0
 
 
