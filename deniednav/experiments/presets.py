@@ -39,8 +39,8 @@ PRESETS: dict[str, dict[tuple[str, str], Overlay]] = {
         ("td3", "vector"): {"params": {
             "learning_rate": 1e-3, "n_envs": 4, "batch_size": 256, "buffer_size": 300_000, "learning_starts": 5000,
             "train_freq": 1, "gradient_steps": 1, "action_noise_sigma": 0.2, "net_arch": (256, 256)}},
-        ("td3", "image"): {"env": _CPU_IMAGE_ENV, "params": {
-            "learning_rate": 3e-4, "n_envs": 4, "batch_size": 64, "buffer_size": 50_000, "learning_starts": 2500,
+        ("td3", "image"): {"env": _CPU_IMAGE_ENV, "params": {  # at lr 3e-4 the actor's tanh saturates by 20k steps
+            "learning_rate": 1e-4, "n_envs": 4, "batch_size": 64, "buffer_size": 50_000, "learning_starts": 2500,
             "train_freq": 1, "gradient_steps": 1, "action_noise_sigma": 0.3, "net_arch": (256, 256)}},
         ("ppo", "vector"): {"params": {
             "learning_rate": 1e-3, "n_envs": 16, "n_steps": 128, "batch_size": 512, "n_epochs": 10,
