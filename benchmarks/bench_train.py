@@ -20,6 +20,7 @@ import sys
 import threading
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -96,18 +97,18 @@ def _interrupt() -> None:
     _thread.interrupt_main()
 
 
-def _episode_log_steps(run: object) -> int:
+def _episode_log_steps(run: Any) -> int:
     import pandas as pd
 
-    log = pd.read_csv(run.episodes)  # type: ignore[attr-defined]
+    log = pd.read_csv(run.episodes)
     return int(log["step"].max()) if len(log) else 0
 
 
-def _late_training_return(run: object) -> float | None:
+def _late_training_return(run: Any) -> float | None:
     """Mean return of the training episodes of the last 10 % of steps."""
     import pandas as pd
 
-    path = run.episodes  # type: ignore[attr-defined]
+    path = run.episodes
     if not path.is_file():
         return None
     log = pd.read_csv(path)
