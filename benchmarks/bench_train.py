@@ -16,7 +16,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import sys
 import threading
 import time
 from pathlib import Path
@@ -119,4 +118,4 @@ def _late_training_return(run: Any) -> float | None:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    main()
