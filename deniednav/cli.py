@@ -135,7 +135,7 @@ def _train_command(ns: argparse.Namespace) -> None:
 
     if ns.resume:
         given = [f for f in TRAIN_RUN_FLAGS if getattr(ns, f) not in (None, [])]
-        given += [f.name for f in dataclasses.fields(EnvConfig) if getattr(ns, f.name, None) is not None]
+        given += list(given_fields(EnvConfig, ns))
         if given:
             raise ValueError(f"--resume continues the run as configured in its config.yaml; drop {sorted(given)}")
         run = RunDir(ns.resume)

@@ -41,6 +41,8 @@ class RunCallback(BaseCallback):
         self._next_checkpoint = state.steps + config.checkpoint_every
         every = config.eval_every
         self._next_eval = (state.steps // every + 1) * every if every else None
+        self.last_eval_step: int | None = None
+        """The step of this session's last evaluation (the log keeps none after the checkpoint resumed from)."""
 
     def _on_training_start(self) -> None:
         self._bar = tqdm(total=self.config.steps, initial=self.num_timesteps, unit="step", disable=not self.progress,
@@ -106,6 +108,7 @@ class RunCallback(BaseCallback):
                "timeout": results.rate(Outcome.TIMEOUT), "mean_return": round(mean_return, 6),
                "mean_length": float(np.mean(results.lengths))}  # fmt: skip
         self.run.append_rows(self.run.evaluations, EVALUATION_COLUMNS, [row])
+        self.last_eval_step = self.num_timesteps
         for key in ("success", "collision", "timeout", "mean_return"):
             self.logger.record(f"eval/{key}", row[key])
         if (success, mean_return) > (self.state.best_success, self.state.best_return):

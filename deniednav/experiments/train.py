@@ -42,7 +42,7 @@ def train(config: TrainConfig, *, resume: bool = False, force: bool = False, pro
             callback.flush()
             print(f"\ninterrupted; continue with: deniednav train --resume {run.path}")
             raise
-        if config.eval_every and _last_evaluation_step(run) != model.num_timesteps:
+        if config.eval_every and callback.last_eval_step != model.num_timesteps:
             callback.evaluate()
         run.save_model(model, run.final_model)
         run.write_state(replace(callback.state, status="done", steps=model.num_timesteps, wall_s=callback.wall_s()))
@@ -101,14 +101,6 @@ def _check_device(device: str) -> None:
 
     if device.startswith("cuda") and not torch.cuda.is_available():
         raise ValueError(f"device={device!r} was asked for, but PyTorch sees no CUDA GPU here; use cpu or auto")
-
-
-def _last_evaluation_step(run: RunDir) -> int | None:
-    """The step of the last periodic evaluation, if any."""
-    if not run.evaluations.is_file():
-        return None
-    lines = run.evaluations.read_text().strip().splitlines()
-    return int(lines[-1].split(",")[0]) if len(lines) > 1 else None
 
 
 def _differences(a: TrainConfig, b: TrainConfig) -> str:
