@@ -51,6 +51,9 @@ def add_dataclass_arguments(parser: argparse.ArgumentParser, cls: type, skip: Se
         hint, default = hints[f.name], f.default
         help_text = f"{docs.get(f.name, '')} (default: {default})".replace("%", "%%")
         args = typing.get_args(hint)
+        if isinstance(hint, types.UnionType) and type(None) in args and len(args) == 2:
+            hint = next(a for a in args if a is not type(None))  # optional: unset means None
+            args = typing.get_args(hint)
         if hint is bool:
             parser.add_argument(flag, action=argparse.BooleanOptionalAction, default=None, help=help_text)
         elif typing.get_origin(hint) is tuple or (isinstance(hint, types.UnionType) and any(
@@ -184,21 +187,78 @@ def _add_train_parser(sub: Any) -> None:
     p.add_argument("--lr", type=float, help="learning rate, overriding the preset's (the learning-rate study)")
     p.add_argument("--n-envs", type=int, help="environments side by side, overriding the preset's")
     p.add_argument("--device", help="PyTorch device: auto, cpu, cuda (default: auto)")
-    p.add_argument("--hp", action="append", metavar="KEY=VALUE",
-                   help="override a hyper-parameter of the preset: --hp batch_size=64 --hp 'net_arch=[256,256]'")
+    p.add_argument(
+        "--hp",
+        action="append",
+        metavar="KEY=VALUE",
+        help="override a hyper-parameter of the preset: --hp batch_size=64 --hp 'net_arch=[256,256]'",
+    )
     p.add_argument("--out", help="run directory (default: runs/<algo>-<modality>-<preset>-seed<seed>)")
-    p.add_argument("--checkpoint-every", type=int,
-                   help=f"steps between checkpoints (default: {default['checkpoint_every']})")
-    p.add_argument("--eval-every", type=int,
-                   help=f"steps between deterministic evaluations, 0 = never (default: {default['eval_every']})")
-    p.add_argument("--eval-episodes", type=int,
-                   help=f"episodes of each evaluation (default: {default['eval_episodes']})")
+    p.add_argument(
+        "--checkpoint-every", type=int, help=f"steps between checkpoints (default: {default['checkpoint_every']})"
+    )
+    p.add_argument(
+        "--eval-every",
+        type=int,
+        help=f"steps between deterministic evaluations, 0 = never (default: {default['eval_every']})",
+    )
+    p.add_argument(
+        "--eval-episodes", type=int, help=f"episodes of each evaluation (default: {default['eval_episodes']})"
+    )
     p.add_argument("--resume", metavar="RUN_DIR", help="continue the run in RUN_DIR from its last checkpoint")
     p.add_argument("--force", action="store_true", help="delete the run already in --out and start over")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--threads", type=int, default=None, help="PyTorch CPU threads (default: PyTorch's choice)")
     add_dataclass_arguments(p, EnvConfig)
     p.set_defaults(func=_train_command)
+
+
+# ----------------------------------------------------------------------------------------------- evaluate
+
+
+def _evaluate_command(ns: argparse.Namespace) -> None:
+    from deniednav.evaluation.spec import EvalSpec
+    from deniednav.experiments.evaluate import evaluate
+
+    spec = dataclass_from_args(EvalSpec, ns)
+    if ns.threads:
+        import torch
+
+        torch.set_num_threads(ns.threads)
+    out = evaluate(ns.run_dir, spec, ns.out, model=ns.model, modality=ns.modality, policy_id=ns.policy_id,
+                   num_envs=ns.num_envs, device=ns.device, force=ns.force, progress=not ns.no_progress)  # fmt: skip
+    import pandas as pd
+
+    summary = pd.read_csv(out / "summary.csv")
+    table = summary[["eval_zone", "repeats", "success_mean", "success_se", "collision_mean", "timeout_mean"]]
+    print(table.to_string(index=False, float_format=lambda v: f"{v:.3f}"))
+    print(f"results: {out}")
+
+
+def _add_evaluate_parser(sub: Any) -> None:
+    from deniednav.envs.config import MODALITIES
+    from deniednav.evaluation.spec import EvalSpec
+
+    p = sub.add_parser("evaluate", help="evaluate a run's model on fixed seeded episode sets (SPEC 6)",
+                       description="Evaluate a trained model with deterministic actions on every zone size x "
+                                   "repeats x episodes, and write Parquet records and a summary to --out.")  # fmt: skip
+    p.add_argument("run_dir", help="the run directory (written by deniednav train)")
+    p.add_argument("--out", help="results directory to write (default: results/<run name>)")
+    p.add_argument("--model", default="final", help="final, best, or the path of a model.zip (default: final)")
+    p.add_argument("--modality", choices=MODALITIES, help="refuse unless the run was trained on this modality")
+    p.add_argument("--policy-id", help="the policy's name in the records (default: the run directory's name)")
+    p.add_argument(
+        "--num-envs",
+        type=int,
+        default=100,
+        help="environments run side by side; the records do not depend on it (default: 100)",
+    )
+    p.add_argument("--device", default="auto", help="PyTorch device for the model (default: auto)")
+    p.add_argument("--force", action="store_true", help="replace an evaluation already in --out")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--threads", type=int, default=None, help="PyTorch CPU threads (default: PyTorch's choice)")
+    add_dataclass_arguments(p, EvalSpec)
+    p.set_defaults(func=_evaluate_command)
 
 
 # --------------------------------------------------------------------------------------------------- main
@@ -216,6 +276,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_dataclass_arguments(p, EnvConfig)
     p.set_defaults(func=_render_command)
     _add_train_parser(sub)
+    _add_evaluate_parser(sub)
     return parser
 
 
@@ -224,7 +285,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     ns = parser.parse_args(argv)
     try:
         ns.func(ns)
-    except (ValueError, TypeError, FileNotFoundError) as exc:
+    except (ValueError, TypeError, FileNotFoundError, FileExistsError) as exc:
         print(f"deniednav {ns.command}: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

@@ -107,7 +107,8 @@ class DeniedNavVectorEnv(VectorEnv):
         self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
     ) -> tuple[Any, dict[str, Any]]:
         """Start new episodes. ``seed=s`` seeds environment ``i`` with ``s + i``; ``options["reset_mask"]``
-        resets only the masked environments."""
+        resets only the masked environments. The others are observed again without drawing from their sensor
+        noise streams, so a masked reset does not change what they observe next."""
         mask = self._reset_mask(options)
         if seed is not None or not self._seeded:
             self._seed(seed, mask if self._seeded else np.ones(self.num_envs, dtype=np.bool_))
@@ -115,7 +116,10 @@ class DeniedNavVectorEnv(VectorEnv):
         self._needs_reset[mask] = False
         goal_vector(self.poses, self.goals, self._dist, self._angle)
         flags = self.zone_flags()
-        return self._observe(flags), self._info(flags)
+        kept = self.sensor_stream[~mask]
+        obs = self._observe(flags)
+        self.sensor_stream[~mask] = kept
+        return obs, self._info(flags)
 
     def _reset_mask(self, options: dict[str, Any] | None) -> np.ndarray:
         if not options or options.get("reset_mask") is None:
@@ -193,9 +197,7 @@ class DeniedNavVectorEnv(VectorEnv):
             raise ValueError(f"actions must be finite; NaN or inf in environment(s) {bad}: {a[bad].tolist()}")
         return a  # the kernels clip to the action box
 
-    def _autoreset_same_step(
-        self, obs: Any, info: dict[str, Any], done: np.ndarray
-    ) -> tuple[Any, dict[str, Any]]:
+    def _autoreset_same_step(self, obs: Any, info: dict[str, Any], done: np.ndarray) -> tuple[Any, dict[str, Any]]:
         rows = np.flatnonzero(done)
         final_obs = np.full(self.num_envs, None, dtype=object)
         for i in rows:

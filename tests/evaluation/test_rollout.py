@@ -7,7 +7,8 @@ import pytest
 
 from deniednav.envs.config import EnvConfig
 from deniednav.envs.task import Outcome
-from deniednav.evaluation.rollout import episode_seed, run_episodes
+from deniednav.evaluation.rollout import run_episodes
+from deniednav.evaluation.spec import episode_seed
 
 
 class TurnToGoal:

@@ -1,0 +1,147 @@
+"""The evaluation's result files: their columns, atomic writing and checked reading.
+
+A results directory (what ``deniednav evaluate ... --out DIR`` writes) holds::
+
+    DIR/
+      evaluation.yaml          the policy (id, run directory, model file, training config) and the EvalSpec
+      episodes.parquet         one row per evaluation episode (EPISODE_COLUMNS); written last: its presence
+                               marks a complete evaluation
+      steps.parquet            one row per step of every episode (STEP_COLUMNS), for path plots
+      repeats.csv              success, collision and timeout rates per condition and repeat
+      summary.csv              their mean, standard deviation and standard error across repeats
+      training_episodes.csv    a copy of the run's episodes.csv (the training curve), when there is one
+
+Every file is written to a temporary name and renamed, so a failed evaluation leaves no half-written file.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pandas as pd
+
+POLICY_COLUMNS = {
+    "policy_id": "the policy's name (by default its run directory's name)",
+    "algo": "td3, ppo, recurrent_ppo, ... ('' when unknown)",
+    "modality": "lidar, camera or fusion",
+    "preset": "the training preset ('' when unknown)",
+    "train_steps": "environment steps it was trained for (-1 when unknown)",
+    "train_seed": "its training seed (-1 when unknown)",
+    "learning_rate": "its learning rate (NaN when unknown)",
+    "train_map": "the map it was trained on",
+    "train_goal": "random or static",
+    "train_lidar_zone": "side of its training Lidar zone [m]",
+    "train_camera_zone": "side of its training camera zone [m]",
+    "train_config": "the full training config as JSON ('' when unknown)",
+}
+"""What every episode row says about the policy that drove it."""
+
+CONDITION_COLUMNS = {
+    "eval_map": "the evaluation map",
+    "eval_goal": "random or static",
+    "zone_placement": "random (a new centre every episode) or static",
+    "denied": "the sensor(s) the evaluation zone denies: lidar, camera or both",
+    "eval_zone": "side of the evaluation zone [m]; 0 = clean",
+    "lidar_effect": "what the Lidar zone does",
+    "camera_effect": "what the camera zone does",
+    "eval_config": "the full EnvConfig of the condition as JSON",
+}
+"""What defines one evaluation condition (one bar of the success figure)."""
+
+EPISODE_COLUMNS = {
+    **POLICY_COLUMNS,
+    **CONDITION_COLUMNS,
+    "spec_seed": "the EvalSpec's seed",
+    "repeat": "repeat index, 0 .. repeats-1 (each repeat is its own episode set)",
+    "episode": "episode index in the repeat, 0 .. episodes-1",
+    "episode_seed": "the reset seed of the episode, a pure function of (spec_seed, repeat, episode)",
+    "outcome": "SUCCESS, COLLISION or TIMEOUT",
+    "steps": "control steps of the episode",
+    "return": "sum of its rewards",
+    "path_length": "distance the robot's reference point travelled [m]",
+    "straight_line": "straight-line distance from the spawn to the goal [m]",
+    "spl": "success weighted by path length: S * l / max(p, l), l = straight_line - goal_radius",
+    "steps_in_lidar_zone": "steps that ended inside the Lidar zone",
+    "steps_in_camera_zone": "steps that ended inside the camera zone",
+    "collision_in_zone": "the episode ended in a collision inside a zone",
+    "start_x": "spawn x [m]",
+    "start_y": "spawn y [m]",
+    "start_yaw": "spawn yaw [rad]",
+    "goal_x": "goal x [m]",
+    "goal_y": "goal y [m]",
+    "lidar_zone": "side of the episode's Lidar zone [m]; 0 = none",
+    "lidar_zone_x": "its centre x [m]",
+    "lidar_zone_y": "its centre y [m]",
+    "camera_zone": "side of the episode's camera zone [m]; 0 = none",
+    "camera_zone_x": "its centre x [m]",
+    "camera_zone_y": "its centre y [m]",
+}
+"""``episodes.parquet``: column -> meaning."""
+
+STEP_COLUMNS = {
+    "policy_id": "as in episodes.parquet",
+    "eval_zone": "as in episodes.parquet",
+    "repeat": "as in episodes.parquet",
+    "episode": "as in episodes.parquet",
+    "step": "1 .. steps: the state after the step's action (the spawn is in episodes.parquet)",
+    "x": "position x [m]",
+    "y": "position y [m]",
+    "yaw": "heading [rad]",
+    "v": "the action's linear velocity command",
+    "w": "the action's angular velocity command",
+    "reward": "the step's reward",
+    "in_lidar_zone": "inside the Lidar zone after the step",
+    "in_camera_zone": "inside the camera zone after the step",
+    "dist_to_goal": "distance to the goal after the step [m]",
+}
+"""``steps.parquet``: column -> meaning."""
+
+CONDITION_KEYS = ("policy_id", *[c for c in CONDITION_COLUMNS if c != "eval_config"])
+"""The columns that identify one condition of one policy."""
+
+
+def write_atomic(frame: pd.DataFrame, path: Path) -> None:
+    """Write a DataFrame (Parquet or CSV by suffix) to a temporary name, then rename it into place."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
+    try:
+        if path.suffix == ".parquet":
+            frame.to_parquet(tmp, index=False)
+        else:
+            frame.to_csv(tmp, index=False)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def write_text_atomic(text: str, path: Path) -> None:
+    """Write a text file to a temporary name, then rename it into place."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
+    try:
+        tmp.write_text(text)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def read_records(path: Path, columns: dict[str, str]) -> pd.DataFrame:
+    """Read a records file, with a clear error when it is missing, empty, corrupt or lacks columns."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"no records file at {path}")
+    if path.stat().st_size == 0:
+        raise ValueError(f"{path} is empty: the evaluation that wrote it did not finish; run deniednav evaluate again")
+    try:
+        frame = pd.read_parquet(path)
+    except Exception as exc:  # pyarrow raises several types for a damaged file
+        raise ValueError(f"{path} is not a readable Parquet file ({exc}); run deniednav evaluate again") from exc
+    missing = [c for c in columns if c not in frame.columns]
+    if missing:
+        raise ValueError(f"{path} lacks the column(s) {missing}: it is not a deniednav records file")
+    if frame.empty:
+        raise ValueError(f"{path} holds no records")
+    return frame

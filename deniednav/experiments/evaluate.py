@@ -1,0 +1,88 @@
+"""Evaluate a run directory's model with the protocol and write a results directory (``deniednav evaluate``)."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Any
+
+from deniednav.agents.builders import load_model
+from deniednav.evaluation.protocol import PolicyInfo, evaluate_policy, write_results
+from deniednav.evaluation.spec import EvalSpec
+from deniednav.experiments.config import TrainConfig
+from deniednav.experiments.run_dir import RunDir
+
+MODELS = ("final", "best")
+"""Which model of a run directory to evaluate, besides a path to a checkpoint's ``model.zip``."""
+
+
+def load_run_policy(
+    run_dir: Path | str, model: str = "final", modality: str | None = None, device: str = "auto",
+    policy_id: str | None = None,
+) -> tuple[Any, PolicyInfo, Path]:  # fmt: skip
+    """The trained model of a run directory, what the records say about it, and the model file.
+
+    ``model`` is ``final``, ``best`` or the path of a ``model.zip``. ``modality``, when given, must be the one the
+    run was trained on.
+    """
+    run = RunDir(run_dir)
+    if not run.path.is_dir():
+        raise FileNotFoundError(f"no run directory at {run.path}")
+    if not run.is_run():
+        raise FileNotFoundError(f"{run.path} is not a run directory: it has no config.yaml (train one first)")
+    config = TrainConfig.load(run.config)
+    if modality is not None and modality != config.env.modality:
+        raise ValueError(
+            f"{run.path} was trained on {config.env.modality!r} observations; it cannot be evaluated on "
+            f"{modality!r} (drop --modality or pick a {modality} run)"
+        )
+    path = _model_path(run, model)
+    policy = load_model(config.algo, path, device=device)
+    info = PolicyInfo(policy_id or run.path.resolve().name, config.env, config.to_dict())
+    return policy, info, path
+
+
+def _model_path(run: RunDir, model: str) -> Path:
+    if model not in MODELS:
+        path = Path(model)
+        if not path.is_file():
+            raise FileNotFoundError(f"model {model!r} is neither one of {list(MODELS)} nor a model file")
+        return path
+    path = run.final_model if model == "final" else run.best_model
+    if path.is_file():
+        return path
+    there = sorted(p.name for p in (run.final_model, run.best_model) if p.is_file())
+    checkpoints = sorted(str(p.relative_to(run.path)) for p in run.checkpoints.glob("step_*/model.zip"))
+    hint = (f"it has {there}; pass --model best" if there else
+            f"it has checkpoints {checkpoints[-3:]}; pass --model PATH or finish training with --resume"
+            if checkpoints else "it holds no model at all: train it first")  # fmt: skip
+    raise FileNotFoundError(f"{run.path} has no {path.name} ({hint})")
+
+
+def evaluate(
+    run_dir: Path | str, spec: EvalSpec | None = None, out: Path | str | None = None, *, model: str = "final",
+    modality: str | None = None, policy_id: str | None = None, num_envs: int = 100, device: str = "auto",
+    force: bool = False, progress: bool = True,
+) -> Path:  # fmt: skip
+    """Evaluate the run's model on every condition of ``spec`` and write the results directory ``out``
+    (default ``results/<run name>``). An existing evaluation in ``out`` is kept unless ``force``."""
+    spec = spec or EvalSpec()
+    run = RunDir(run_dir)
+    out_path = Path(out) if out is not None else Path("results") / run.path.resolve().name
+    if (out_path / "episodes.parquet").exists() and not force:
+        raise FileExistsError(f"{out_path} already holds an evaluation; pass --force to replace it")
+    policy, info, model_path = load_run_policy(run_dir, model, modality, device, policy_id)
+    start = time.perf_counter()
+    records = evaluate_policy(policy, info, spec, num_envs=num_envs, progress=progress)
+    meta = {
+        "policy_id": info.policy_id, "run_dir": str(run.path), "model": str(model_path),
+        "train_config": info.train_config, "spec": spec.to_dict(), "num_envs": num_envs,
+        "wall_s": round(time.perf_counter() - start, 2), "version": _version(),
+    }  # fmt: skip
+    return write_results(out_path, records.episodes, records.steps, meta, run.episodes)
+
+
+def _version() -> str:
+    from deniednav import __version__
+
+    return __version__
