@@ -261,6 +261,34 @@ def _add_evaluate_parser(sub: Any) -> None:
     p.set_defaults(func=_evaluate_command)
 
 
+def _record_command(ns: argparse.Namespace) -> None:
+    from deniednav.evaluation.spec import EvalSpec
+    from deniednav.experiments.evaluate import record
+
+    fields = given_fields(EvalSpec, ns)
+    spec = EvalSpec.from_kwargs(**fields)
+    path, frames = record(ns.run_dir, ns.out, episodes=ns.episodes, zone=ns.zone, spec=spec, model=ns.model,
+                          device=ns.device, progress=not ns.no_progress)  # fmt: skip
+    print(f"wrote {path} ({frames} frames)")
+
+
+def _add_record_parser(sub: Any) -> None:
+    from deniednav.evaluation.spec import EvalSpec
+
+    p = sub.add_parser("record", help="write a GIF of a few evaluation episodes of a run's model",
+                       description="Drive the first episodes of the evaluation set and write them as a GIF: "
+                                   "the map from above, zones, path, Lidar rays, beside the camera image.")  # fmt: skip
+    p.add_argument("run_dir", help="the run directory (written by deniednav train)")
+    p.add_argument("--out", default="episodes.gif", help="GIF file to write (default: episodes.gif)")
+    p.add_argument("--episodes", type=int, default=3, help="episodes to record (default: 3)")
+    p.add_argument("--zone", type=float, default=3.0, help="side of the denial zone [m]; 0 = clean (default: 3)")
+    p.add_argument("--model", default="final", help="final, best, or the path of a model.zip (default: final)")
+    p.add_argument("--device", default="auto", help="PyTorch device for the model (default: auto)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_dataclass_arguments(p, EvalSpec, skip=("zones", "episodes", "repeats"))
+    p.set_defaults(func=_record_command)
+
+
 # --------------------------------------------------------------------------------------------------- main
 
 
@@ -277,6 +305,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_render_command)
     _add_train_parser(sub)
     _add_evaluate_parser(sub)
+    _add_record_parser(sub)
     return parser
 
 

@@ -118,11 +118,16 @@ def write_atomic(frame: pd.DataFrame, path: Path) -> None:
 
 def write_text_atomic(text: str, path: Path) -> None:
     """Write a text file to a temporary name, then rename it into place."""
+    write_bytes_atomic(text.encode(), path)
+
+
+def write_bytes_atomic(data: bytes, path: Path) -> None:
+    """Write a binary file to a temporary name, then rename it into place."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
     try:
-        tmp.write_text(text)
+        tmp.write_bytes(data)
         os.replace(tmp, path)
     finally:
         tmp.unlink(missing_ok=True)

@@ -86,3 +86,14 @@ def _version() -> str:
     from deniednav import __version__
 
     return __version__
+
+
+def record(
+    run_dir: Path | str, out: Path | str = "episodes.gif", *, episodes: int = 3, zone: float = 3.0,
+    spec: EvalSpec | None = None, model: str = "final", device: str = "auto", progress: bool = True,
+) -> tuple[Path, int]:  # fmt: skip
+    """Write a GIF of the first ``episodes`` evaluation episodes of the run's model at zone size ``zone``."""
+    from deniednav.evaluation.recording import record_episodes
+
+    policy, info, _ = load_run_policy(run_dir, model, device=device)
+    return record_episodes(policy, info, spec or EvalSpec(), out, episodes=episodes, zone=zone, progress=progress)

@@ -113,7 +113,8 @@ def camera_view(env: DeniedNavVectorEnv, i: int) -> np.ndarray:
     return env.sensors.images(env.poses[i : i + 1], env.goals[i : i + 1], in_camera[i : i + 1])[0]
 
 
-def _figure_to_array(fig: Figure) -> np.ndarray:
+def figure_to_array(fig: Figure) -> np.ndarray:
+    """The figure drawn, as an RGB array (height, width, 3) uint8."""
     canvas = FigureCanvasAgg(fig)
     canvas.draw()
     return np.asarray(canvas.buffer_rgba())[..., :3].copy()
@@ -125,7 +126,7 @@ def render_topdown(env: DeniedNavVectorEnv, i: int = 0, size_px: int = 480) -> n
     ax = fig.add_axes((0.0, 0.0, 1.0, 1.0))
     draw_env(ax, env, i)
     ax.set_axis_off()
-    return _figure_to_array(fig)
+    return figure_to_array(fig)
 
 
 def render_overview(env: DeniedNavVectorEnv, path: str | Path, i: int = 0, title: str | None = None) -> Path:
@@ -150,8 +151,12 @@ def render_overview(env: DeniedNavVectorEnv, path: str | Path, i: int = 0, title
     )
     cam.set_axis_off()
     x, y, yaw = env.poses[i]
-    fig.suptitle(title or f"{env.map.name}: robot ({x:.2f}, {y:.2f}, {math.degrees(yaw):.0f} deg), goal "
-                 f"({env.goals[i, 0]:.2f}, {env.goals[i, 1]:.2f})" + ("  [inside Lidar zone]" if in_lidar[i] else ""))
+    fig.suptitle(
+        title
+        or f"{env.map.name}: robot ({x:.2f}, {y:.2f}, {math.degrees(yaw):.0f} deg), goal "
+        f"({env.goals[i, 0]:.2f}, {env.goals[i, 1]:.2f})"
+        + ("  [inside Lidar zone]" if in_lidar[i] else "")
+    )
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path)
