@@ -1,7 +1,5 @@
 """Seeded episode sets: the same episodes whatever the batch size, each episode run exactly once."""
 
-import math
-
 import numpy as np
 import pytest
 
@@ -10,19 +8,7 @@ from deniednav.envs.task import Outcome
 from deniednav.evaluation.rollout import run_episodes
 from deniednav.evaluation.spec import episode_seed
 
-
-class TurnToGoal:
-    """A scripted Lidar policy: turn towards the goal, slow down near obstacles. Stateless and deterministic."""
-
-    def __init__(self):
-        self.calls = 0
-
-    def predict(self, obs, state=None, episode_start=None, deterministic=True):
-        self.calls += 1
-        theta = obs[:, 1] * 2 * math.pi - math.pi
-        front = obs[:, 11:17].min(axis=1) * 10
-        v = np.clip((front - 0.4) / 1.0, 0, 1) * np.where(np.abs(theta) < 0.5, 1.0, 0.2)
-        return np.stack([v, np.clip(2 * theta, -1, 1)], axis=1), None
+from .policies import TurnToGoal
 
 
 class Counting:
