@@ -1,9 +1,11 @@
 """Result files: checked reading, and writing that leaves no half-written file behind."""
 
+from pathlib import Path
+
 import pandas as pd
 import pytest
 
-from deniednav.evaluation.records import STEP_COLUMNS, read_records, write_atomic
+from deniednav.evaluation.records import EPISODE_COLUMNS, STEP_COLUMNS, read_records, write_atomic
 
 
 def test_reading_names_missing_empty_corrupt_and_foreign_files(tmp_path):
@@ -35,3 +37,9 @@ def test_a_write_replaces_the_file_whole(tmp_path):
     write_atomic(pd.DataFrame({"a": [1, 2]}), path)
     write_atomic(pd.DataFrame({"a": [3]}), path)
     assert pd.read_csv(path)["a"].tolist() == [3] and [p.name for p in tmp_path.iterdir()] == ["summary.csv"]
+
+
+def test_the_docs_describe_every_column():
+    docs = (Path(__file__).parents[2] / "docs" / "evaluation.md").read_text()
+    for column in (*EPISODE_COLUMNS, *STEP_COLUMNS):
+        assert f"| `{column}` |" in docs, column
