@@ -10,17 +10,22 @@ __version__ = "0.1.0"
 
 register_envs()
 
-_TRAINING = {"train": "train", "TrainConfig": "config", "make_train_config": "config"}
-"""Training names, imported on first use so that ``import deniednav`` does not load PyTorch."""
+_LAZY = {
+    "train": "experiments.train", "TrainConfig": "experiments.config", "make_train_config": "experiments.config",
+    "evaluate": "experiments.evaluate", "record": "experiments.evaluate", "EvalSpec": "evaluation.spec",
+    "write_report": "analysis.report",
+}  # fmt: skip
+"""Training, evaluation and report names, imported on first use so that ``import deniednav`` does not load
+PyTorch."""
 
 
 def __getattr__(name: str) -> Any:
-    if name in _TRAINING:
+    if name in _LAZY:
         import importlib
 
-        return getattr(importlib.import_module(f"deniednav.experiments.{_TRAINING[name]}"), name)
+        return getattr(importlib.import_module(f"deniednav.{_LAZY[name]}"), name)
     raise AttributeError(f"module 'deniednav' has no attribute {name!r}")
 
 
-__all__ = ["ENV_IDS", "DeniedNavEnv", "DeniedNavVectorEnv", "EnvConfig", "Outcome", "TrainConfig", "__version__",
-           "load_map", "make_train_config", "train"]  # fmt: skip
+__all__ = ["ENV_IDS", "DeniedNavEnv", "DeniedNavVectorEnv", "EnvConfig", "EvalSpec", "Outcome", "TrainConfig",
+           "__version__", "evaluate", "load_map", "make_train_config", "record", "train", "write_report"]  # fmt: skip

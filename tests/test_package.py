@@ -16,3 +16,11 @@ def test_import_does_not_load_torch():
     code = "import sys, deniednav; print('torch' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "False"
+
+
+def test_evaluation_api_is_the_function_the_cli_calls():
+    from deniednav.evaluation.spec import EvalSpec
+    from deniednav.experiments import evaluate as evaluate_module
+
+    assert deniednav.evaluate is evaluate_module.evaluate and deniednav.record is evaluate_module.record
+    assert deniednav.EvalSpec is EvalSpec
