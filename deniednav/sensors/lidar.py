@@ -168,6 +168,7 @@ def _cast(
                 m = max(m, inv[r])
             out[i, j] = 1.0 / m
 
+
 def add_range_noise(readings: np.ndarray, mask: np.ndarray, stream: np.ndarray, std: float, max_range: float) -> None:
     """Add N(0, std) to every sector of the masked rows, in place, clipped to [0, max_range] [m]."""
     _range_noise(readings, mask, stream, std, max_range)

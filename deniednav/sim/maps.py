@@ -134,9 +134,7 @@ def _resolve(name_or_path: str | Path) -> Path:
         return MAPS_DIR / f"{text}.toml"
     path = Path(text)
     if path.suffix not in (".toml", ".yaml", ".yml"):
-        raise MapError(
-            f"map={text!r} is neither a built-in map {builtin_maps()} nor a .toml/.yaml/.yml file path"
-        )
+        raise MapError(f"map={text!r} is neither a built-in map {builtin_maps()} nor a .toml/.yaml/.yml file path")
     if not path.is_file():
         raise MapError(f"map file {path} does not exist")
     return path

@@ -163,7 +163,6 @@ def test_cli_trains_resumes_and_reports_errors(tmp_path, capsys):
     assert not (tmp_path / "x").exists()
 
 
-
 def test_resume_after_sigkill_of_the_cli(tmp_path):
     out = tmp_path / "killed"
     args = [sys.executable, "-m", "deniednav.cli", "train", "--algo", "ppo", "--steps", "8192", "--out", str(out),
