@@ -289,6 +289,28 @@ def _add_record_parser(sub: Any) -> None:
     p.set_defaults(func=_record_command)
 
 
+# ------------------------------------------------------------------------------------------------- report
+
+
+def _report_command(ns: argparse.Namespace) -> None:
+    from deniednav.analysis.report import write_report
+
+    html, md = write_report(Path(ns.results_dir), Path(ns.out), window=ns.window)
+    print(f"wrote {html} and {md}")
+
+
+def _add_report_parser(sub: Any) -> None:
+    p = sub.add_parser("report", help="one HTML page (and a Markdown twin) of every evaluation under a directory",
+                       description="Tables and figures of every results directory under RESULTS_DIR, grouped "
+                                   "like the paper's studies, with the configs that produced them.")  # fmt: skip
+    p.add_argument("results_dir", help="a results directory, or a folder holding several")
+    p.add_argument("--out", default="report.html", help="the HTML page to write (default: report.html); the "
+                   "Markdown twin and a <name>_figures/ folder of SVG and PNG files go beside it")  # fmt: skip
+    p.add_argument("--window", type=int, default=100,
+                   help="training episodes in the rolling mean of the training curves (default: 100)")  # fmt: skip
+    p.set_defaults(func=_report_command)
+
+
 # --------------------------------------------------------------------------------------------------- main
 
 
@@ -306,6 +328,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_train_parser(sub)
     _add_evaluate_parser(sub)
     _add_record_parser(sub)
+    _add_report_parser(sub)
     return parser
 
 

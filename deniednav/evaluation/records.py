@@ -11,7 +11,8 @@ A results directory (what ``deniednav evaluate ... --out DIR`` writes) holds::
       summary.csv              their mean, standard deviation and standard error across repeats
       training_episodes.csv    a copy of the run's episodes.csv (the training curve), when there is one
 
-Every file is written to a temporary name and renamed, so a failed evaluation leaves no half-written file.
+A results directory holds one policy's evaluation on one spec. Every file is written to a temporary name and
+renamed, so a failed evaluation leaves no half-written file.
 """
 
 from __future__ import annotations

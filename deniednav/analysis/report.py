@@ -1,0 +1,162 @@
+"""The report: every results directory under a root as one HTML page and its Markdown twin, grouped like the
+paper's studies (SPEC 7): overview, success vs evaluation zone size, training curves, learning-rate study,
+path plots and the configurations.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+import yaml
+
+from deniednav.analysis.bars import success_bars
+from deniednav.analysis.curves import lr_curves, training_curves
+from deniednav.analysis.page import Page
+from deniednav.analysis.paths import CONDITION, path_panels
+from deniednav.analysis.results import Results, load_results
+from deniednav.analysis.studies import DENIED_NAMES, lr_studies, lr_title, study_groups
+from deniednav.analysis.tables import lr_table, overview_table, success_table
+from deniednav.evaluation.records import write_text_atomic
+
+DEFAULT_WINDOW = 100
+"""Episodes in the rolling mean of the training curves."""
+
+
+def figures_dir(out: Path) -> Path:
+    """Where the report at ``out`` keeps its figure files: ``<out stem>_figures/`` beside it."""
+    return out.parent / f"{out.stem}_figures"
+
+
+def write_report(results_dir: Path, out: Path, window: int = DEFAULT_WINDOW) -> tuple[Path, Path]:
+    """Write the report of every results directory at or under ``results_dir``; return ``(html, markdown)``.
+
+    ``out`` (must end in ``.html``) is one self-contained page, figures embedded as base64 PNG, each
+    ``<img>`` tagged ``data-figure="<name>"``. Its twin ``out.with_suffix(".md")`` links the figure files,
+    written as ``<name>.svg`` and ``<name>.png`` to :func:`figures_dir`; SVG and PNG files left there by an
+    earlier report are removed first, so the folder holds exactly what the report shows. Errors about the
+    results come from :func:`~deniednav.analysis.results.load_results`.
+    """
+    out = Path(out)
+    if out.suffix != ".html":
+        raise ValueError(f"the report must be an .html file, got {out}")
+    results = load_results(Path(results_dir))
+    folder = figures_dir(out)
+    for stale in [*folder.glob("*.svg"), *folder.glob("*.png")]:
+        stale.unlink()
+    page = Page(folder, md_prefix=folder.name)
+    _overview(page, results, Path(results_dir))
+    _success_sections(page, results)
+    _training_section(page, results, window)
+    _lr_section(page, results, window)
+    _paths_section(page, results)
+    _configurations(page, results)
+    title = "deniednav report"
+    md = out.with_suffix(".md")
+    write_text_atomic(page.render_html(title), out)
+    write_text_atomic(page.render_markdown(title), md)
+    return out, md
+
+
+def _overview(page: Page, results: Results, root: Path) -> None:
+    page.heading(2, "Policies")
+    page.text(f"{len(results.policies)} policies, {len(results.episodes)} evaluation episodes, from "
+              f"{len(results.sources)} results directories under {root}.")  # fmt: skip
+    page.table(overview_table(results.policies))
+
+
+def _success_sections(page: Page, results: Results) -> None:
+    page.heading(2, "Success vs evaluation zone size")
+    for group in study_groups(results.summary):
+        s = group.summary
+        page.heading(3, group.title)
+        page.text(f"Mean over {_span(s['repeats'])} repeats of {_span(s['episodes'] // s['repeats'])} episodes per "
+                  "condition; error bars and ± are the standard error across repeats. One panel per training regime "
+                  "(the training zone of the sensor the evaluation denies).")  # fmt: skip
+        page.figure(f"success_{group.title}", success_bars(s, title=group.title), f"Success rate: {group.title}")
+        page.table(success_table(s))
+
+
+def _span(values: pd.Series) -> str:
+    low, high = int(values.min()), int(values.max())
+    return str(low) if low == high else f"{low} to {high}"
+
+
+def _training_section(page: Page, results: Results, window: int) -> None:
+    page.heading(2, "Training curves")
+    panels = training_panels(results)
+    if not panels:
+        page.text("No training logs (training_episodes.csv) were found beside the results.")
+        return
+    page.text(f"Episode return against training steps, rolling mean over {window} episodes (band: ± one standard "
+              "deviation over the same window). One panel per modality and training goal.")  # fmt: skip
+    page.figure("training_curves", training_curves(panels, window=window), "Training curves")
+
+
+def training_panels(results: Results) -> dict[str, dict[str, pd.DataFrame]]:
+    """``{"<modality>, <goal> goal": {policy_id: log}}`` for every policy with a training log, sorted."""
+    panels: dict[str, dict[str, pd.DataFrame]] = {}
+    for p in results.policies.sort_values(["modality", "train_goal", "policy_id"]).itertuples(index=False):
+        log = results.training_logs.get(str(p.policy_id))
+        if log is not None and not log.empty:
+            panels.setdefault(f"{p.modality}, {p.train_goal} goal", {})[str(p.policy_id)] = log
+    return panels
+
+
+def _lr_section(page: Page, results: Results, window: int) -> None:
+    """Only when some policies differ in nothing but their learning rate."""
+    studies = lr_studies(results.policies)
+    if not studies:
+        return
+    page.heading(2, "Learning-rate study")
+    page.text("Policies that differ only in learning rate (same algorithm, modality, training environment, other "
+              "hyper-parameters, steps and preset): training curves coloured by rate and, where evaluated, "
+              "success on the clean evaluation against the rate.")  # fmt: skip
+    fig = lr_curves(studies, results.training_logs, results.summary, window=window)
+    page.figure("learning_rate_study", fig, "Learning-rate study")
+    for study in studies:
+        page.heading(3, lr_title(study, studies))
+        page.table(lr_table(study, results.summary))
+
+
+def _paths_section(page: Page, results: Results) -> None:
+    page.heading(2, "Paths")
+    page.text("Every episode of the first repeat: green dot success, red dot crash, grey cross timeout; denial "
+              "zones shaded (one static zone, or every episode's random zone faintly); stars mark goals.")  # fmt: skip
+    episodes = results.episodes
+    for (policy_id, *values), rows in episodes.groupby(["policy_id", *CONDITION], sort=True):
+        condition = dict(zip(CONDITION, values, strict=True))
+        repeat = int(rows["repeat"].min())
+        denied = DENIED_NAMES.get(str(condition["denied"]), str(condition["denied"]))
+        where = f"{condition['eval_map']} map, {condition['zone_placement']} {denied} zones"
+        fig = path_panels(episodes, results.steps, str(policy_id), repeat=repeat, condition=condition,
+                          title=f"{policy_id}: {where}, repeat {repeat}")  # fmt: skip
+        name = f"paths_{policy_id}_{condition['eval_map']}_{condition['zone_placement']}_{condition['denied']}"
+        page.figure(name, fig, f"Paths of {policy_id}, {where}")
+
+
+def _configurations(page: Page, results: Results) -> None:
+    page.heading(2, "Configurations")
+    for p in results.policies.itertuples(index=False):
+        evaluations = results.evaluations.get(str(p.policy_id), ())
+        config = next((e["train_config"] for e in evaluations if e.get("train_config")), None)
+        if config is None:
+            config = _json(str(p.train_config))
+        blocks = [("training config", _yaml(config) if config else "unknown\n")]
+        for i, evaluation in enumerate(evaluations):
+            spec = {k: evaluation.get(k) for k in ("spec", "num_envs", "wall_s", "version", "run_dir", "model")}
+            blocks.append((f"evaluation {i + 1} of {len(evaluations)}", _yaml(spec)))
+        page.details(str(p.policy_id), blocks)
+
+
+def _json(text: str) -> Any:
+    try:
+        return json.loads(text) if text else None
+    except json.JSONDecodeError:
+        return None
+
+
+def _yaml(data: Any) -> str:
+    return yaml.safe_dump(data, sort_keys=False, default_flow_style=False)

@@ -1,0 +1,105 @@
+"""The report: a self-contained HTML page and a Markdown twin that show every figure written, and only those."""
+
+import re
+from dataclasses import replace
+
+import pytest
+
+from deniednav.analysis.report import figures_dir, write_report
+
+from .fake_records import LIDAR_STUDY, write_study
+
+
+@pytest.fixture(scope="module")
+def full_report(full_root, tmp_path_factory):
+    out = tmp_path_factory.mktemp("report") / "report.html"
+    return write_report(full_root, out)
+
+
+def figure_files(html_path):
+    return sorted(figures_dir(html_path).iterdir())
+
+
+def test_both_pages_exist_and_every_figure_is_svg_and_png(full_report):
+    html_path, md_path = full_report
+    assert html_path.is_file() and md_path == html_path.with_suffix(".md") and md_path.is_file()
+    files = figure_files(html_path)
+    stems = {p.name.rsplit(".", 1)[0] for p in files}
+    assert {p.name for p in files} == {f"{s}.{ext}" for s in stems for ext in ("svg", "png")}
+    assert {"training_curves", "learning_rate_study", "success_Lidar_noise_study"} <= stems
+    assert sum(s.startswith("paths_") for s in stems) == 6  # one per policy and evaluation condition
+
+
+def test_markdown_links_every_figure_file_and_html_shows_every_figure(full_report):
+    html_path, md_path = full_report
+    md, html = md_path.read_text(), html_path.read_text()
+    files = figure_files(html_path)
+    for f in files:
+        assert f"{html_path.stem}_figures/{f.name}" in md
+    shown = set(re.findall(r'data-figure="([^"]+)"', html))
+    assert shown == {f.name.rsplit(".", 1)[0] for f in files}
+    linked = set(re.findall(r"\]\(([^)]+)\)", md))
+    assert linked == {f"{html_path.stem}_figures/{f.name}" for f in files}
+
+
+def test_html_is_self_contained(full_report):
+    html = full_report[0].read_text()
+    sources = re.findall(r'src="([^"]*)"', html)
+    assert sources and all(s.startswith("data:image/png;base64,") for s in sources)
+    assert "<link" not in html and "<script" not in html
+
+
+def test_sections_follow_the_studies(full_report):
+    html, md = full_report[0].read_text(), full_report[1].read_text()
+    for heading in ("Policies", "Success vs evaluation zone size", "Lidar noise study",
+                    "Camera denial study — empty map, static zone", "Training curves", "Learning-rate study",
+                    "Paths", "Configurations"):  # fmt: skip
+        assert heading in md and heading in html
+    assert html.count("<details>") == 6
+    assert "learning_rate: 0.03" in md  # the training config as YAML
+    assert re.search(r"\| \d+\.\d ± \d+\.\d \|", md)  # rates as mean ± SE in the tables
+
+
+def test_no_learning_rate_section_without_a_learning_rate_study(lidar_root, tmp_path):
+    html_path, md_path = write_report(lidar_root, tmp_path / "r.html")
+    assert "Learning-rate study" not in md_path.read_text()
+    assert "Learning-rate study" not in html_path.read_text()
+    assert not (figures_dir(html_path) / "learning_rate_study.png").exists()
+
+
+def test_text_is_escaped(tmp_path):
+    odd = replace(LIDAR_STUDY[0], policy_id="ppo<b>&co", zones=(0.0,), repeats=1)
+    html_path, _ = write_report(write_study(tmp_path / "res", (odd,)), tmp_path / "r.html")
+    html = html_path.read_text()
+    assert "ppo&lt;b&gt;&amp;co" in html and "ppo<b>" not in html
+
+
+def test_a_rerun_removes_stale_figures(lidar_root, tmp_path):
+    out = tmp_path / "r.html"
+    stale = figures_dir(out) / "old_figure.png"
+    stale.parent.mkdir(parents=True)
+    stale.write_bytes(b"old")
+    write_report(lidar_root, out)
+    assert not stale.exists()
+
+
+def test_errors(tmp_path, lidar_root):
+    with pytest.raises(ValueError, match=r"report\.md"):
+        write_report(lidar_root, tmp_path / "report.md")
+    with pytest.raises(FileNotFoundError, match="missing"):
+        write_report(tmp_path / "missing", tmp_path / "r.html")
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(FileNotFoundError, match=r"episodes\.parquet"):
+        write_report(tmp_path / "empty", tmp_path / "r.html")
+
+
+def test_cli_writes_the_report_and_names_bad_input(lidar_root, tmp_path, capsys):
+    from deniednav.cli import main
+
+    out = tmp_path / "r" / "report.html"
+    assert main(["report", str(lidar_root), "--out", str(out)]) == 0
+    assert out.is_file() and out.with_suffix(".md").is_file() and "wrote" in capsys.readouterr().out
+    assert main(["report", str(tmp_path / "nothing"), "--out", str(tmp_path / "x.html")]) == 2
+    assert "nothing" in capsys.readouterr().err
+    assert main(["report", str(lidar_root), "--out", str(tmp_path / "x.pdf")]) == 2
+    assert ".html" in capsys.readouterr().err
