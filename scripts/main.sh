@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Set up and run the main job: render the environment, run the speed benchmark, train PPO on the Lidar task
-# with the cpu preset and evaluate it. Everything it writes goes to out/.
+# with the cpu preset, evaluate it with the protocol (4 zone sizes x 5 repeats x 100 episodes), write the report
+# and a GIF of three episodes. Everything it writes goes to out/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export OMP_WAIT_POLICY=passive
@@ -12,6 +13,9 @@ deniednav render --out out/empty.png --map empty --goal static --camera-zone 3 -
 python benchmarks/bench_env.py --quick --json out/bench_env.json
 deniednav train --algo ppo --modality lidar --preset cpu --steps 300000 --seed 0 --eval-every 100000 \
   --eval-episodes 100 --threads 1 --force --out out/runs/ppo-lidar
-echo "deterministic evaluations of the PPO run (100 episodes each):"
-cat out/runs/ppo-lidar/evaluations.csv
-echo "main job done: pictures out/td3.png and out/empty.png, speeds out/bench_env.json, run out/runs/ppo-lidar"
+deniednav evaluate out/runs/ppo-lidar --zones 0 3 5 7 --episodes 100 --repeats 5 --threads 1 --force \
+  --out out/results/ppo-lidar
+deniednav report out/results --out out/report.html
+deniednav record out/runs/ppo-lidar --episodes 3 --zone 3 --out out/episodes.gif
+echo "main job done: pictures out/td3.png and out/empty.png, speeds out/bench_env.json, run out/runs/ppo-lidar,"
+echo "records out/results/ppo-lidar, report out/report.html (and out/report.md), episodes out/episodes.gif"
