@@ -9,12 +9,10 @@ from __future__ import annotations
 
 import json
 from dataclasses import asdict, dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pandas as pd
-import yaml
 from tqdm.auto import tqdm
 
 from deniednav.agents.vec_env import channels_first
@@ -22,8 +20,8 @@ from deniednav.envs.config import EnvConfig
 from deniednav.envs.observations import observation_space
 from deniednav.envs.task import Outcome
 from deniednav.envs.vector_env import DeniedNavVectorEnv
-from deniednav.evaluation.metrics import rates_per_repeat, spl, summarize
-from deniednav.evaluation.records import EPISODE_COLUMNS, STEP_COLUMNS, write_atomic, write_text_atomic
+from deniednav.evaluation.metrics import spl
+from deniednav.evaluation.records import EPISODE_COLUMNS, STEP_COLUMNS
 from deniednav.evaluation.rollout import EpisodeResults, Policy, rollout
 from deniednav.evaluation.spec import EvalSpec, episode_seed
 
@@ -140,29 +138,6 @@ def step_frame(res: EpisodeResults, policy_id: str, zone: float, repeat: int) ->
     columns = {k: getattr(t, k) for k in STEP_COLUMNS if hasattr(t, k)}
     frame = pd.DataFrame({"policy_id": policy_id, "eval_zone": zone, "repeat": repeat, **columns})
     return frame[list(STEP_COLUMNS)]
-
-
-RESULT_FILES = ("episodes.parquet", "steps.parquet", "repeats.csv", "summary.csv", "evaluation.yaml",
-                "training_episodes.csv")  # fmt: skip
-
-
-def write_results(
-    out: Path, episodes: pd.DataFrame, steps: pd.DataFrame, meta: dict[str, Any], training_log: Path | None = None
-) -> Path:
-    """Write a results directory. ``episodes.parquet`` goes last, so it is there only when the rest is."""
-    out = Path(out)
-    (out / "episodes.parquet").unlink(missing_ok=True)  # an overwritten evaluation is incomplete until the end
-    per_repeat = rates_per_repeat(episodes)
-    write_atomic(steps, out / "steps.parquet")
-    write_atomic(per_repeat, out / "repeats.csv")
-    write_atomic(summarize(per_repeat), out / "summary.csv")
-    if training_log is not None and training_log.is_file():
-        write_text_atomic(training_log.read_text(), out / "training_episodes.csv")
-    else:
-        (out / "training_episodes.csv").unlink(missing_ok=True)
-    write_text_atomic(yaml.safe_dump(meta, sort_keys=False), out / "evaluation.yaml")
-    write_atomic(episodes, out / "episodes.parquet")
-    return out
 
 
 def _plain(value: Any) -> Any:

@@ -4,15 +4,15 @@ A results directory (what ``deniednav evaluate ... --out DIR`` writes) holds::
 
     DIR/
       evaluation.yaml          the policy (id, run directory, model file, training config) and the EvalSpec
-      episodes.parquet         one row per evaluation episode (EPISODE_COLUMNS); written last: its presence
-                               marks a complete evaluation
+      episodes.parquet         one row per evaluation episode (EPISODE_COLUMNS); it marks a results directory
       steps.parquet            one row per step of every episode (STEP_COLUMNS), for path plots
       repeats.csv              success, collision and timeout rates per condition and repeat
       summary.csv              their mean, standard deviation and standard error across repeats
       training_episodes.csv    a copy of the run's episodes.csv (the training curve), when there is one
 
 A results directory holds one policy's evaluation on one spec. Every file is written to a temporary name and
-renamed, so a failed evaluation leaves no half-written file.
+renamed, and the directory as a whole is written beside its place and swapped in
+(:mod:`deniednav.evaluation.results_dir`), so a failed evaluation leaves no half-written file.
 """
 
 from __future__ import annotations

@@ -7,7 +7,8 @@ from pathlib import Path
 from typing import Any
 
 from deniednav.agents.builders import load_model
-from deniednav.evaluation.protocol import PolicyInfo, evaluate_policy, write_results
+from deniednav.evaluation.protocol import PolicyInfo, evaluate_policy
+from deniednav.evaluation.results_dir import check_out, write_results
 from deniednav.evaluation.spec import EvalSpec
 from deniednav.experiments.config import TrainConfig
 from deniednav.experiments.run_dir import RunDir
@@ -65,12 +66,12 @@ def evaluate(
     force: bool = False, progress: bool = True,
 ) -> Path:  # fmt: skip
     """Evaluate the run's model on every condition of ``spec`` and write the results directory ``out``
-    (default ``results/<run name>``). An existing evaluation in ``out`` is kept unless ``force``."""
+    (default ``results/<run name>``). An existing evaluation in ``out`` is kept unless ``force``; it is replaced
+    only once the new one is complete."""
     spec = spec or EvalSpec()
     run = RunDir(run_dir)
     out_path = Path(out) if out is not None else Path("results") / run.path.resolve().name
-    if (out_path / "episodes.parquet").exists() and not force:
-        raise FileExistsError(f"{out_path} already holds an evaluation; pass --force to replace it")
+    check_out(out_path, force)
     policy, info, model_path = load_run_policy(run_dir, model, modality, device, policy_id)
     start = time.perf_counter()
     records = evaluate_policy(policy, info, spec, num_envs=num_envs, progress=progress)

@@ -95,3 +95,16 @@ def test_cli_evaluates_and_reports_errors(run, tmp_path, capsys):
     assert "already holds an evaluation" in capsys.readouterr().err
     assert main(["evaluate", str(run), "--zones", "-1", "--out", str(tmp_path / "x")]) == 2
     assert "zones must be finite numbers >= 0" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(("algo", "modality"), [("recurrent_ppo", "lidar"), ("ppo", "camera"), ("td3", "fusion")])
+def test_other_algorithms_and_modalities_evaluate_identically_for_any_batch(algo, modality, tmp_path):
+    run = train(tiny_config(algo, modality, steps=128, out=tmp_path / "run"), progress=False)
+    spec = EvalSpec(zones=(0.0, 3.0), episodes=3, repeats=1)
+    one = pd.read_parquet(evaluate(run, spec, tmp_path / "a", num_envs=1, progress=False) / "episodes.parquet")
+    three = pd.read_parquet(evaluate(run, spec, tmp_path / "b", num_envs=3, progress=False) / "episodes.parquet")
+    pd.testing.assert_frame_equal(one, three)
+    denied = {"lidar": "lidar", "camera": "camera", "fusion": "both"}[modality]
+    assert set(one["denied"]) == {denied} and set(one["modality"]) == {modality}
+    _, frames = record(run, tmp_path / "ep.gif", episodes=1, zone=3.0, spec=spec, progress=False)
+    assert frames == one.loc[one["eval_zone"] == 3.0, "steps"].iloc[0] + 1
