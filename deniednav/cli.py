@@ -295,7 +295,7 @@ def _add_record_parser(sub: Any) -> None:
 def _report_command(ns: argparse.Namespace) -> None:
     from deniednav.analysis.report import write_report
 
-    html, md = write_report(Path(ns.results_dir), Path(ns.out), window=ns.window)
+    html, md = write_report(Path(ns.results_dir), Path(ns.out), window=ns.window, progress=not ns.no_progress)
     print(f"wrote {html} and {md}")
 
 
@@ -308,6 +308,7 @@ def _add_report_parser(sub: Any) -> None:
                    "Markdown twin and a <name>_figures/ folder of SVG and PNG files go beside it")  # fmt: skip
     p.add_argument("--window", type=int, default=100,
                    help="training episodes in the rolling mean of the training curves (default: 100)")  # fmt: skip
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=_report_command)
 
 

@@ -11,6 +11,7 @@ from typing import Any
 
 import pandas as pd
 import yaml
+from tqdm.auto import tqdm
 
 from deniednav.analysis.bars import success_bars
 from deniednav.analysis.curves import lr_curves, training_curves
@@ -30,14 +31,17 @@ def figures_dir(out: Path) -> Path:
     return out.parent / f"{out.stem}_figures"
 
 
-def write_report(results_dir: Path, out: Path, window: int = DEFAULT_WINDOW) -> tuple[Path, Path]:
+def write_report(
+    results_dir: Path, out: Path, window: int = DEFAULT_WINDOW, progress: bool = False
+) -> tuple[Path, Path]:
     """Write the report of every results directory at or under ``results_dir``; return ``(html, markdown)``.
 
     ``out`` (must end in ``.html``) is one self-contained page, figures embedded as base64 PNG, each
     ``<img>`` tagged ``data-figure="<name>"``. Its twin ``out.with_suffix(".md")`` links the figure files,
     written as ``<name>.svg`` and ``<name>.png`` to :func:`figures_dir`; SVG and PNG files left there by an
     earlier report are removed first, so the folder holds exactly what the report shows. Errors about the
-    results come from :func:`~deniednav.analysis.results.load_results`.
+    results come from :func:`~deniednav.analysis.results.load_results`. ``progress`` shows a bar over the path
+    figures, the slow part (about a second each).
     """
     out = Path(out)
     if out.suffix != ".html":
@@ -51,7 +55,7 @@ def write_report(results_dir: Path, out: Path, window: int = DEFAULT_WINDOW) -> 
     _success_sections(page, results)
     _training_section(page, results, window)
     _lr_section(page, results, window)
-    _paths_section(page, results)
+    _paths_section(page, results, progress)
     _configurations(page, results)
     title = "deniednav report"
     md = out.with_suffix(".md")
@@ -121,12 +125,13 @@ def _lr_section(page: Page, results: Results, window: int) -> None:
         page.table(lr_table(study, results.summary))
 
 
-def _paths_section(page: Page, results: Results) -> None:
+def _paths_section(page: Page, results: Results, progress: bool) -> None:
     page.heading(2, "Paths")
     page.text("Every episode of the first repeat: green dot success, red dot crash, grey cross timeout; denial "
               "zones shaded (one static zone, or every episode's random zone faintly); stars mark goals.")  # fmt: skip
     episodes = results.episodes
-    for (policy_id, *values), rows in episodes.groupby(["policy_id", *CONDITION], sort=True):
+    groups = episodes.groupby(["policy_id", *CONDITION], sort=True)
+    for (policy_id, *values), rows in tqdm(groups, desc="report: path plots", unit="fig", disable=not progress):
         condition = dict(zip(CONDITION, values, strict=True))
         repeat = int(rows["repeat"].min())
         denied = DENIED_NAMES.get(str(condition["denied"]), str(condition["denied"]))
