@@ -113,7 +113,7 @@ def episode_frame(
     condition = {
         "eval_map": config.map, "eval_goal": config.goal, "zone_placement": config.zone_placement,
         "denied": spec.denied_sensor(config.modality), "eval_zone": zone, "lidar_effect": config.lidar_effect,
-        "camera_effect": config.camera_effect, "eval_config": json.dumps(_plain(asdict(config)), sort_keys=True),
+        "camera_effect": config.camera_effect, "eval_config": json.dumps(asdict(config), sort_keys=True),
     }  # fmt: skip
     columns: dict[str, Any] = {
         **info.columns(), **condition, "spec_seed": spec.seed, "repeat": repeat, "episode": np.arange(n),
@@ -139,10 +139,3 @@ def step_frame(res: EpisodeResults, policy_id: str, zone: float, repeat: int) ->
     frame = pd.DataFrame({"policy_id": policy_id, "eval_zone": zone, "repeat": repeat, **columns})
     return frame[list(STEP_COLUMNS)]
 
-
-def _plain(value: Any) -> Any:
-    if isinstance(value, dict):
-        return {k: _plain(v) for k, v in value.items()}
-    if isinstance(value, (tuple, list)):
-        return [_plain(v) for v in value]
-    return value
