@@ -1,7 +1,8 @@
 """Every results directory under a root, read, checked and joined into one :class:`Results`.
 
 A results directory is one ``deniednav evaluate`` output (see :mod:`deniednav.evaluation.records`): a folder
-that holds ``episodes.parquet`` (written last, so its presence marks a complete evaluation).
+that holds ``episodes.parquet``. Hidden folders (names starting with ``.``, such as the temporary sibling an
+evaluation writes before swapping it into place) are skipped.
 """
 
 from __future__ import annotations
@@ -60,13 +61,14 @@ class Results:
 
 
 def find_result_dirs(root: Path) -> list[Path]:
-    """Every directory at or under ``root`` that holds ``episodes.parquet``, sorted."""
+    """Every directory at or under ``root`` that holds ``episodes.parquet``, sorted; hidden folders skipped."""
     root = Path(root)
     if not root.exists():
         raise FileNotFoundError(f"results root {root} does not exist")
     if not root.is_dir():
         raise NotADirectoryError(f"results root {root} is not a directory")
-    found = sorted(p.parent for p in root.rglob(EPISODES_FILE) if p.is_file())
+    found = sorted(p.parent for p in root.rglob(EPISODES_FILE)
+                   if p.is_file() and not any(part.startswith(".") for part in p.relative_to(root).parts))  # fmt: skip
     if not found:
         raise FileNotFoundError(f"no results under {root}: no {EPISODES_FILE} at or below it (run deniednav evaluate)")
     return found

@@ -138,4 +138,3 @@ def step_frame(res: EpisodeResults, policy_id: str, zone: float, repeat: int) ->
     columns = {k: getattr(t, k) for k in STEP_COLUMNS if hasattr(t, k)}
     frame = pd.DataFrame({"policy_id": policy_id, "eval_zone": zone, "repeat": repeat, **columns})
     return frame[list(STEP_COLUMNS)]
-

@@ -120,3 +120,15 @@ def test_one_policy_on_two_maps_keeps_its_paths_apart(tmp_path):
     joined = steps_of(on_empty, results.steps)
     assert len(joined) == len(on_empty) * CAMERA_EMPTY.steps
     assert set(joined["source"]) == {results.sources.index(Path(tmp_path / CAMERA_EMPTY.policy_id))}
+
+
+def test_hidden_folders_such_as_an_evaluation_being_written_are_skipped(lidar_root, tmp_path):
+    import shutil
+
+    from deniednav.analysis.results import find_result_dirs
+
+    root = tmp_path / "root"
+    shutil.copytree(lidar_root, root)
+    visible = find_result_dirs(root)
+    shutil.copytree(visible[0], root / f".{visible[0].name}.tmp123")
+    assert find_result_dirs(root) == visible
