@@ -7,8 +7,10 @@ from pathlib import Path
 from typing import Any
 
 from deniednav.agents.builders import load_model
+from deniednav.envs.config import EnvConfig
 from deniednav.evaluation.protocol import PolicyInfo, evaluate_policy
 from deniednav.evaluation.results_dir import check_out, write_results
+from deniednav.evaluation.rollout import Policy
 from deniednav.evaluation.spec import EvalSpec
 from deniednav.experiments.config import TrainConfig
 from deniednav.experiments.run_dir import RunDir
@@ -61,26 +63,43 @@ def _model_path(run: RunDir, model: str) -> Path:
 
 
 def evaluate(
-    run_dir: Path | str, spec: EvalSpec | None = None, out: Path | str | None = None, *, model: str = "final",
-    modality: str | None = None, policy_id: str | None = None, num_envs: int = 100, device: str = "auto",
-    force: bool = False, progress: bool = True,
+    source: Path | str | Policy, spec: EvalSpec | None = None, out: Path | str | None = None, *,
+    env: EnvConfig | None = None, model: str = "final", modality: str | None = None, policy_id: str | None = None,
+    num_envs: int = 100, device: str = "auto", force: bool = False, progress: bool = True,
 ) -> Path:  # fmt: skip
-    """Evaluate the run's model on every condition of ``spec`` and write the results directory ``out``
-    (default ``results/<run name>``). An existing evaluation in ``out`` is kept unless ``force``; it is replaced
-    only once the new one is complete."""
+    """Evaluate a policy on every condition of ``spec`` and write the results directory ``out``.
+
+    ``source`` is a run directory (its ``model``, ``final`` by default, is loaded) or any policy object with
+    SB3's ``predict``; a policy object needs ``env``, the task it was trained on. ``out`` defaults to
+    ``results/<policy id>``, the policy id to the run directory's name (``policy`` for an object). An existing
+    evaluation in ``out`` is kept unless ``force``; it is replaced only once the new one is complete.
+    """
     spec = spec or EvalSpec()
-    run = RunDir(run_dir)
-    out_path = Path(out) if out is not None else Path("results") / run.path.resolve().name
+    if isinstance(source, (str, Path)):
+        run: RunDir | None = RunDir(source)
+        name = policy_id or RunDir(source).path.resolve().name
+    else:
+        if env is None:
+            raise ValueError("evaluating a policy object needs env=EnvConfig(...): the task it was trained on")
+        if modality is not None and modality != env.modality:
+            raise ValueError(f"env has modality {env.modality!r}, but {modality!r} was asked for")
+        run, name = None, policy_id or "policy"
+        object_info = PolicyInfo(name, env)
+    out_path = Path(out) if out is not None else Path("results") / name
     check_out(out_path, force)
-    policy, info, model_path = load_run_policy(run_dir, model, modality, device, policy_id)
+    if run is not None:
+        policy, info, model_path = load_run_policy(run.path, model, modality, device, name)
+    else:
+        policy, info, model_path = source, object_info, None
     start = time.perf_counter()
     records = evaluate_policy(policy, info, spec, num_envs=num_envs, progress=progress)
     meta = {
-        "policy_id": info.policy_id, "run_dir": str(run.path), "model": str(model_path),
-        "train_config": info.train_config, "spec": spec.to_dict(), "num_envs": num_envs,
-        "wall_s": round(time.perf_counter() - start, 2), "version": _version(),
+        "policy_id": info.policy_id, "run_dir": None if run is None else str(run.path),
+        "model": None if model_path is None else str(model_path), "train_config": info.train_config,
+        "spec": spec.to_dict(), "num_envs": num_envs, "wall_s": round(time.perf_counter() - start, 2),
+        "version": _version(),
     }  # fmt: skip
-    return write_results(out_path, records.episodes, records.steps, meta, run.episodes)
+    return write_results(out_path, records.episodes, records.steps, meta, None if run is None else run.episodes)
 
 
 def _version() -> str:

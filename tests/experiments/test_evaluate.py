@@ -2,12 +2,14 @@
 
 import shutil
 
+import numpy as np
 import pandas as pd
 import pytest
 import yaml
 from PIL import Image
 
 from deniednav.cli import main
+from deniednav.envs.config import EnvConfig
 from deniednav.evaluation.spec import EvalSpec
 from deniednav.experiments.evaluate import evaluate, record
 from deniednav.experiments.train import train
@@ -108,3 +110,24 @@ def test_other_algorithms_and_modalities_evaluate_identically_for_any_batch(algo
     assert set(one["denied"]) == {denied} and set(one["modality"]) == {modality}
     _, frames = record(run, tmp_path / "ep.gif", episodes=1, zone=3.0, spec=spec, progress=False)
     assert frames == one.loc[one["eval_zone"] == 3.0, "steps"].iloc[0] + 1
+
+
+class Spin:
+    """Any object with SB3's predict: turns on the spot, so every episode times out."""
+
+    def predict(self, obs, state=None, episode_start=None, deterministic=True):
+        return np.tile([0.0, 1.0], (len(obs), 1)), None
+
+
+def test_a_policy_object_is_evaluated_like_a_run(tmp_path):
+    import deniednav
+
+    spec = EvalSpec(zones=(0.0, 3.0), episodes=3, repeats=2)
+    out = deniednav.evaluate(Spin(), spec, tmp_path / "spin", env=EnvConfig(), policy_id="spin", progress=False)
+    episodes = pd.read_parquet(out / "episodes.parquet")
+    assert set(episodes["policy_id"]) == {"spin"} and set(episodes["outcome"]) == {"TIMEOUT"}
+    assert set(episodes["algo"]) == {""} and "training_episodes.csv" not in {p.name for p in out.iterdir()}
+    html, _ = deniednav.write_report(out, tmp_path / "report.html")
+    assert "spin" in html.read_text()
+    with pytest.raises(ValueError, match="needs env=EnvConfig"):
+        deniednav.evaluate(Spin(), spec, tmp_path / "x", progress=False)
