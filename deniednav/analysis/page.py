@@ -1,18 +1,20 @@
 """A report page written twice as it is built: self-contained HTML and a Markdown twin that links figure files.
 
 Every piece of text goes through :func:`html.escape` on the HTML side and :func:`md_escape` in tables on the
-Markdown side; figures are saved as SVG + PNG and embedded in the HTML as base64 PNG.
+Markdown side; figures are saved as SVG + PNG and embedded in the HTML as base64 palette PNG.
 """
 
 from __future__ import annotations
 
 import base64
 import html
+import io
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from matplotlib.figure import Figure
+from PIL import Image
 
 from deniednav.analysis.style import save_figure
 
@@ -92,7 +94,7 @@ class Page:
         name = self._unique(figure_name(name))
         svg, png = save_figure(fig, self.figures_dir / name)
         self.written += [svg, png]
-        data = base64.b64encode(png.read_bytes()).decode("ascii")
+        data = base64.b64encode(_compact_png(png)).decode("ascii")
         self.html_parts.append(
             f'<figure><img data-figure="{html.escape(name)}" alt="{html.escape(png.name)}" '
             f'src="data:image/png;base64,{data}"><figcaption>{html.escape(caption)}</figcaption></figure>'
@@ -126,6 +128,16 @@ class Page:
         while candidate in taken:
             candidate, n = f"{name}-{n}", n + 1
         return candidate
+
+
+def _compact_png(png: Path) -> bytes:
+    """The PNG reduced to a 256-colour palette for embedding: about a third of the bytes for these figures,
+    so a report of many path plots stays loadable. The files beside the report keep every colour."""
+    with Image.open(png) as image:
+        small = image.convert("RGB").quantize(colors=256, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE)
+    buffer = io.BytesIO()
+    small.save(buffer, format="PNG", optimize=True)
+    return buffer.getvalue()
 
 
 def _cell(text: str) -> str:
