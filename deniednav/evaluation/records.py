@@ -105,16 +105,8 @@ CONDITION_KEYS = ("policy_id", *[c for c in CONDITION_COLUMNS if c != "eval_conf
 def write_atomic(frame: pd.DataFrame, path: Path) -> None:
     """Write a DataFrame (Parquet or CSV by suffix) to a temporary name, then rename it into place."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    try:
-        if path.suffix == ".parquet":
-            frame.to_parquet(tmp, index=False)
-        else:
-            frame.to_csv(tmp, index=False)
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
+    data = frame.to_parquet(index=False) if path.suffix == ".parquet" else frame.to_csv(index=False).encode()
+    write_bytes_atomic(data, path)
 
 
 def write_text_atomic(text: str, path: Path) -> None:

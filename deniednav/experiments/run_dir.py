@@ -26,6 +26,8 @@ from typing import Any
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
+from deniednav.evaluation.records import write_text_atomic
+
 EPISODE_COLUMNS = ("step", "env", "return", "length", "outcome")
 EVALUATION_COLUMNS = ("step", "wall_s", "episodes", "success", "collision", "timeout", "mean_return", "mean_length")
 
@@ -74,7 +76,7 @@ class RunDir:
             raise ValueError(f"{self.state_file} is corrupt ({exc}); it is not a state file deniednav wrote") from exc
 
     def write_state(self, state: RunState) -> None:
-        _atomic_write(self.state_file, json.dumps(asdict(state), indent=2))
+        write_text_atomic(json.dumps(asdict(state), indent=2), self.state_file)
 
     def clear(self) -> None:
         """Remove what a run writes (``--force``), leaving files deniednav does not know alone."""
@@ -147,12 +149,6 @@ class RunDir:
                 writer = csv.DictWriter(f, fieldnames=columns)
                 writer.writeheader()
                 writer.writerows(kept)
-
-
-def _atomic_write(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
 
 
 class _atomic_open:
