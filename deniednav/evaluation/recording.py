@@ -7,7 +7,6 @@ import io
 from dataclasses import asdict
 from pathlib import Path
 
-import matplotlib.patches as mpatches
 import numpy as np
 from matplotlib.figure import Figure
 from PIL import Image
@@ -21,18 +20,7 @@ from deniednav.evaluation.protocol import PolicyInfo, check_policy_space
 from deniednav.evaluation.records import write_bytes_atomic
 from deniednav.evaluation.rollout import Policy
 from deniednav.evaluation.spec import EvalSpec, episode_seed
-from deniednav.viz.topdown import (
-    CAMERA_ZONE_COLOUR,
-    GOAL_COLOUR,
-    LIDAR_ZONE_COLOUR,
-    camera_view,
-    draw_lidar,
-    draw_map,
-    draw_robot,
-    draw_zone,
-    figure_to_array,
-    lidar_view,
-)  # fmt: skip
+from deniednav.viz.topdown import camera_view, draw_env, figure_to_array, lidar_view
 
 OUTCOME_TEXT = {Outcome.SUCCESS: ("goal reached", "#009E73"), Outcome.COLLISION: ("collision", "#D55E00"),
                 Outcome.TIMEOUT: ("timeout", "#666666")}  # fmt: skip
@@ -90,15 +78,8 @@ def _frame(env: DeniedNavVectorEnv, obs: object, path: np.ndarray, title: str, o
     """One frame: the top-down view (map, zones, path, goal, rays, robot) beside the camera image."""
     fig = Figure(figsize=(9.6, 4.8), dpi=80, layout="constrained")
     top, cam = fig.subplots(1, 2)
-    draw_map(top, env.map)
-    draw_zone(top, env.lidar_centers[0], env.lidar_zone.side, LIDAR_ZONE_COLOUR, "Lidar zone")
-    draw_zone(top, env.camera_centers[0], env.camera_zone.side, CAMERA_ZONE_COLOUR, "camera zone")
-    goal = env.goals[0]
-    top.add_patch(mpatches.Circle(goal, env.config.goal_radius, fc=GOAL_COLOUR, alpha=0.25, ec=GOAL_COLOUR, zorder=4))
-    top.plot(*goal, marker="*", color=GOAL_COLOUR, ms=12, mec="black", mew=0.5, zorder=7, ls="none")
+    draw_env(top, env, 0, sectors=_sectors(env, obs))
     top.plot(path[:, 0], path[:, 1], color="#0072B2", lw=1.5, zorder=4)
-    draw_lidar(top, env.poses[0], _sectors(env, obs))
-    draw_robot(top, env.poses[0])
     top.set_axis_off()
     in_lidar, in_camera = env.zone_flags()
     top.set_title("Lidar denied" if in_lidar[0] else "from above", color="#D55E00" if in_lidar[0] else "black")

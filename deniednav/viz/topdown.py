@@ -88,15 +88,16 @@ def draw_lidar(ax: Axes, pose: np.ndarray, sectors: np.ndarray, mount_offset: fl
         ax.plot([sx, sx + r * math.cos(a)], [sy, sy + r * math.sin(a)], color=RAY_COLOUR, lw=0.8, alpha=0.8, zorder=4)
 
 
-def draw_env(ax: Axes, env: DeniedNavVectorEnv, i: int = 0) -> None:
-    """Everything about environment ``i`` of a batch: map, zones, goal, Lidar rays and robot."""
+def draw_env(ax: Axes, env: DeniedNavVectorEnv, i: int = 0, sectors: np.ndarray | None = None) -> None:
+    """Everything about environment ``i`` of a batch: map, zones, goal, Lidar rays and robot. The rays are
+    ``sectors`` when given (what the agent observed), else what the Lidar reads now."""
     draw_map(ax, env.map)
     draw_zone(ax, env.lidar_centers[i], env.lidar_zone.side, LIDAR_ZONE_COLOUR, "Lidar zone")
     draw_zone(ax, env.camera_centers[i], env.camera_zone.side, CAMERA_ZONE_COLOUR, "camera zone")
     goal = env.goals[i]
     ax.add_patch(mpatches.Circle(goal, env.config.goal_radius, fc=GOAL_COLOUR, alpha=0.25, ec=GOAL_COLOUR, zorder=4))
     ax.plot(*goal, marker="*", color=GOAL_COLOUR, ms=12, mec="black", mew=0.5, zorder=7, ls="none", label="goal")
-    draw_lidar(ax, env.poses[i], lidar_view(env, i))
+    draw_lidar(ax, env.poses[i], lidar_view(env, i) if sectors is None else sectors)
     draw_robot(ax, env.poses[i])
 
 
