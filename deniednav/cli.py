@@ -85,6 +85,14 @@ def given_fields(cls: type, ns: argparse.Namespace) -> dict[str, Any]:
     return kwargs
 
 
+def _set_threads(threads: int | None) -> None:
+    """PyTorch's CPU threads, when ``--threads`` was given (imports torch only then)."""
+    if threads:
+        import torch
+
+        torch.set_num_threads(threads)
+
+
 # ------------------------------------------------------------------------------------------------- render
 
 
@@ -162,10 +170,7 @@ def _train_command(ns: argparse.Namespace) -> None:
             preset="cpu" if ns.preset is None else ns.preset, seed=0 if ns.seed is None else ns.seed, env=env,
             params=params, **run_fields,
         )  # fmt: skip
-    if ns.threads:
-        import torch
-
-        torch.set_num_threads(ns.threads)
+    _set_threads(ns.threads)
     path = train(config, resume=bool(ns.resume), force=ns.force, progress=not ns.no_progress)
     print(f"run directory: {path}")
 
@@ -221,10 +226,7 @@ def _evaluate_command(ns: argparse.Namespace) -> None:
     from deniednav.experiments.evaluate import evaluate
 
     spec = dataclass_from_args(EvalSpec, ns)
-    if ns.threads:
-        import torch
-
-        torch.set_num_threads(ns.threads)
+    _set_threads(ns.threads)
     out = evaluate(ns.run_dir, spec, ns.out, model=ns.model, modality=ns.modality, policy_id=ns.policy_id,
                    num_envs=ns.num_envs, device=ns.device, force=ns.force, progress=not ns.no_progress)  # fmt: skip
     import pandas as pd
@@ -265,8 +267,7 @@ def _record_command(ns: argparse.Namespace) -> None:
     from deniednav.evaluation.spec import EvalSpec
     from deniednav.experiments.evaluate import record
 
-    fields = given_fields(EvalSpec, ns)
-    spec = EvalSpec.from_kwargs(**fields)
+    spec = dataclass_from_args(EvalSpec, ns)
     path, frames = record(ns.run_dir, ns.out, episodes=ns.episodes, zone=ns.zone, spec=spec, model=ns.model,
                           device=ns.device, progress=not ns.no_progress)  # fmt: skip
     print(f"wrote {path} ({frames} frames)")

@@ -75,15 +75,15 @@ def evaluate(
     evaluation in ``out`` is kept unless ``force``; it is replaced only once the new one is complete.
     """
     spec = spec or EvalSpec()
-    if isinstance(source, (str, Path)):
-        run: RunDir | None = RunDir(source)
-        name = policy_id or RunDir(source).path.resolve().name
+    run = RunDir(source) if isinstance(source, (str, Path)) else None
+    if run is not None:
+        name = policy_id or run.path.resolve().name
     else:
         if env is None:
             raise ValueError("evaluating a policy object needs env=EnvConfig(...): the task it was trained on")
         if modality is not None and modality != env.modality:
             raise ValueError(f"env has modality {env.modality!r}, but {modality!r} was asked for")
-        run, name = None, policy_id or "policy"
+        name = policy_id or "policy"
         object_info = PolicyInfo(name, env)
     out_path = Path(out) if out is not None else Path("results") / name
     check_out(out_path, force)
