@@ -5,7 +5,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export OMP_WAIT_POLICY=passive
-python -m pip install --quiet --disable-pip-version-check -e .
+python -m pip install --quiet --disable-pip-version-check -e ".[dreamer]"
 mkdir -p out
 deniednav render --out out/td3.png --seed 0 --steps 2 --lidar-zone 3 --camera-zone 5
 deniednav render --out out/empty.png --map empty --goal static --camera-zone 3 --zone-placement static \

@@ -13,7 +13,7 @@ from stable_baselines3.common.noise import NormalActionNoise
 from stable_baselines3.common.vec_env import VecEnv
 
 from deniednav.agents.features import FusionExtractor, PaperCNN
-from deniednav.agents.params import AlgoParams, PPOParams, RecurrentPPOParams, TD3Params, params_class
+from deniednav.agents.params import AlgoParams, PPOParams, RecurrentPPOParams, SB3_ALGORITHMS, SB3Params, TD3Params, params_class
 
 POLICIES = {
     "lidar": ("MlpPolicy", "MlpLstmPolicy"),
@@ -26,6 +26,8 @@ POLICIES = {
 def algorithm_class(algo: str) -> type[BaseAlgorithm]:
     """The SB3 / sb3-contrib class of an algorithm name."""
     params_class(algo)  # names the known algorithms if this one is not
+    if algo not in SB3_ALGORITHMS:
+        raise ValueError(f"{algo!r} is not a Stable-Baselines3 algorithm (those are {list(SB3_ALGORITHMS)})")
     if algo == "recurrent_ppo":
         from sb3_contrib import RecurrentPPO
 
@@ -33,7 +35,7 @@ def algorithm_class(algo: str) -> type[BaseAlgorithm]:
     return TD3 if algo == "td3" else PPO
 
 
-def policy_kwargs(params: AlgoParams, modality: str) -> dict[str, Any]:
+def policy_kwargs(params: SB3Params, modality: str) -> dict[str, Any]:
     """Network shapes and, for images, the paper's CNN as the features extractor."""
     arch = list(params.net_arch)
     kwargs: dict[str, Any] = {
@@ -77,6 +79,7 @@ def build_model(
         raise ValueError(f"unknown modality {modality!r}; choose one of {sorted(POLICIES)}")
     policy = POLICIES[modality][algo == "recurrent_ppo"]
     cls = algorithm_class(algo)
+    assert isinstance(params, SB3Params)
     return cls(policy, env, policy_kwargs=policy_kwargs(params, modality), seed=seed, verbose=0,
                tensorboard_log=tensorboard_log, **algorithm_kwargs(params))  # fmt: skip
 

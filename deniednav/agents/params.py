@@ -22,8 +22,6 @@ class AlgoParams:
     """Robots simulated side by side in the one batched environment."""
     gamma: float = 0.99
     """Discount factor per step."""
-    net_arch: tuple[int, ...] = (64, 64)
-    """Hidden layer widths of the actor and of the critic MLPs (after the CNN for images)."""
     device: str = "auto"
     """PyTorch device: ``auto`` (CUDA when present), ``cpu`` or ``cuda``."""
 
@@ -32,14 +30,25 @@ class AlgoParams:
         _positive(self, "n_envs", int)
         if not 0.0 < self.gamma <= 1.0:
             raise ValueError(f"gamma must be in (0, 1], got {self.gamma!r}")
-        if not self.net_arch or any(isinstance(n, bool) or not isinstance(n, int) or n < 1 for n in self.net_arch):
-            raise ValueError(f"net_arch must be a non-empty tuple of positive ints, got {self.net_arch!r}")
         if self.device not in ("auto", "cpu", "cuda") and not self.device.startswith("cuda:"):
             raise ValueError(f"device={self.device!r} is not allowed; choose 'auto', 'cpu', 'cuda' or 'cuda:N'")
 
 
 @dataclass(frozen=True)
-class PPOParams(AlgoParams):
+class SB3Params(AlgoParams):
+    """What the Stable-Baselines3 algorithms have."""
+
+    net_arch: tuple[int, ...] = (64, 64)
+    """Hidden layer widths of the actor and of the critic MLPs (after the CNN for images)."""
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if not self.net_arch or any(isinstance(n, bool) or not isinstance(n, int) or n < 1 for n in self.net_arch):
+            raise ValueError(f"net_arch must be a non-empty tuple of positive ints, got {self.net_arch!r}")
+
+
+@dataclass(frozen=True)
+class PPOParams(SB3Params):
     """Stable-Baselines3 ``PPO``."""
 
     n_steps: int = 2048
@@ -87,7 +96,7 @@ class RecurrentPPOParams(PPOParams):
 
 
 @dataclass(frozen=True)
-class TD3Params(AlgoParams):
+class TD3Params(SB3Params):
     """Stable-Baselines3 ``TD3``."""
 
     learning_rate: float = 1e-3
@@ -128,8 +137,60 @@ class TD3Params(AlgoParams):
             _non_negative(self, name)
 
 
-ALGORITHMS: dict[str, type[AlgoParams]] = {"td3": TD3Params, "ppo": PPOParams, "recurrent_ppo": RecurrentPPOParams}
+DREAMER_SIZES = ("XS", "S", "M", "L", "XL")
+"""sheeprl's DreamerV3 model sizes (``algo=dreamer_v3_<size>``), from about 8M to 200M parameters."""
+
+
+@dataclass(frozen=True)
+class DreamerV3Params(AlgoParams):
+    """sheeprl ``dreamer_v3`` (DreamerV3, Hafner et al. 2023). The defaults are sheeprl's ``exp=dreamer_v3``."""
+
+    learning_rate: float = 1e-4
+    """Adam step size of the world model (``algo.world_model.optimizer.lr``)."""
+    n_envs: int = 4
+    """Environments played side by side (``env.num_envs``)."""
+    gamma: float = 0.996996996996997
+    """Discount factor per step (``algo.gamma``: DreamerV3's horizon of 333 steps)."""
+    size: str = "S"
+    """Model size, ``algo=dreamer_v3_<size>``: XS, S, M, L or XL."""
+    actor_lr: float = 3e-5
+    """Adam step size of the actor (``algo.actor.optimizer.lr``)."""
+    critic_lr: float = 3e-5
+    """Adam step size of the critic (``algo.critic.optimizer.lr``)."""
+    replay_ratio: float = 1.0
+    """Gradient steps per environment step (``algo.replay_ratio``)."""
+    batch_size: int = 16
+    """Sequences in each gradient step (``algo.per_rank_batch_size``)."""
+    sequence_length: int = 64
+    """Steps in each sequence (``algo.per_rank_sequence_length``)."""
+    learning_starts: int = 1024
+    """Environment steps of random actions before training starts (``algo.learning_starts``)."""
+    buffer_size: int = 1_000_000
+    """Replay buffer capacity [steps] (``buffer.size``)."""
+    horizon: int = 15
+    """Imagination horizon of actor and critic [steps] (``algo.horizon``)."""
+    sheeprl: tuple[str, ...] = ()
+    """More sheeprl options as Hydra overrides, e.g. ``algo.world_model.kl_free_nats=0.5``."""
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.size not in DREAMER_SIZES:
+            raise ValueError(f"size={self.size!r} is not a sheeprl DreamerV3 size; choose one of {list(DREAMER_SIZES)}")
+        for name in ("actor_lr", "critic_lr", "replay_ratio"):
+            _positive(self, name, float)
+        for name in ("batch_size", "sequence_length", "buffer_size", "horizon"):
+            _positive(self, name, int)
+        _non_negative(self, "learning_starts")
+        if isinstance(self.sheeprl, str) or any(not isinstance(o, str) or "=" not in o for o in self.sheeprl):
+            raise ValueError(f"sheeprl must be a list of KEY=VALUE overrides, got {self.sheeprl!r}")
+
+
+ALGORITHMS: dict[str, type[AlgoParams]] = {
+    "td3": TD3Params, "ppo": PPOParams, "recurrent_ppo": RecurrentPPOParams, "dreamerv3": DreamerV3Params,
+}  # fmt: skip
 """Every algorithm ``deniednav train`` knows, with its hyper-parameter class."""
+SB3_ALGORITHMS = ("td3", "ppo", "recurrent_ppo")
+"""The algorithms trained with Stable-Baselines3 / sb3-contrib (the others: ``dreamerv3``, with sheeprl)."""
 
 
 def params_class(algo: str) -> type[AlgoParams]:

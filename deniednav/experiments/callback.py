@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import time
 from collections import deque
+from collections.abc import Callable
 from dataclasses import replace
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -12,7 +14,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from tqdm.auto import tqdm
 
 from deniednav.envs.task import Outcome
-from deniednav.evaluation.rollout import run_episodes
+from deniednav.evaluation.rollout import Policy, run_episodes
 from deniednav.experiments.config import TrainConfig
 from deniednav.experiments.run_dir import EPISODE_COLUMNS, EVALUATION_COLUMNS, RunDir, RunState
 
@@ -99,22 +101,37 @@ class RunCallback(BaseCallback):
 
     def evaluate(self) -> None:
         """A deterministic evaluation on the run's fixed episode set; a better one becomes ``best_model.zip``."""
-        c = self.config
-        results = run_episodes(self.model, c.env, c.eval_episodes, seed=EVAL_SEED + c.seed,
-                               num_envs=min(16, c.eval_episodes))  # fmt: skip
-        success, mean_return = results.rate(Outcome.SUCCESS), float(np.mean(results.returns))
-        row = {"step": self.num_timesteps, "wall_s": round(self.wall_s(), 2), "episodes": c.eval_episodes,
-               "success": success, "collision": results.rate(Outcome.COLLISION),
-               "timeout": results.rate(Outcome.TIMEOUT), "mean_return": round(mean_return, 6),
-               "mean_length": float(np.mean(results.lengths))}  # fmt: skip
-        self.run.append_rows(self.run.evaluations, EVALUATION_COLUMNS, [row])
+        self.state, row = periodic_evaluation(self.model, self.config, self.run, self.state, self.num_timesteps,
+                                              self.wall_s(), lambda path: self.run.save_model(self.model, path))
         self.last_eval_step = self.num_timesteps
         for key in ("success", "collision", "timeout", "mean_return"):
             self.logger.record(f"eval/{key}", row[key])
-        if (success, mean_return) > (self.state.best_success, self.state.best_return):
-            self.run.save_model(self.model, self.run.best_model)
-            self.state = replace(self.state, best_success=success, best_return=mean_return)
-            self.run.write_state(self.state)
         if self._bar is not None:
-            self._bar.write(f"step {self.num_timesteps}: deterministic evaluation, {success:.0%} success "
-                            f"over {c.eval_episodes} episodes (best {self.state.best_success:.0%})")  # fmt: skip
+            self._bar.write(evaluation_message(row, self.state))
+
+
+def periodic_evaluation(
+    policy: Policy, config: TrainConfig, run: RunDir, state: RunState, step: int, wall_s: float,
+    save_best: Callable[[Path], None],
+) -> tuple[RunState, dict[str, Any]]:  # fmt: skip
+    """Run ``policy`` on the run's fixed evaluation episodes, append the row to ``evaluations.csv`` and, when it
+    beats the best so far (success rate, then mean return), ``save_best(run.best_model)``. Returns the new state."""
+    results = run_episodes(policy, config.env, config.eval_episodes, seed=EVAL_SEED + config.seed,
+                           num_envs=min(16, config.eval_episodes))  # fmt: skip
+    success, mean_return = results.rate(Outcome.SUCCESS), float(np.mean(results.returns))
+    row = {"step": step, "wall_s": round(wall_s, 2), "episodes": config.eval_episodes,
+           "success": success, "collision": results.rate(Outcome.COLLISION),
+           "timeout": results.rate(Outcome.TIMEOUT), "mean_return": round(mean_return, 6),
+           "mean_length": float(np.mean(results.lengths))}  # fmt: skip
+    run.append_rows(run.evaluations, EVALUATION_COLUMNS, [row])
+    if (success, mean_return) > (state.best_success, state.best_return):
+        save_best(run.best_model)
+        state = replace(state, best_success=success, best_return=mean_return)
+        run.write_state(state)
+    return state, row
+
+
+def evaluation_message(row: dict[str, Any], state: RunState) -> str:
+    """One line on a periodic evaluation, for the progress bar."""
+    return (f"step {row['step']}: deterministic evaluation, {row['success']:.0%} success over {row['episodes']} "
+            f"episodes (best {state.best_success:.0%})")  # fmt: skip

@@ -16,7 +16,7 @@ from deniednav.experiments.config import TrainConfig
 from deniednav.experiments.run_dir import RunDir
 
 MODELS = ("final", "best")
-"""Which model of a run directory to evaluate, besides a path to a checkpoint's ``model.zip``."""
+"""Which model of a run directory to evaluate, besides a path to a checkpoint's ``model.zip`` (``model.ckpt``)."""
 
 
 def load_run_policy(
@@ -25,7 +25,7 @@ def load_run_policy(
 ) -> tuple[Any, PolicyInfo, Path]:  # fmt: skip
     """The trained model of a run directory, what the records say about it, and the model file.
 
-    ``model`` is ``final``, ``best`` or the path of a ``model.zip``. ``modality``, when given, must be the one the
+    ``model`` is ``final``, ``best`` or the path of a ``model.zip`` (a ``.ckpt`` for DreamerV3). ``modality``, when given, must be the one the
     run was trained on.
     """
     run = RunDir(run_dir)
@@ -34,13 +34,19 @@ def load_run_policy(
     if not run.is_run():
         raise FileNotFoundError(f"{run.path} is not a run directory: it has no config.yaml (train one first)")
     config = TrainConfig.load(run.config)
+    run = RunDir(run_dir, config.algo)
     if modality is not None and modality != config.env.modality:
         raise ValueError(
             f"{run.path} was trained on {config.env.modality!r} observations; it cannot be evaluated on "
             f"{modality!r} (drop --modality or pick a {modality} run)"
         )
     path = _model_path(run, model)
-    policy = load_model(config.algo, path, device=device)
+    if config.algo == "dreamerv3":
+        from deniednav.agents.dreamer.policy import load_policy
+
+        policy: Any = load_policy(path, config.env, run.sheeprl_config, device=device)
+    else:
+        policy = load_model(config.algo, path, device=device)
     info = PolicyInfo(policy_id or run.path.resolve().name, config.env, config.to_dict())
     return policy, info, path
 
@@ -55,7 +61,7 @@ def _model_path(run: RunDir, model: str) -> Path:
     if path.is_file():
         return path
     there = sorted(p.name for p in (run.final_model, run.best_model) if p.is_file())
-    checkpoints = sorted(str(p.relative_to(run.path)) for p in run.checkpoints.glob("step_*/model.zip"))
+    checkpoints = sorted(str(p.relative_to(run.path)) for p in run.checkpoints.glob(f"step_*/model{run.model_suffix}"))
     hint = (f"it has {there}; pass --model best" if there else
             f"it has checkpoints {checkpoints[-3:]}; pass --model PATH or finish training with --resume"
             if checkpoints else "it holds no model at all: train it first")  # fmt: skip

@@ -2,7 +2,13 @@
 
 ``paper`` is SPEC 5 exactly: the reference's settings, one environment, 160 x 160 images. They were run on a
 GPU. ``cpu`` is not the paper's: the same algorithms with batched environments, smaller batches and fewer
-gradient steps, and 64 x 64 images, so that a run trains in minutes on a laptop CPU.
+gradient steps, and 64 x 64 images, so that a run trains in minutes on a laptop CPU. ``smoke`` is tiny networks
+and 32 x 32 images, to check that a pipeline runs end to end in seconds; it learns nothing.
+
+DreamerV3's ``paper`` is sheeprl's default recipe, ``exp=dreamer_v3``, untouched (size S, replay ratio 1,
+16 sequences of 64 steps, 4 environments) with 64 x 64 images, as SPEC 5 asks ("the library's default model and
+hyper-parameters, no tuning"), and the random goal of the paper's DreamerV3 camera runs. Its ``cpu`` is the
+smallest size, XS, with a replay ratio of 0.1 and 8 sequences of 32 steps.
 
 Keys are ``(algorithm, sensor kind)``, where the kind is ``vector`` for the Lidar modality and ``image`` for
 the camera and fusion modalities (both go through the paper's CNN). Every value is validated against the
@@ -20,6 +26,18 @@ _PPO_PAPER_VECTOR = {"learning_rate": 3e-3, "n_steps": 256, "batch_size": 256, "
 _PPO_PAPER_IMAGE = {"learning_rate": 3e-4, "n_steps": 256, "batch_size": 256, "net_arch": (64, 64)}
 _PAPER_IMAGE_ENV = {"image_size": 160}
 _CPU_IMAGE_ENV = {"image_size": 64}
+_SMOKE_IMAGE_ENV = {"image_size": 32}
+_DREAMER_IMAGE_ENV = {"image_size": 64, "goal": "random"}  # the paper's DreamerV3 drove to random goals by camera
+_DREAMER_CPU = {"size": "XS", "replay_ratio": 0.1, "batch_size": 8, "sequence_length": 32, "buffer_size": 300_000}
+_DREAMER_SMOKE = {"size": "XS", "n_envs": 2, "replay_ratio": 0.25, "batch_size": 2, "sequence_length": 8,
+                  "learning_starts": 32, "buffer_size": 2000, "horizon": 4, "sheeprl": (
+                      "algo.dense_units=16", "algo.mlp_layers=1", "algo.world_model.encoder.cnn_channels_multiplier=2",
+                      "algo.world_model.recurrent_model.recurrent_state_size=16",
+                      "algo.world_model.transition_model.hidden_size=16",
+                      "algo.world_model.representation_model.hidden_size=16", "algo.world_model.discrete_size=4",
+                      "algo.world_model.stochastic_size=4", "algo.world_model.reward_model.bins=15",
+                      "algo.critic.bins=15")}
+_SMOKE_PPO = {"n_envs": 4, "n_steps": 32, "batch_size": 64, "n_epochs": 2, "net_arch": (16, 16)}
 
 PRESETS: dict[str, dict[tuple[str, str], Overlay]] = {
     "paper": {
@@ -34,6 +52,8 @@ PRESETS: dict[str, dict[tuple[str, str], Overlay]] = {
         ("recurrent_ppo", "vector"): {"params": {**_PPO_PAPER_VECTOR, "lstm_hidden_size": 256, "n_lstm_layers": 1}},
         ("recurrent_ppo", "image"): {"env": _PAPER_IMAGE_ENV, "params": {
             **_PPO_PAPER_IMAGE, "lstm_hidden_size": 256, "n_lstm_layers": 1}},
+        ("dreamerv3", "vector"): {"params": {}},
+        ("dreamerv3", "image"): {"env": _DREAMER_IMAGE_ENV, "params": {}},
     },
     "cpu": {
         ("td3", "vector"): {"params": {
@@ -54,12 +74,27 @@ PRESETS: dict[str, dict[tuple[str, str], Overlay]] = {
         ("recurrent_ppo", "image"): {"env": _CPU_IMAGE_ENV, "params": {
             "learning_rate": 3e-4, "n_envs": 16, "n_steps": 128, "batch_size": 256, "n_epochs": 4,
             "net_arch": (64, 64), "lstm_hidden_size": 128}},
+        ("dreamerv3", "vector"): {"params": _DREAMER_CPU},
+        ("dreamerv3", "image"): {"env": _DREAMER_IMAGE_ENV, "params": _DREAMER_CPU},
+    },
+    "smoke": {
+        ("td3", "vector"): {"params": {"n_envs": 4, "batch_size": 32, "buffer_size": 2000, "learning_starts": 64,
+                                       "net_arch": (16, 16)}},
+        ("td3", "image"): {"env": _SMOKE_IMAGE_ENV, "params": {
+            "n_envs": 4, "batch_size": 32, "buffer_size": 2000, "learning_starts": 64, "net_arch": (16, 16)}},
+        ("ppo", "vector"): {"params": _SMOKE_PPO},
+        ("ppo", "image"): {"env": _SMOKE_IMAGE_ENV, "params": _SMOKE_PPO},
+        ("recurrent_ppo", "vector"): {"params": {**_SMOKE_PPO, "lstm_hidden_size": 16}},
+        ("recurrent_ppo", "image"): {"env": _SMOKE_IMAGE_ENV, "params": {**_SMOKE_PPO, "lstm_hidden_size": 16}},
+        ("dreamerv3", "vector"): {"params": _DREAMER_SMOKE},
+        ("dreamerv3", "image"): {"env": {**_DREAMER_IMAGE_ENV, **_SMOKE_IMAGE_ENV}, "params": _DREAMER_SMOKE},
     },
 }  # fmt: skip
 
 PRESET_NOTES = {
     "paper": "SPEC 5 exactly: the reference's hyper-parameters, one environment, 160 x 160 images (meant for a GPU)",
     "cpu": "NOT the paper's: batched environments, smaller batches, 64 x 64 images, to train in minutes on a CPU",
+    "smoke": "tiny networks and 32 x 32 images, to check a pipeline end to end in seconds (learns nothing)",
 }
 
 

@@ -7,10 +7,14 @@
       state.json          running | done, steps at the last checkpoint, best evaluation, wall time
       episodes.csv        one row per finished training episode: step, env, return, length, outcome
       evaluations.csv     one row per periodic deterministic evaluation (with the training wall time so far)
-      tb/                 TensorBoard logs (SB3's logger)
+      tb/                 TensorBoard logs (SB3's logger; sheeprl's for DreamerV3)
       checkpoints/step_000050000/model.zip (+ replay_buffer.pkl for TD3, kept at the latest checkpoint only)
       best_model.zip      the model of the best periodic evaluation
       final_model.zip     the model at the end of training
+
+DreamerV3 runs save sheeprl checkpoints, ``.ckpt`` instead of ``.zip``, keep the replay buffer of the latest
+checkpoint in ``checkpoints/checkpoint_buffers/`` (where sheeprl looks for it) and add ``sheeprl.yaml``, the
+composed sheeprl configuration.
 """
 
 from __future__ import annotations
@@ -28,6 +32,8 @@ from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
 from deniednav.evaluation.records import write_text_atomic
 
+MODEL_SUFFIX = {"dreamerv3": ".ckpt"}
+"""The model file suffix of the algorithms that do not save SB3 ``.zip`` files."""
 EPISODE_COLUMNS = ("step", "env", "return", "length", "outcome")
 EVALUATION_COLUMNS = ("step", "wall_s", "episodes", "success", "collision", "timeout", "mean_return", "mean_length")
 
@@ -53,16 +59,19 @@ class RunState:
 class RunDir:
     """Paths and files of one run directory."""
 
-    def __init__(self, path: Path | str) -> None:
+    def __init__(self, path: Path | str, algo: str | None = None) -> None:
         self.path = Path(path)
+        self.model_suffix = MODEL_SUFFIX.get(algo or "", ".zip")
+        """``.zip`` (SB3) or ``.ckpt`` (sheeprl): the suffix of every model file of the run."""
         self.config = self.path / "config.yaml"
         self.state_file = self.path / "state.json"
         self.episodes = self.path / "episodes.csv"
         self.evaluations = self.path / "evaluations.csv"
         self.tensorboard = self.path / "tb"
         self.checkpoints = self.path / "checkpoints"
-        self.best_model = self.path / "best_model.zip"
-        self.final_model = self.path / "final_model.zip"
+        self.best_model = self.path / f"best_model{self.model_suffix}"
+        self.final_model = self.path / f"final_model{self.model_suffix}"
+        self.sheeprl_config = self.path / "sheeprl.yaml"
 
     def is_run(self) -> bool:
         return self.config.is_file()
@@ -80,8 +89,9 @@ class RunDir:
 
     def clear(self) -> None:
         """Remove what a run writes (``--force``), leaving files deniednav does not know alone."""
-        for path in (self.config, self.state_file, self.episodes, self.evaluations, self.best_model,
-                     self.final_model):  # fmt: skip
+        for path in (self.config, self.state_file, self.episodes, self.evaluations, self.sheeprl_config,
+                     *(self.path / f"{name}{suffix}" for name in ("best_model", "final_model")
+                       for suffix in {".zip", *MODEL_SUFFIX.values()})):  # fmt: skip
             path.unlink(missing_ok=True)
         for folder in (self.tensorboard, self.checkpoints):
             shutil.rmtree(folder, ignore_errors=True)
@@ -90,8 +100,12 @@ class RunDir:
 
     def save_model(self, model: BaseAlgorithm, path: Path) -> None:
         """Save a model so that a kill mid-write leaves the previous file whole."""
-        tmp = path.with_name(f".{path.stem}.tmp.zip")
-        model.save(tmp)
+        self.save_file(model.save, path)
+
+    def save_file(self, save: Any, path: Path) -> None:
+        """``save(tmp)`` into a sibling temporary file, then moved over ``path``: a kill leaves the old file whole."""
+        tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
+        save(tmp)
         os.replace(tmp, path)
 
     def save_checkpoint(self, model: BaseAlgorithm, steps: int, state: RunState) -> RunState:
@@ -117,9 +131,9 @@ class RunDir:
     def checkpoint_files(self, state: RunState) -> tuple[Path, Path | None]:
         """The model and (if any) replay buffer of the state's checkpoint, with a clear error if missing."""
         folder = self.path / state.checkpoint
-        model = folder / "model.zip"
+        model = folder / f"model{self.model_suffix}"
         if not model.is_file():
-            raise FileNotFoundError(f"the checkpoint {folder} named in {self.state_file} has no model.zip")
+            raise FileNotFoundError(f"the checkpoint {folder} named in {self.state_file} has no {model.name}")
         buffer = folder / "replay_buffer.pkl"
         return model, buffer if buffer.is_file() else None
 

@@ -12,6 +12,7 @@ from deniednav.agents.builders import build_model, load_model
 from deniednav.agents.vec_env import DeniedNavSB3VecEnv
 from deniednav.experiments.callback import RunCallback
 from deniednav.experiments.config import TrainConfig
+from deniednav.experiments.prepare import check_device, prepare_run
 from deniednav.experiments.run_dir import RunDir, RunState
 
 TB_NAME = "train"
@@ -24,9 +25,13 @@ def train(config: TrainConfig, *, resume: bool = False, force: bool = False, pro
     checkpoint to the same total; a finished run is returned as it is) or ``force`` (delete that run's files and
     start over). Nothing is overwritten before these checks pass.
     """
-    _check_device(config.params.device)
-    run = RunDir(config.run_dir)
-    state = _prepare(run, config, resume=resume, force=force)
+    check_device(config.params.device)
+    if config.algo == "dreamerv3":
+        from deniednav.experiments.dreamer_train import train_dreamer
+
+        return train_dreamer(config, resume=resume, force=force, progress=progress)
+    run = RunDir(config.run_dir, config.algo)
+    state = prepare_run(run, config, resume=resume, force=force)
     if state.status == "done":
         print(f"{run.path} is already trained to {state.steps} steps; nothing to do")
         return run.path
@@ -51,33 +56,6 @@ def train(config: TrainConfig, *, resume: bool = False, force: bool = False, pro
     return run.path
 
 
-def _prepare(run: RunDir, config: TrainConfig, *, resume: bool, force: bool) -> RunState:
-    """Check the directory against the request and return the state to start from."""
-    if run.is_run() and not force:
-        saved = TrainConfig.load(run.config)
-        if not saved.same_run(config):
-            raise ValueError(f"{run.path} holds a different run ({_differences(saved, config)}); choose another "
-                             f"output directory, or pass --force to delete that run and start over")  # fmt: skip
-        if not resume:
-            raise ValueError(f"{run.path} already holds this run; pass --resume to continue it or --force to start "
-                             "over")  # fmt: skip
-        state = run.read_state()
-        if state.checkpoint:
-            run.checkpoint_files(state)  # a missing checkpoint is an error before anything is written
-        return state
-    if resume and not force:
-        raise FileNotFoundError(f"there is no run to resume in {run.path} (no config.yaml)")
-    if run.path.is_dir() and any(run.path.iterdir()) and not run.is_run() and not force:
-        raise ValueError(f"{run.path} is not empty and is not a deniednav run; choose another output directory "
-                         "or pass --force")  # fmt: skip
-    run.clear()
-    run.path.mkdir(parents=True, exist_ok=True)
-    config.save(run.config)
-    state = RunState()
-    run.write_state(state)
-    return state
-
-
 def _model(config: TrainConfig, run: RunDir, state: RunState, env: DeniedNavSB3VecEnv) -> BaseAlgorithm:
     """A fresh model, or the checkpoint's with its replay buffer, on ``env``."""
     if not state.checkpoint:
@@ -93,25 +71,3 @@ def _model(config: TrainConfig, run: RunDir, state: RunState, env: DeniedNavSB3V
     model.tensorboard_log = str(run.tensorboard)
     env.seed(config.seed + state.steps)  # new episodes, not a replay of the run's first ones
     return model
-
-
-def _check_device(device: str) -> None:
-    """A CUDA device on a machine without one is an error before the run directory is touched."""
-    import torch
-
-    if device.startswith("cuda") and not torch.cuda.is_available():
-        raise ValueError(f"device={device!r} was asked for, but PyTorch sees no CUDA GPU here; use cpu or auto")
-
-
-def _differences(a: TrainConfig, b: TrainConfig) -> str:
-    da, db = a.to_dict(), b.to_dict()
-    diffs = []
-    for key in da:
-        if key == "out":
-            continue
-        if isinstance(da[key], dict):
-            diffs += [f"{key}.{k}: {da[key][k]!r} there, {db[key].get(k)!r} asked" for k in da[key]
-                      if da[key][k] != db[key].get(k)]  # fmt: skip
-        elif da[key] != db[key]:
-            diffs.append(f"{key}: {da[key]!r} there, {db[key]!r} asked")
-    return "; ".join(diffs[:4]) or "different"

@@ -1,0 +1,1 @@
+"""DreamerV3 through sheeprl: its configuration composed from deniednav's, its environment, its trained policy."""

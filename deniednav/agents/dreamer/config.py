@@ -1,0 +1,120 @@
+"""sheeprl's Hydra configuration of a DreamerV3 run, composed from deniednav's typed config.
+
+The user never writes a sheeprl config: :func:`overrides` turns :class:`DreamerV3Params` and the task into
+Hydra overrides of sheeprl's ``exp=dreamer_v3``, and :func:`compose` composes them with sheeprl's own config
+files. Extra sheeprl options (``DreamerV3Params.sheeprl``) are composed the same way, so that a key sheeprl does
+not know is an error naming it before anything runs; keys deniednav sets itself are refused with the field to
+use instead.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+from deniednav.agents.dreamer.requirement import sheeprl_version
+from deniednav.agents.params import DreamerV3Params
+from deniednav.envs.config import EnvConfig
+
+SHEEPRL_ALGO = "dreamer_v3"
+"""sheeprl's DreamerV3 of the 2023 paper (``dreamer_v3_5``, its Nature 2025 port, is not used)."""
+SHEEPRL_EXP = "dreamer_v3"
+"""The sheeprl experiment the configuration starts from: its default DreamerV3 recipe."""
+IMAGE_KEY = "image"
+"""The observation key of the camera image (sheeprl's CNN encoder and decoder)."""
+VECTOR_KEY = "vector"
+"""The observation key of the 24-vector of the Lidar and fusion modalities (sheeprl's MLP encoder and decoder)."""
+
+OWNED = {
+    "seed": "--seed", "algo.total_steps": "--steps", "algo.per_rank_batch_size": "batch_size",
+    "algo.per_rank_sequence_length": "sequence_length", "algo.replay_ratio": "replay_ratio",
+    "algo.learning_starts": "learning_starts", "algo.gamma": "gamma", "algo.horizon": "horizon",
+    "algo.world_model.optimizer.lr": "learning_rate", "algo.actor.optimizer.lr": "actor_lr",
+    "algo.critic.optimizer.lr": "critic_lr", "algo.cnn_keys": "--modality", "algo.mlp_keys": "--modality",
+    "algo.name": "--algo", "algo.run_test": None, "buffer.size": "buffer_size", "buffer.checkpoint": None,
+    "env": "the environment flags", "checkpoint": "--checkpoint-every", "fabric.accelerator": "--device",
+    "fabric.devices": "--device", "fabric.callbacks": None, "log_root": "--out", "root_dir": "--out",
+    "run_name": "--out", "exp": None, "model_manager": None,
+}  # fmt: skip
+"""sheeprl keys deniednav sets, with the deniednav option that sets each (``None``: fixed by deniednav)."""
+
+
+def observation_keys(modality: str) -> tuple[list[str], list[str]]:
+    """The CNN keys and the MLP keys of a modality's observation ``Dict``."""
+    return ([IMAGE_KEY] if modality != "lidar" else []), ([VECTOR_KEY] if modality != "camera" else [])
+
+
+def overrides(params: DreamerV3Params, env: EnvConfig, *, steps: int, seed: int, checkpoint_every: int) -> list[str]:
+    """The Hydra overrides of a run, deniednav's first and then ``params.sheeprl``."""
+    check_options(params.sheeprl)
+    cnn, mlp = observation_keys(env.modality)
+    height, width = env.image_shape
+    if env.modality != "lidar" and (height != width or height < 8 or height & (height - 1)):
+        raise ValueError(f"DreamerV3 needs square images with a power-of-two side >= 8 (64 in the paper), got "
+                         f"image_size={env.image_size!r}")  # fmt: skip
+    accelerator = "cuda" if params.device.startswith("cuda") else params.device
+    devices = f"[{params.device.split(':')[1]}]" if ":" in params.device else "1"
+    return [
+        f"exp={SHEEPRL_EXP}", f"algo={SHEEPRL_ALGO}_{params.size}", "env=dummy", f"seed={seed}",
+        f"algo.total_steps={steps}", f"algo.per_rank_batch_size={params.batch_size}",
+        f"algo.per_rank_sequence_length={params.sequence_length}", f"algo.replay_ratio={params.replay_ratio}",
+        f"algo.learning_starts={params.learning_starts}", f"algo.gamma={params.gamma}",
+        f"algo.horizon={params.horizon}", f"algo.world_model.optimizer.lr={params.learning_rate}",
+        f"algo.actor.optimizer.lr={params.actor_lr}", f"algo.critic.optimizer.lr={params.critic_lr}",
+        f"algo.cnn_keys.encoder=[{','.join(cnn)}]", f"algo.cnn_keys.decoder=[{','.join(cnn)}]",
+        f"algo.mlp_keys.encoder=[{','.join(mlp)}]", f"algo.mlp_keys.decoder=[{','.join(mlp)}]",
+        "algo.run_test=False", f"env.id=deniednav_{env.modality}", f"env.num_envs={params.n_envs}",
+        f"env.screen_size={height if env.modality != 'lidar' else 64}", "env.sync_env=True",
+        "env.capture_video=False", "env.max_episode_steps=null", "env.frame_stack=1", "env.action_repeat=1",
+        f"buffer.size={params.buffer_size}", "buffer.memmap=False", "buffer.checkpoint=True",
+        f"checkpoint.every={checkpoint_every}", "checkpoint.save_last=True", "checkpoint.keep_last=null",
+        f"fabric.accelerator={accelerator}", f"fabric.devices={devices}", "model_manager.disabled=True",
+        *params.sheeprl,
+    ]  # fmt: skip
+
+
+def check_options(options: Sequence[str]) -> None:
+    """Refuse extra sheeprl options that set what deniednav sets, naming the deniednav option to use."""
+    for option in options:
+        key = option.partition("=")[0].strip().lstrip("+~")
+        for owned, instead in OWNED.items():
+            if key == owned or key.startswith(owned + "."):
+                how = f"set it with {instead}" if instead else "deniednav fixes it"
+                raise ValueError(f"sheeprl option {option!r}: deniednav sets {owned!r} itself ({how})")
+
+
+def compose(options: Sequence[str]) -> Any:
+    """sheeprl's configuration with ``options`` applied; an option sheeprl does not know is a ``ValueError``."""
+    sheeprl_version()
+    from hydra import compose as hydra_compose
+    from hydra import initialize_config_module
+    from hydra.errors import HydraException
+    from omegaconf.errors import OmegaConfBaseException
+
+    try:
+        with initialize_config_module(config_module="sheeprl.configs", version_base="1.3"):
+            return hydra_compose(config_name="config", overrides=list(options))
+    except (HydraException, OmegaConfBaseException) as exc:
+        bad = _unknown_options(options)
+        named = f"sheeprl does not know {bad}" if bad else "sheeprl rejected the configuration"
+        raise ValueError(f"{named}: {str(exc).splitlines()[0]}") from exc
+
+
+def _unknown_options(options: Sequence[str]) -> list[str]:
+    """The options that fail on their own on top of the base experiment (the culprits of a failed compose)."""
+    from hydra import compose as hydra_compose
+    from hydra import initialize_config_module
+    from hydra.errors import HydraException
+    from omegaconf.errors import OmegaConfBaseException
+
+    base = [o for o in options if o.startswith(("exp=", "algo=", "env="))]
+    bad = []
+    with initialize_config_module(config_module="sheeprl.configs", version_base="1.3"):
+        for option in options:
+            if option in base:
+                continue
+            try:
+                hydra_compose(config_name="config", overrides=[*base, option])
+            except (HydraException, OmegaConfBaseException):
+                bad.append(option)
+    return bad

@@ -1,0 +1,45 @@
+"""deniednav's environment as sheeprl plays it: one robot per environment, observations in a ``Dict``."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from deniednav.agents.dreamer.config import IMAGE_KEY, VECTOR_KEY
+from deniednav.envs.config import EnvConfig
+from deniednav.envs.env import DeniedNavEnv
+from deniednav.envs.observations import observation_space
+
+
+class DictObservation(gym.ObservationWrapper):
+    """The camera image under :data:`IMAGE_KEY`, the 24-vector under :data:`VECTOR_KEY` (fusion has both already)."""
+
+    def __init__(self, env: gym.Env, modality: str) -> None:
+        super().__init__(env)
+        self.key = self.key_of(modality)
+        space = env.observation_space
+        self.observation_space = space if self.key is None else spaces.Dict({self.key: space})
+
+    @staticmethod
+    def key_of(modality: str) -> str | None:
+        """The key of a single-sensor modality's observation; ``None`` for fusion, already a ``Dict``."""
+        return None if modality == "fusion" else IMAGE_KEY if modality == "camera" else VECTOR_KEY
+
+    def observation(self, observation: Any) -> Any:
+        return observation if self.key is None else {self.key: observation}
+
+
+def make_env(config: EnvConfig) -> gym.Env:
+    """One robot of ``config`` with a ``Dict`` observation (images stay ``(H, W, 3)``; sheeprl transposes them)."""
+    return DictObservation(DeniedNavEnv(**config.__dict__), config.modality)
+
+
+def sheeprl_observation_space(config: EnvConfig) -> spaces.Dict:
+    """The observation space sheeprl's networks see for ``config``: images channels first, ``(3, H, W)``."""
+    space = observation_space(config)
+    named = dict(space.spaces) if isinstance(space, spaces.Dict) else {DictObservation.key_of(config.modality): space}
+    return spaces.Dict({k: spaces.Box(0, 255, (3, *v.shape[:2]), np.uint8) if k == IMAGE_KEY else v
+                        for k, v in named.items()})  # fmt: skip

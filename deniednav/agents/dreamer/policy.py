@@ -1,0 +1,120 @@
+"""A trained sheeprl DreamerV3 behind SB3's ``predict``, so that the evaluation protocol runs it like any policy.
+
+The player's world-model state (recurrent state, stochastic state, last action) is carried across steps inside
+the policy, one row per environment of the batch; ``episode_start`` resets the rows of the episodes that begin,
+and a call with ``state=None`` (the first of a rollout) resets them all. Deterministic actions are the actor's
+greedy ones. Actions come out of the actor in ``[-1, 1]`` and are rescaled to the environment's bounds, as
+sheeprl's ``NormalizeAction`` does in training.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from deniednav.agents.dreamer.config import IMAGE_KEY, VECTOR_KEY, observation_keys
+from deniednav.agents.dreamer.env import sheeprl_observation_space
+from deniednav.agents.dreamer.requirement import sheeprl_version
+from deniednav.agents.vec_env import channels_first
+from deniednav.envs.config import EnvConfig
+from deniednav.envs.observations import observation_space
+from deniednav.envs.vector_env import ACTION_HIGH, ACTION_LOW
+
+LAYOUT_KEY = "deniednav"
+"""The entry of a checkpoint that names the observation layout it was trained on."""
+
+
+def observation_layout(config: EnvConfig) -> dict[str, Any]:
+    """What a checkpoint must match to act in ``config``: the modality and, with a camera, the image shape."""
+    shape = None if config.modality == "lidar" else list(config.image_shape)
+    return {"modality": config.modality, "image_shape": shape}
+
+
+class DreamerV3Policy:
+    """SB3's ``predict`` over a sheeprl ``PlayerDV3``. Stateful: one rollout at a time per policy object."""
+
+    def __init__(self, player: Any, fabric: Any, config: EnvConfig) -> None:
+        self.player, self.fabric, self.config = player, fabric, config
+        self.observation_space = channels_first(observation_space(config))
+        self.cnn_keys, self.mlp_keys = observation_keys(config.modality)
+
+    def predict(
+        self, observation: Any, state: Any = None, episode_start: Any = None, deterministic: bool = False
+    ) -> tuple[np.ndarray, Any]:
+        """Actions for a batch of observations in SB3's layout; the returned state is the batch size."""
+        import torch
+        from sheeprl.algos.dreamer_v3.utils import prepare_obs
+
+        obs = self._named(observation)
+        n = len(next(iter(obs.values())))
+        with torch.inference_mode():
+            if state is None or self.player.num_envs != n:
+                self.player.num_envs = n
+                self.player.init_states()
+            elif episode_start is not None and np.any(episode_start):
+                self.player.init_states(np.flatnonzero(episode_start).tolist())
+            torch_obs = prepare_obs(self.fabric, obs, cnn_keys=self.cnn_keys, num_envs=n)
+            actions = self.player.get_actions(torch_obs, greedy=deterministic)
+            normalized = torch.cat(actions, -1).reshape(n, -1).cpu().numpy()
+        normalized = np.clip(normalized, -1.0, 1.0)
+        low, high = np.asarray(ACTION_LOW), np.asarray(ACTION_HIGH)
+        return (low + (normalized + 1.0) / 2.0 * (high - low)).astype(np.float32), n
+
+    def _named(self, observation: Any) -> dict[str, np.ndarray]:
+        if isinstance(observation, dict):
+            return {k: np.asarray(v) for k, v in observation.items()}
+        return {IMAGE_KEY if self.config.modality == "camera" else VECTOR_KEY: np.asarray(observation)}
+
+
+def policy_from_state(state: dict[str, Any], sheeprl_config: dict[str, Any], config: EnvConfig,
+                      device: str = "auto") -> DreamerV3Policy:  # fmt: skip
+    """The policy of a checkpoint's state (``world_model`` and ``actor``), built as the run built it."""
+    sheeprl_version()
+    from lightning import Fabric
+    from sheeprl.algos.dreamer_v3.agent import build_agent
+    from sheeprl.utils.utils import dotdict
+
+    cfg = dotdict(sheeprl_config)
+    cfg.env.num_envs = 1
+    cfg.algo.compile.enabled = False
+    accelerator = "cuda" if device.startswith("cuda") else device
+    fabric = Fabric(accelerator=accelerator, devices=[int(device.split(":")[1])] if ":" in device else 1,
+                    precision=cfg.fabric.precision)  # fmt: skip
+    try:
+        _, _, _, _, player = build_agent(fabric, (2,), True, cfg, sheeprl_observation_space(config),
+                                         state["world_model"], state["actor"])  # fmt: skip
+    except (KeyError, RuntimeError) as exc:
+        raise ValueError(f"the checkpoint does not fit a DreamerV3 on {_describe(observation_layout(config))}: "
+                         f"{str(exc).splitlines()[0]}") from exc  # fmt: skip
+    return DreamerV3Policy(player, fabric, config)
+
+
+def load_policy(path: Path | str, config: EnvConfig, sheeprl_config: Path | str, device: str = "auto"
+                ) -> DreamerV3Policy:  # fmt: skip
+    """Load a DreamerV3 checkpoint (``model.ckpt``, ``best_model.ckpt`` or ``final_model.ckpt``) trained on
+    ``config``'s observations, with the run's composed sheeprl configuration (``sheeprl.yaml``)."""
+    import torch
+
+    sheeprl_version()
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"no DreamerV3 checkpoint at {path}")
+    try:
+        state = torch.load(path, map_location="cpu", weights_only=False)
+    except Exception as exc:  # torch.load raises many kinds on a corrupt or foreign file
+        raise ValueError(f"{path} is not a DreamerV3 checkpoint (it cannot be read: {exc})") from exc
+    if not isinstance(state, dict) or not {"world_model", "actor"} <= set(state):
+        raise ValueError(f"{path} is not a DreamerV3 checkpoint: it has no world_model and actor")
+    wanted, saved = observation_layout(config), state.get(LAYOUT_KEY)
+    if saved is not None and saved != wanted:
+        raise ValueError(f"{path} was trained on {_describe(saved)}; it cannot act on {_describe(wanted)}")
+    cfg = yaml.safe_load(Path(sheeprl_config).read_text())
+    return policy_from_state(state, cfg, config, device)
+
+
+def _describe(layout: dict[str, Any]) -> str:
+    shape = layout.get("image_shape")
+    return f"{layout.get('modality')!r} observations" + (f" with {shape[0]}x{shape[1]} images" if shape else "")

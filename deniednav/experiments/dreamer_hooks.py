@@ -1,0 +1,208 @@
+"""What sheeprl instantiates from a DreamerV3 run's configuration to write the run directory as SB3 runs do.
+
+* :func:`make_train_env` (``env.wrapper``): one robot with a ``Dict`` observation, wrapped in
+  :class:`EpisodeLog`, which appends every finished episode to ``episodes.csv`` (the same columns as SB3 runs,
+  ``step`` being the run's environment steps when the episode ended) and moves the progress bar.
+* :class:`RunCheckpoint` (``fabric.callbacks``): sheeprl's checkpoint hook, writing
+  ``checkpoints/step_N/model.ckpt`` and ``state.json``, running the periodic deterministic evaluation (which
+  keeps ``best_model.ckpt``) and saving ``final_model.ckpt`` at the end.
+* :class:`QuietFabric` (``fabric._target_``): Lightning's Fabric without sheeprl's line per episode on stdout.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import shutil
+import time
+from collections import deque
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import yaml
+from lightning import Fabric
+from sheeprl.utils import fs
+from sheeprl.utils.callback import CheckpointCallback
+from tqdm.auto import tqdm
+
+from deniednav.agents.dreamer.env import make_env
+from deniednav.agents.dreamer.policy import LAYOUT_KEY, observation_layout, policy_from_state
+from deniednav.envs.config import EnvConfig
+from deniednav.envs.task import Outcome
+from deniednav.experiments.callback import RECENT_EPISODES, evaluation_message, periodic_evaluation
+from deniednav.experiments.config import TrainConfig
+from deniednav.experiments.run_dir import EPISODE_COLUMNS, RunDir, RunState
+
+log = logging.getLogger("deniednav.sheeprl")
+BUFFERS = "checkpoint_buffers"
+"""The folder of ``checkpoints/`` with the replay buffer of the latest checkpoint (where sheeprl looks for it)."""
+
+
+class Monitor:
+    """The progress bar of a run and its recent training outcomes, shared by the environments of the run."""
+
+    _open: dict[str, Monitor] = {}
+
+    def __init__(self, total: int, initial: int, desc: str, enabled: bool) -> None:
+        self.bar = tqdm(total=total, initial=initial, unit="step", desc=desc, disable=not enabled, dynamic_ncols=True)
+        self.recent: deque[bool] = deque(maxlen=RECENT_EPISODES)
+
+    @classmethod
+    def of(cls, run_dir: str, **kwargs: Any) -> Monitor:
+        """The run's monitor, opened by the first environment that asks."""
+        if run_dir not in cls._open:
+            cls._open[run_dir] = cls(**kwargs)
+        return cls._open[run_dir]
+
+    @classmethod
+    def close(cls, run_dir: str) -> None:
+        monitor = cls._open.pop(run_dir, None)
+        if monitor is not None:
+            monitor.bar.close()
+
+    def write(self, line: str) -> None:
+        self.bar.write(line) if not self.bar.disable else log.info(line)
+
+
+class EpisodeLog(gym.Wrapper):
+    """Appends each finished episode of environment ``index`` to the run's ``episodes.csv`` as it ends."""
+
+    def __init__(self, env: gym.Env, run: RunDir, index: int, num_envs: int, step_offset: int,
+                 monitor: Monitor) -> None:  # fmt: skip
+        super().__init__(env)
+        self.run, self.index, self.num_envs, self.step_offset = run, index, num_envs, step_offset
+        self.monitor = monitor
+        self.steps = 0
+        self._return, self._length = 0.0, 0
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[Any, dict[str, Any]]:
+        # a resumed run starts new episodes, not a replay of the first ones of the run
+        self._return, self._length = 0.0, 0
+        return self.env.reset(seed=None if seed is None else seed + self.step_offset, options=options)
+
+    def step(self, action: Any) -> tuple[Any, Any, bool, bool, dict[str, Any]]:
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        self.steps += 1
+        self._return += float(reward)
+        self._length += 1
+        step = self.step_offset + self.steps * self.num_envs
+        if terminated or truncated:
+            outcome = Outcome(info["outcome"])
+            row = {"step": step, "env": self.index, "return": round(self._return, 6), "length": self._length,
+                   "outcome": outcome.name}  # fmt: skip
+            self.run.append_rows(self.run.episodes, EPISODE_COLUMNS, [row])
+            self.monitor.recent.append(outcome == Outcome.SUCCESS)
+        if self.index == 0:
+            self.monitor.bar.update(step - self.monitor.bar.n)
+            if self.monitor.recent and self.steps % 50 == 0:
+                self.monitor.bar.set_postfix(success=f"{np.mean(self.monitor.recent):.0%}", refresh=False)
+        return obs, reward, terminated, truncated, info
+
+
+def make_train_env(env: dict[str, Any], seed: int, rank: int, run_dir: str, num_envs: int, step_offset: int,
+                   total_steps: int, progress: bool) -> gym.Env:  # fmt: skip
+    """Environment ``rank`` of a run (sheeprl passes ``seed`` and ``rank``; sheeprl seeds it at its reset)."""
+    del seed
+    config = EnvConfig.from_kwargs(**env)
+    monitor = Monitor.of(run_dir, total=total_steps, initial=step_offset, desc=f"dreamerv3 {config.modality}",
+                         enabled=progress)  # fmt: skip
+    return EpisodeLog(make_env(config), RunDir(run_dir, "dreamerv3"), rank, num_envs, step_offset, monitor)
+
+
+class QuietFabric(Fabric):
+    """Lightning's Fabric whose ``print`` (sheeprl's per-episode lines, its key listings) goes to the log."""
+
+    def print(self, *args: Any, **kwargs: Any) -> None:
+        if self.local_rank == 0:
+            log.info(" ".join(str(a) for a in args))
+
+
+class RunCheckpoint(CheckpointCallback):
+    """sheeprl's checkpoint hook, called every ``checkpoint.every`` steps and at the end, writing the run directory.
+
+    sheeprl is asked for a call at every checkpoint and every evaluation step (the smaller of the two periods);
+    this decides which it is.
+    """
+
+    def __init__(self, run_dir: str, step_offset: int) -> None:
+        super().__init__(keep_last=None)
+        self.run = RunDir(run_dir, "dreamerv3")
+        self.config = TrainConfig.load(self.run.config)
+        self.sheeprl_config = yaml.safe_load(self.run.sheeprl_config.read_text())
+        self.state = self.run.read_state()
+        self._wall_before = self.state.wall_s  # training time of earlier sessions of this run
+        n = self.config.params.n_envs
+        self.total = self.config.steps // n * n
+        self._session_start = time.perf_counter()
+        self._next_checkpoint = step_offset + self.config.checkpoint_every
+        every = self.config.eval_every
+        self._next_eval = (step_offset // every + 1) * every if every else None
+
+    def on_checkpoint_coupled(self, fabric: Fabric, ckpt_path: str, state: dict[str, Any],
+                              replay_buffer: Any = None) -> None:  # fmt: skip
+        del ckpt_path  # sheeprl's own path; the run directory has its layout
+        step = int(state["iter_num"]) * self.config.params.n_envs
+        state[LAYOUT_KEY] = observation_layout(self.config.env)
+        last = step >= self.total
+        self.state = replace(self.run.read_state(), wall_s=self._wall_s())
+        if last:
+            self.run.save_file(lambda path: _save_weights(state, path), self.run.final_model)
+        elif step >= self._next_checkpoint:
+            self._checkpoint(fabric, step, state, replay_buffer)
+            self._next_checkpoint = step + self.config.checkpoint_every
+        if self._next_eval is not None and (step >= self._next_eval or last):
+            self._evaluate(fabric, step, state)
+            self._next_eval = (step // self.config.eval_every + 1) * self.config.eval_every
+        if last:
+            self.state = replace(self.state, status="done", steps=step, wall_s=self._wall_s())
+            self.run.write_state(self.state)
+
+    def _wall_s(self) -> float:
+        return self._wall_before + time.perf_counter() - self._session_start
+
+    def _checkpoint(self, fabric: Fabric, step: int, state: dict[str, Any], replay_buffer: Any) -> None:
+        """``checkpoints/step_N/model.ckpt`` (sheeprl's checkpoint, loadable by ``checkpoint.resume_from``) with the
+        replay buffer in ``checkpoints/checkpoint_buffers/``; older buffers are deleted once it is written."""
+        import torch
+
+        name = f"step_{step:09d}"
+        folder, tmp = self.run.checkpoints / name, self.run.checkpoints / f".{name}.tmp"
+        buffers = self.run.checkpoints / BUFFERS
+        shutil.rmtree(tmp, ignore_errors=True)
+        tmp.mkdir(parents=True)
+        buffers.mkdir(exist_ok=True)
+        buffer_file = buffers / f"{name}_buffer_rank_0.pt"
+        if replay_buffer is not None:
+            saved = self._ckpt_rb(replay_buffer)
+            self.run.save_file(lambda path: torch.save(replay_buffer, path), buffer_file)
+            self._experiment_consistent_rb(replay_buffer, saved)
+            state["rb"] = fs.BufferFiles([str(buffer_file.resolve())])
+        fabric.save(tmp / "model.ckpt", state)
+        shutil.rmtree(folder, ignore_errors=True)
+        os.replace(tmp, folder)
+        self.state = replace(self.state, steps=step, checkpoint=f"checkpoints/{name}")
+        self.run.write_state(self.state)
+        for old in buffers.glob("step_*_buffer_rank_*.pt"):
+            if old != buffer_file:
+                old.unlink()
+
+    def _evaluate(self, fabric: Fabric, step: int, state: dict[str, Any]) -> None:
+        policy = policy_from_state(state, self.sheeprl_config, self.config.env, device=str(fabric.device))
+        self.state, row = periodic_evaluation(policy, self.config, self.run, self.state, step, self._wall_s(),
+                                              lambda path: self.run.save_file(
+                                                  lambda tmp: _save_weights(state, tmp), path))  # fmt: skip
+        if fabric.loggers:
+            fabric.log_dict({f"eval/{k}": float(row[k]) for k in ("success", "collision", "timeout", "mean_return")},
+                            step)  # fmt: skip
+        Monitor.of(str(self.run.path), total=self.total, initial=step, desc="", enabled=False).write(
+            evaluation_message(row, self.state))
+
+
+def _save_weights(state: dict[str, Any], path: Path) -> None:
+    """What acting needs of a checkpoint: the world model, the actor, the observation layout."""
+    import torch
+
+    torch.save({k: state[k] for k in ("world_model", "actor", LAYOUT_KEY)}, path)

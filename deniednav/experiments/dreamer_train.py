@@ -1,0 +1,98 @@
+"""Train (or resume) a DreamerV3 run with sheeprl, into the same run-directory layout as the SB3 algorithms."""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from deniednav.agents.dreamer.config import compose, overrides
+from deniednav.agents.dreamer.requirement import sheeprl_version
+from deniednav.agents.params import DreamerV3Params
+from deniednav.experiments.config import TrainConfig
+from deniednav.experiments.prepare import prepare_run
+from deniednav.experiments.run_dir import RunDir
+
+TB_NAME = "dreamer_v3"
+"""sheeprl's TensorBoard logs go to ``tb/dreamer_v3/version_<session>``."""
+
+
+def sheeprl_config(config: TrainConfig, run: RunDir, *, step_offset: int = 0, resume_from: str = "",
+                   progress: bool = True) -> Any:  # fmt: skip
+    """The composed sheeprl configuration of a run (an ``OmegaConf`` ``DictConfig``), with deniednav's hooks."""
+    from omegaconf import open_dict
+
+    params = config.params
+    assert isinstance(params, DreamerV3Params)
+    n = params.n_envs
+    total = config.steps // n * n
+    if total < 1:
+        raise ValueError(f"steps={config.steps} is fewer than one step of the {n} environments of the run")
+    every = min(config.checkpoint_every, config.eval_every or config.checkpoint_every)
+    cfg = compose(overrides(params, config.env, steps=total, seed=config.seed, checkpoint_every=every))
+    root = str(run.path.resolve())
+    with open_dict(cfg):
+        cfg.env.wrapper = {
+            "_target_": "deniednav.experiments.dreamer_hooks.make_train_env", "env": config.to_dict()["env"],
+            "seed": 0, "rank": 0, "run_dir": root, "num_envs": n, "step_offset": step_offset, "total_steps": total,
+            "progress": progress,
+        }  # fmt: skip
+        cfg.fabric._target_ = "deniednav.experiments.dreamer_hooks.QuietFabric"
+        cfg.fabric.callbacks = [{"_target_": "deniednav.experiments.dreamer_hooks.RunCheckpoint", "run_dir": root,
+                                 "step_offset": step_offset}]  # fmt: skip
+        cfg.log_root, cfg.root_dir, cfg.run_name = root, run.tensorboard.name, TB_NAME
+        cfg.checkpoint.resume_from = resume_from or None
+    return cfg
+
+
+def train_dreamer(config: TrainConfig, *, resume: bool = False, force: bool = False, progress: bool = True) -> Path:
+    """:func:`deniednav.train` for ``dreamerv3``: the sheeprl configuration is composed (and so checked) before the
+    run directory is touched; then sheeprl trains in this process, its hooks writing the run directory."""
+    sheeprl_version()
+    run = RunDir(config.run_dir, config.algo)
+    sheeprl_config(config, run, progress=False)  # an unknown or forbidden sheeprl option fails here
+    state = prepare_run(run, config, resume=resume, force=force)
+    if state.status == "done":
+        print(f"{run.path} is already trained to {state.steps} steps; nothing to do")
+        return run.path
+    resume_from = ""
+    if state.checkpoint:
+        model, _ = run.checkpoint_files(state)
+        resume_from = str(model.resolve())
+    cfg = sheeprl_config(config, run, step_offset=state.steps, resume_from=resume_from, progress=progress)
+    _launch(cfg, run, state.steps)
+    if not run.final_model.is_file():
+        raise RuntimeError(f"sheeprl returned without saving {run.final_model}")
+    return run.path
+
+
+def _launch(cfg: Any, run: RunDir, step_offset: int) -> None:
+    """Write ``sheeprl.yaml`` (the resolved configuration, which the policy loader builds the networks from) and run
+    sheeprl's DreamerV3 in this process."""
+    from omegaconf import OmegaConf
+    from sheeprl.cli import check_configs, run_algorithm
+    from sheeprl.utils.utils import dotdict
+
+    from deniednav.experiments.dreamer_hooks import Monitor
+
+    resolved = OmegaConf.to_container(cfg, resolve=True, throw_on_missing=True)
+    assert isinstance(resolved, dict)
+    run.sheeprl_config.write_text(yaml.safe_dump(resolved, sort_keys=False))
+    run.truncate_logs(step_offset)
+    settings = dotdict(resolved)
+    check_configs(settings)
+    quiet = [logging.getLogger(name) for name in ("lightning.fabric", "lightning_fabric")]
+    levels = [logger.level for logger in quiet]
+    for logger in quiet:
+        logger.setLevel(logging.WARNING)
+    try:
+        run_algorithm(settings)
+    except KeyboardInterrupt:
+        print(f"\ninterrupted; continue with: deniednav train --resume {run.path}")
+        raise
+    finally:
+        Monitor.close(str(run.path.resolve()))
+        for logger, level in zip(quiet, levels, strict=True):
+            logger.setLevel(level)
