@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from deniednav.agents.dreamer.requirement import SheeprlMissing
 from deniednav.envs.config import EnvConfig
 
 
@@ -119,7 +120,7 @@ def _render_command(ns: argparse.Namespace) -> None:
 
 # -------------------------------------------------------------------------------------------------- train
 
-TRAIN_RUN_FLAGS = ("algo", "steps", "preset", "seed", "lr", "hp", "out", "checkpoint_every",
+TRAIN_RUN_FLAGS = ("algo", "steps", "preset", "seed", "lr", "hp", "sheeprl", "out", "checkpoint_every",
                    "eval_every", "eval_episodes", "device", "n_envs")  # fmt: skip
 
 
@@ -163,6 +164,8 @@ def _train_command(ns: argparse.Namespace) -> None:
         for flag, key in (("lr", "learning_rate"), ("n_envs", "n_envs"), ("device", "device")):
             if getattr(ns, flag) is not None:
                 params[key] = getattr(ns, flag)
+        if ns.sheeprl:
+            params["sheeprl"] = tuple(ns.sheeprl)
         run_fields = {f: getattr(ns, f) for f in ("checkpoint_every", "eval_every", "eval_episodes", "out")
                       if getattr(ns, f) is not None}  # fmt: skip
         config = make_train_config(
@@ -182,7 +185,7 @@ def _add_train_parser(sub: Any) -> None:
 
     default = {f.name: f.default for f in dataclasses.fields(TrainConfig)}
 
-    p = sub.add_parser("train", help="train TD3, PPO or RecurrentPPO into a run directory (or resume one)",
+    p = sub.add_parser("train", help="train TD3, PPO, RecurrentPPO or DreamerV3 into a run directory (or resume one)",
                        description="Train one algorithm on one task. Every environment argument is a flag; "
                                    "hyper-parameters come from --preset, overridden by --lr and --hp.")  # fmt: skip
     p.add_argument("--algo", choices=sorted(ALGORITHMS), help="the algorithm (required unless --resume)")
@@ -197,6 +200,13 @@ def _add_train_parser(sub: Any) -> None:
         action="append",
         metavar="KEY=VALUE",
         help="override a hyper-parameter of the preset: --hp batch_size=64 --hp 'net_arch=[256,256]'",
+    )
+    p.add_argument(
+        "--sheeprl",
+        action="append",
+        metavar="KEY=VALUE",
+        help="dreamerv3 only: a further sheeprl option as a Hydra override, "
+        "--sheeprl algo.world_model.kl_free_nats=0.5 --sheeprl fabric.precision=bf16-mixed",
     )
     p.add_argument("--out", help="run directory (default: runs/<algo>-<modality>-<preset>-seed<seed>)")
     p.add_argument(
@@ -339,7 +349,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     ns = parser.parse_args(argv)
     try:
         ns.func(ns)
-    except (ValueError, TypeError, FileNotFoundError, FileExistsError) as exc:
+    except (ValueError, TypeError, FileNotFoundError, FileExistsError, SheeprlMissing) as exc:
         print(f"deniednav {ns.command}: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

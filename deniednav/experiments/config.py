@@ -22,7 +22,7 @@ class TrainConfig:
     """Everything that defines a training run. Built by :func:`make_train_config`; saved as ``config.yaml``."""
 
     algo: str
-    """``td3``, ``ppo`` or ``recurrent_ppo``."""
+    """``td3``, ``ppo``, ``recurrent_ppo`` or ``dreamerv3``."""
     env: EnvConfig
     """The training task: modality, map, goal mode, zones and effects."""
     params: AlgoParams
@@ -32,7 +32,7 @@ class TrainConfig:
     seed: int = 0
     """Seed of the environments, the networks and the exploration."""
     preset: str = "cpu"
-    """The preset the parameters started from (``paper`` or ``cpu``)."""
+    """The preset the parameters started from (``paper``, ``cpu`` or ``smoke``)."""
     checkpoint_every: int = 50_000
     """Save a checkpoint (model, and replay buffer for TD3) about every this many steps."""
     eval_every: int = 50_000
@@ -112,7 +112,8 @@ def make_train_config(
     """A run of ``algo`` on ``modality``: the preset's values, then ``env`` and ``params`` overrides on top.
 
     ``env`` holds :class:`EnvConfig` fields (the goal mode defaults to the paper's for the modality);
-    ``params`` holds fields of the algorithm's hyper-parameter class, ``learning_rate`` for instance;
+    ``params`` holds fields of the algorithm's hyper-parameter class, ``learning_rate`` for instance (DreamerV3's
+    ``sheeprl`` overrides are appended to the preset's);
     ``run`` holds the other :class:`TrainConfig` fields (``out``, ``checkpoint_every``, ...).
     """
     if modality not in MODALITIES:
@@ -121,6 +122,8 @@ def make_train_config(
     overlay = preset_overlay(preset, algo, modality)
     env_values = {"goal": PAPER_GOAL[modality], **overlay.get("env", {}), **(env or {}), "modality": modality}
     param_values = {**overlay.get("params", {}), **(params or {})}
+    if "sheeprl" in overlay.get("params", {}) and "sheeprl" in (params or {}):  # Hydra overrides: later ones win
+        param_values["sheeprl"] = (*overlay["params"]["sheeprl"], *params["sheeprl"])  # type: ignore[index]
     return TrainConfig(algo=algo, env=EnvConfig.from_kwargs(**env_values), params=build_params(algo, param_values),
                        steps=steps, seed=seed, preset=preset, **run)  # fmt: skip
 

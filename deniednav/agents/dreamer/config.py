@@ -79,7 +79,8 @@ def check_options(options: Sequence[str]) -> None:
         key = option.partition("=")[0].strip().lstrip("+~")
         for owned, instead in OWNED.items():
             if key == owned or key.startswith(owned + "."):
-                how = f"set it with {instead}" if instead else "deniednav fixes it"
+                how = ("deniednav fixes it" if instead is None else f"set it with {instead}"
+                       if instead.startswith(("-", "the")) else f"set it with --hp {instead}=VALUE")  # fmt: skip
                 raise ValueError(f"sheeprl option {option!r}: deniednav sets {owned!r} itself ({how})")
 
 

@@ -2,9 +2,13 @@
 
 The player's world-model state (recurrent state, stochastic state, last action) is carried across steps inside
 the policy, one row per environment of the batch; ``episode_start`` resets the rows of the episodes that begin,
-and a call with ``state=None`` (the first of a rollout) resets them all. Deterministic actions are the actor's
-greedy ones. Actions come out of the actor in ``[-1, 1]`` and are rescaled to the environment's bounds, as
-sheeprl's ``NormalizeAction`` does in training.
+and a call with ``state=None`` (the first of a rollout) resets them all. Actions come out of the actor in
+``[-1, 1]`` and are rescaled to the environment's bounds, as sheeprl's ``NormalizeAction`` does in training.
+
+Deterministic acting takes the mode of the posterior where sheeprl's player samples it, and the median of the
+actor's distribution (``tanh`` of its mean) where sheeprl's greedy action is the likeliest of 100 samples: the
+policy is then a function of the observations, and an evaluation's records do not depend on the number of
+environments or on PyTorch's random stream. Stochastic acting is sheeprl's player step as it trains.
 """
 
 from __future__ import annotations
@@ -57,11 +61,33 @@ class DreamerV3Policy:
             elif episode_start is not None and np.any(episode_start):
                 self.player.init_states(np.flatnonzero(episode_start).tolist())
             torch_obs = prepare_obs(self.fabric, obs, cnn_keys=self.cnn_keys, num_envs=n)
-            actions = self.player.get_actions(torch_obs, greedy=deterministic)
+            actions = self._mode_step(torch_obs) if deterministic else self.player.get_actions(torch_obs)
             normalized = torch.cat(actions, -1).reshape(n, -1).cpu().numpy()
         normalized = np.clip(normalized, -1.0, 1.0)
         low, high = np.asarray(ACTION_LOW), np.asarray(ACTION_HIGH)
         return (low + (normalized + 1.0) / 2.0 * (high - low)).astype(np.float32), n
+
+    def _mode_step(self, obs: dict[str, Any]) -> Any:
+        """sheeprl's ``PlayerDV3.get_actions`` with the posterior's mode and the actor's median, not samples."""
+        import torch
+        from sheeprl.algos.dreamer_v2.utils import compute_stochastic_state
+        from sheeprl.algos.dreamer_v3.agent import clip_actions
+
+        player, rssm = self.player, self.player.rssm
+        embedded = player.encoder(obs)
+        player.recurrent_state = rssm.recurrent_model(torch.cat((player.stochastic_state, player.actions), -1),
+                                                      player.recurrent_state)  # fmt: skip
+        features = embedded if player.decoupled_rssm else torch.cat((player.recurrent_state, embedded), -1)
+        logits = rssm._uniform_mix(rssm.representation_model(features))
+        stochastic = compute_stochastic_state(logits, discrete=rssm.discrete, sample=False)
+        player.stochastic_state = stochastic.view(*stochastic.shape[:-2], player.stochastic_size * player.discrete_size)
+        actor = player.actor.module if hasattr(player.actor, "module") else player.actor
+        head = actor.mlp_heads[0](actor.model(torch.cat((player.stochastic_state, player.recurrent_state), -1)))
+        mean = torch.chunk(head, 2, -1)[0]
+        median = {"tanh_normal": lambda m: torch.tanh(5 * torch.tanh(m / 5)), "normal": lambda m: m,
+                  "scaled_normal": torch.tanh}[actor.distribution](mean)  # fmt: skip
+        player.actions = clip_actions(median, actor._action_clip)
+        return [player.actions]
 
     def _named(self, observation: Any) -> dict[str, np.ndarray]:
         if isinstance(observation, dict):

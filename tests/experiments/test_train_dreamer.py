@@ -1,0 +1,140 @@
+"""DreamerV3 through the real sheeprl: a smoke training writes the run directory, its checkpoints load and evaluate
+with the protocol, a killed run resumes, and a checkpoint of another observation layout is refused."""
+
+import csv
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from deniednav.agents.dreamer.policy import load_policy
+from deniednav.evaluation.rollout import run_episodes
+from deniednav.evaluation.spec import EvalSpec
+from deniednav.experiments.config import make_train_config
+from deniednav.experiments.evaluate import evaluate, load_run_policy
+from deniednav.experiments.run_dir import EPISODE_COLUMNS, RunDir
+from deniednav.experiments.train import train
+
+
+def smoke_config(modality="camera", steps=400, out="", **run):
+    run.setdefault("checkpoint_every", 200)
+    run.setdefault("eval_every", 200)
+    run.setdefault("eval_episodes", 4)
+    return make_train_config("dreamerv3", modality, steps=steps, preset="smoke", out=str(out), **run)
+
+
+@pytest.fixture(scope="module")
+def camera_run(tmp_path_factory):
+    return RunDir(train(smoke_config(out=tmp_path_factory.mktemp("dreamer") / "camera"), progress=False), "dreamerv3")
+
+
+def test_smoke_training_writes_the_run_directory(camera_run):
+    run = camera_run
+    for path in (run.config, run.state_file, run.episodes, run.evaluations, run.final_model, run.best_model,
+                 run.sheeprl_config):  # fmt: skip
+        assert path.is_file(), path
+    state = run.read_state()
+    assert (state.status, state.steps, state.checkpoint) == ("done", 400, "checkpoints/step_000000200")
+    assert (run.path / state.checkpoint / "model.ckpt").is_file()
+    assert list((run.checkpoints / "checkpoint_buffers").glob("step_000000200_buffer_rank_0.pt"))
+    assert list(run.tensorboard.glob("dreamer_v3/version_0/events.out.tfevents.*"))
+    with run.episodes.open() as f:
+        rows = list(csv.DictReader(f))
+    assert tuple(rows[0]) == EPISODE_COLUMNS
+    steps = [int(r["step"]) for r in rows]
+    assert rows and steps == sorted(steps) and steps[-1] <= 400
+    assert {r["outcome"] for r in rows} <= {"SUCCESS", "COLLISION", "TIMEOUT"}
+    assert all(1 <= int(r["length"]) <= 50 and int(r["env"]) in (0, 1) for r in rows)
+    with run.evaluations.open() as f:
+        assert [int(r["step"]) for r in csv.DictReader(f)] == [200, 400]
+
+
+def test_checkpoint_loads_and_evaluates_with_the_protocol(camera_run, tmp_path):
+    spec = EvalSpec(zones=(0.0, 3.0), episodes=6, repeats=2)
+    out = evaluate(camera_run.path, spec, tmp_path / "res", num_envs=4, progress=False)
+    episodes = pd.read_parquet(out / "episodes.parquet")
+    assert len(episodes) == 24 and set(episodes["algo"]) == {"dreamerv3"}
+    again = evaluate(camera_run.path, spec, tmp_path / "again", num_envs=4, progress=False)
+    assert pd.read_parquet(again / "episodes.parquet")["return"].equals(episodes["return"])  # deterministic
+    checkpoint = camera_run.path / camera_run.read_state().checkpoint / "model.ckpt"
+    out = evaluate(camera_run.path, EvalSpec(zones=(0.0,), episodes=3, repeats=1), tmp_path / "ckpt",
+                   model=str(checkpoint), progress=False)  # fmt: skip
+    assert len(pd.read_parquet(out / "episodes.parquet")) == 3
+
+
+def test_policy_carries_and_resets_the_world_model_state(camera_run):
+    policy, info, _ = load_run_policy(camera_run.path, "best", device="cpu")
+    first = run_episodes(policy, info.env, 5, seed=3, num_envs=5)
+    second = run_episodes(policy, info.env, 5, seed=3, num_envs=5)  # state=None resets every row
+    assert np.array_equal(first.returns, second.returns) and np.array_equal(first.lengths, second.lengths)
+    one_by_one = run_episodes(policy, info.env, 5, seed=3, num_envs=1)  # deterministic: no batch-dependent samples
+    assert np.array_equal(first.returns, one_by_one.returns)
+    obs = np.full((2, 3, 32, 32), 100, dtype=np.uint8)
+    actions, state = policy.predict(obs, None, np.ones(2, dtype=bool), deterministic=True)
+    assert actions.shape == (2, 2) and (actions[:, 0] >= 0).all() and (np.abs(actions) <= 1).all()
+    first_step = policy.player.recurrent_state.clone()
+    for _ in range(3):
+        _, state = policy.predict(obs, state, np.zeros(2, dtype=bool), deterministic=True)
+    _, state = policy.predict(obs, state, np.array([True, False]), deterministic=True)
+    now = policy.player.recurrent_state
+    assert np.allclose(now[0, 0], first_step[0, 0])  # row 0 restarted its episode: the first step again
+    assert not np.allclose(now[0, 1], first_step[0, 1])  # row 1 carried its state over five steps
+
+
+def test_checkpoint_of_another_observation_layout_is_refused(camera_run, tmp_path):
+    lidar = RunDir(train(smoke_config("lidar", steps=200, out=tmp_path / "lidar", eval_every=0), progress=False),
+                   "dreamerv3")  # fmt: skip
+    config = make_train_config("dreamerv3", "camera", steps=400, preset="smoke")
+    with pytest.raises(ValueError, match=r"trained on 'lidar' observations; it cannot act on 'camera' observations "
+                                         r"with 32x32 images"):  # fmt: skip
+        load_policy(lidar.final_model, config.env, camera_run.sheeprl_config)
+    with pytest.raises(ValueError, match="trained on 'lidar'"):
+        evaluate(camera_run.path, EvalSpec(zones=(0.0,), episodes=2, repeats=1), tmp_path / "x",
+                 model=str(lidar.final_model), progress=False)  # fmt: skip
+    assert not (tmp_path / "x").exists()
+    broken = tmp_path / "broken.ckpt"
+    broken.write_bytes(b"not a checkpoint")
+    with pytest.raises(ValueError, match="is not a DreamerV3 checkpoint"):
+        load_policy(broken, config.env, camera_run.sheeprl_config)
+
+
+def test_refuses_unknown_sheeprl_option_before_writing(tmp_path):
+    config = make_train_config("dreamerv3", "lidar", steps=100, preset="smoke", out=str(tmp_path / "r"),
+                               params={"sheeprl": ("algo.not_an_option=1",)})  # fmt: skip
+    with pytest.raises(ValueError, match=r"sheeprl does not know \['algo.not_an_option=1'\]"):
+        train(config, progress=False)
+    assert not (tmp_path / "r").exists()
+
+
+def test_resume_after_sigkill(tmp_path):
+    out = tmp_path / "killed"
+    args = [sys.executable, "-m", "deniednav.cli", "train", "--algo", "dreamerv3", "--modality", "lidar", "--preset",
+            "smoke", "--steps", "1200", "--out", str(out), "--no-progress", "--eval-every", "0",
+            "--checkpoint-every", "200", "--threads", "1"]  # fmt: skip
+    proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    run = RunDir(out, "dreamerv3")
+    deadline = time.monotonic() + 180
+    while time.monotonic() < deadline and proc.poll() is None:
+        if run.state_file.is_file() and run.read_state().steps >= 200:
+            break
+        time.sleep(0.05)
+    assert proc.poll() is None, proc.stderr.read().decode() if proc.stderr else ""
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    checkpoint = run.read_state().steps
+    assert checkpoint < 1200 and not run.final_model.exists()
+    done = subprocess.run(args[:4] + ["--resume", str(out), "--no-progress", "--threads", "1"],
+                          capture_output=True, text=True, timeout=300)  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    state = run.read_state()
+    assert (state.status, state.steps) == ("done", 1200) and run.final_model.is_file()
+    with run.episodes.open() as f:
+        steps = [int(r["step"]) for r in csv.DictReader(f)]
+    assert steps == sorted(steps) and steps[-1] > checkpoint
+    assert sorted(p.name for p in (run.tensorboard / "dreamer_v3").iterdir()) == ["version_0", "version_1"]
+    shutil.rmtree(out)
