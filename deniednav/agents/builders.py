@@ -13,7 +13,15 @@ from stable_baselines3.common.noise import NormalActionNoise
 from stable_baselines3.common.vec_env import VecEnv
 
 from deniednav.agents.features import FusionExtractor, PaperCNN
-from deniednav.agents.params import AlgoParams, PPOParams, RecurrentPPOParams, SB3_ALGORITHMS, SB3Params, TD3Params, params_class
+from deniednav.agents.params import (
+    SB3_ALGORITHMS,
+    AlgoParams,
+    PPOParams,
+    RecurrentPPOParams,
+    SB3Params,
+    TD3Params,
+    params_class,
+)
 
 POLICIES = {
     "lidar": ("MlpPolicy", "MlpLstmPolicy"),

@@ -18,7 +18,7 @@ import time
 from collections import deque
 from dataclasses import replace
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
@@ -34,7 +34,7 @@ from deniednav.envs.config import EnvConfig
 from deniednav.envs.task import Outcome
 from deniednav.experiments.callback import RECENT_EPISODES, evaluation_message, periodic_evaluation
 from deniednav.experiments.config import TrainConfig
-from deniednav.experiments.run_dir import EPISODE_COLUMNS, RunDir, RunState
+from deniednav.experiments.run_dir import EPISODE_COLUMNS, RunDir
 
 log = logging.getLogger("deniednav.sheeprl")
 BUFFERS = "checkpoint_buffers"
@@ -44,7 +44,7 @@ BUFFERS = "checkpoint_buffers"
 class Monitor:
     """The progress bar of a run and its recent training outcomes, shared by the environments of the run."""
 
-    _open: dict[str, Monitor] = {}
+    _open: ClassVar[dict[str, Monitor]] = {}
 
     def __init__(self, total: int, initial: int, desc: str, enabled: bool) -> None:
         self.bar = tqdm(total=total, initial=initial, unit="step", desc=desc, disable=not enabled, dynamic_ncols=True)

@@ -25,8 +25,8 @@ def load_run_policy(
 ) -> tuple[Any, PolicyInfo, Path]:  # fmt: skip
     """The trained model of a run directory, what the records say about it, and the model file.
 
-    ``model`` is ``final``, ``best`` or the path of a ``model.zip`` (a ``.ckpt`` for DreamerV3). ``modality``, when given, must be the one the
-    run was trained on.
+    ``model`` is ``final``, ``best`` or the path of a ``model.zip`` (a ``.ckpt`` for DreamerV3). ``modality``, when
+    given, must be the one the run was trained on.
     """
     run = RunDir(run_dir)
     if not run.path.is_dir():

@@ -128,7 +128,7 @@ def test_resume_after_sigkill(tmp_path):
     proc.wait()
     checkpoint = run.read_state().steps
     assert checkpoint < 1200 and not run.final_model.exists()
-    done = subprocess.run(args[:4] + ["--resume", str(out), "--no-progress", "--threads", "1"],
+    done = subprocess.run([*args[:4], "--resume", str(out), "--no-progress", "--threads", "1"],
                           capture_output=True, text=True, timeout=300)  # fmt: skip
     assert done.returncode == 0, done.stderr
     state = run.read_state()

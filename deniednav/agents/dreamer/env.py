@@ -11,7 +11,7 @@ from gymnasium import spaces
 from deniednav.agents.dreamer.config import IMAGE_KEY, VECTOR_KEY
 from deniednav.envs.config import EnvConfig
 from deniednav.envs.env import DeniedNavEnv
-from deniednav.envs.observations import observation_space
+from deniednav.envs.observations import vector_space
 
 
 class DictObservation(gym.ObservationWrapper):
@@ -39,7 +39,11 @@ def make_env(config: EnvConfig) -> gym.Env:
 
 def sheeprl_observation_space(config: EnvConfig) -> spaces.Dict:
     """The observation space sheeprl's networks see for ``config``: images channels first, ``(3, H, W)``."""
-    space = observation_space(config)
-    named = dict(space.spaces) if isinstance(space, spaces.Dict) else {DictObservation.key_of(config.modality): space}
-    return spaces.Dict({k: spaces.Box(0, 255, (3, *v.shape[:2]), np.uint8) if k == IMAGE_KEY else v
-                        for k, v in named.items()})  # fmt: skip
+    height, width = config.image_shape
+    image = spaces.Box(0, 255, (3, height, width), dtype=np.uint8)
+    named: dict[str, spaces.Space] = {IMAGE_KEY: image, VECTOR_KEY: vector_space()}
+    if config.modality != "fusion":
+        key = DictObservation.key_of(config.modality)
+        assert key is not None
+        named = {key: named[key]}
+    return spaces.Dict(named)
