@@ -8,7 +8,8 @@ from typing import Any
 
 import yaml
 
-from deniednav.agents.dreamer.config import compose, overrides
+from deniednav.agents.dreamer.config import compose_run
+from deniednav.agents.dreamer.policy import read_checkpoint
 from deniednav.agents.dreamer.requirement import sheeprl_version
 from deniednav.agents.params import DreamerV3Params
 from deniednav.experiments.config import TrainConfig
@@ -31,7 +32,7 @@ def sheeprl_config(config: TrainConfig, run: RunDir, *, step_offset: int = 0, re
     if total < 1:
         raise ValueError(f"steps={config.steps} is fewer than one step of the {n} environments of the run")
     every = min(config.checkpoint_every, config.eval_every or config.checkpoint_every)
-    cfg = compose(overrides(params, config.env, steps=total, seed=config.seed, checkpoint_every=every))
+    cfg = compose_run(params, config.env, steps=total, seed=config.seed, checkpoint_every=every)
     root = str(run.path.resolve())
     with open_dict(cfg):
         cfg.env.wrapper = {
@@ -60,6 +61,7 @@ def train_dreamer(config: TrainConfig, *, resume: bool = False, force: bool = Fa
     resume_from = ""
     if state.checkpoint:
         model, _ = run.checkpoint_files(state)
+        read_checkpoint(model, config.env)  # a corrupt or foreign checkpoint is an error before anything is written
         resume_from = str(model.resolve())
     cfg = sheeprl_config(config, run, step_offset=state.steps, resume_from=resume_from, progress=progress)
     _launch(cfg, run, state.steps)

@@ -5,7 +5,7 @@ from importlib import metadata
 import pytest
 
 from deniednav.agents.dreamer import requirement
-from deniednav.agents.dreamer.config import IMAGE_KEY, VECTOR_KEY, compose, overrides
+from deniednav.agents.dreamer.config import IMAGE_KEY, VECTOR_KEY, compose_run
 from deniednav.agents.dreamer.requirement import SheeprlMissing, check_version, sheeprl_version
 from deniednav.experiments.config import make_train_config
 
@@ -15,7 +15,7 @@ SIZES = {"paper": ("S", 512), "cpu": ("XS", 256), "smoke": ("XS", 16)}
 
 def composed(preset, modality, steps=12_000, seed=7, **params):
     config = make_train_config("dreamerv3", modality, steps=steps, preset=preset, seed=seed, params=params)
-    return config, compose(overrides(config.params, config.env, steps=steps, seed=seed, checkpoint_every=500))
+    return config, compose_run(config.params, config.env, steps=steps, seed=seed, checkpoint_every=500)
 
 
 @pytest.mark.parametrize("preset", ["paper", "cpu", "smoke"])
@@ -52,7 +52,7 @@ def test_extra_sheeprl_options_are_composed_after_the_presets():
     config = make_train_config("dreamerv3", "lidar", steps=100, preset="smoke",
                                params={"sheeprl": ("algo.world_model.kl_free_nats=0.5",)})  # fmt: skip
     assert config.params.sheeprl[-1] == "algo.world_model.kl_free_nats=0.5" and len(config.params.sheeprl) > 1
-    cfg = compose(overrides(config.params, config.env, steps=100, seed=0, checkpoint_every=50))
+    cfg = compose_run(config.params, config.env, steps=100, seed=0, checkpoint_every=50)
     assert cfg.algo.world_model.kl_free_nats == 0.5 and cfg.algo.dense_units == 16
 
 
@@ -61,7 +61,7 @@ def test_unknown_sheeprl_option_is_named():
                                params={"sheeprl": ("algo.world_model.kl_free_nat=0.5", "algo.horizon_x=3")})
     with pytest.raises(ValueError, match=r"sheeprl does not know \['algo.world_model.kl_free_nat=0.5', "
                                          r"'algo.horizon_x=3'\]"):  # fmt: skip
-        compose(overrides(config.params, config.env, steps=100, seed=0, checkpoint_every=50))
+        compose_run(config.params, config.env, steps=100, seed=0, checkpoint_every=50)
 
 
 @pytest.mark.parametrize(("option", "hint"), [
@@ -71,7 +71,7 @@ def test_unknown_sheeprl_option_is_named():
 def test_options_deniednav_sets_are_refused(option, hint):
     config = make_train_config("dreamerv3", "lidar", steps=100, preset="smoke", params={"sheeprl": (option,)})
     with pytest.raises(ValueError, match=f"deniednav sets .*{hint}"):
-        overrides(config.params, config.env, steps=100, seed=0, checkpoint_every=50)
+        compose_run(config.params, config.env, steps=100, seed=0, checkpoint_every=50)
 
 
 def test_bad_dreamer_params_are_named():
@@ -83,7 +83,7 @@ def test_bad_dreamer_params_are_named():
         make_train_config("dreamerv3", "lidar", steps=100, params={"replay_ratio": 0})
     config = make_train_config("dreamerv3", "camera", steps=100, env={"image_size": 48})
     with pytest.raises(ValueError, match="power-of-two side"):
-        overrides(config.params, config.env, steps=100, seed=0, checkpoint_every=50)
+        compose_run(config.params, config.env, steps=100, seed=0, checkpoint_every=50)
 
 
 def test_sheeprl_version_checks():

@@ -2,7 +2,7 @@
 
 import pytest
 
-from deniednav.agents.params import PPOParams, RecurrentPPOParams, TD3Params
+from deniednav.agents.params import ALGORITHMS, PPOParams, RecurrentPPOParams, TD3Params
 from deniednav.experiments.config import TrainConfig, make_train_config
 from deniednav.experiments.presets import PRESETS
 
@@ -29,6 +29,18 @@ def test_every_preset_entry_builds():
         for algo, kind in table:
             config = make_train_config(algo, "lidar" if kind == "vector" else "camera", steps=10, preset=preset)
             assert config.preset == preset
+
+
+def test_every_preset_covers_every_algorithm_and_sensor_kind():
+    for preset, table in PRESETS.items():
+        assert set(table) == {(algo, kind) for algo in ALGORITHMS for kind in ("vector", "image")}, preset
+
+
+def test_dreamer_config_round_trips_with_its_sheeprl_options(tmp_path):
+    config = make_train_config("dreamerv3", "fusion", steps=100, preset="smoke",
+                               params={"sheeprl": ("algo.world_model.kl_free_nats=0.5",)})  # fmt: skip
+    config.save(tmp_path / "config.yaml")
+    assert TrainConfig.load(tmp_path / "config.yaml") == config
 
 
 def test_cpu_preset_uses_64_pixel_images_and_batched_envs():

@@ -7,6 +7,7 @@ import signal
 import subprocess
 import sys
 import time
+from dataclasses import replace
 
 import numpy as np
 import pandas as pd
@@ -15,7 +16,7 @@ import pytest
 from deniednav.agents.dreamer.policy import load_policy
 from deniednav.evaluation.rollout import run_episodes
 from deniednav.evaluation.spec import EvalSpec
-from deniednav.experiments.config import make_train_config
+from deniednav.experiments.config import TrainConfig, make_train_config
 from deniednav.experiments.evaluate import evaluate, load_run_policy
 from deniednav.experiments.run_dir import EPISODE_COLUMNS, RunDir
 from deniednav.experiments.train import train
@@ -103,6 +104,17 @@ def test_checkpoint_of_another_observation_layout_is_refused(camera_run, tmp_pat
         load_policy(broken, config.env, camera_run.sheeprl_config)
 
 
+def test_corrupt_checkpoint_on_resume_is_a_clear_error(camera_run, tmp_path):
+    copy = RunDir(shutil.copytree(camera_run.path, tmp_path / "copy"), "dreamerv3")
+    copy.write_state(replace(copy.read_state(), status="running", steps=200))
+    (copy.path / "checkpoints/step_000000200/model.ckpt").write_bytes(b"truncated")
+    before = copy.state_file.read_text(), copy.episodes.read_text()
+    config = replace(TrainConfig.load(copy.config), out=str(copy.path))
+    with pytest.raises(ValueError, match=r"model\.ckpt is not a DreamerV3 checkpoint"):
+        train(config, resume=True, progress=False)
+    assert (copy.state_file.read_text(), copy.episodes.read_text()) == before
+
+
 def test_refuses_unknown_sheeprl_option_before_writing(tmp_path):
     config = make_train_config("dreamerv3", "lidar", steps=100, preset="smoke", out=str(tmp_path / "r"),
                                params={"sheeprl": ("algo.not_an_option=1",)})  # fmt: skip
@@ -138,3 +150,22 @@ def test_resume_after_sigkill(tmp_path):
     assert steps == sorted(steps) and steps[-1] > checkpoint
     assert sorted(p.name for p in (run.tensorboard / "dreamer_v3").iterdir()) == ["version_0", "version_1"]
     shutil.rmtree(out)
+
+
+def test_cli_errors_before_anything_is_written(tmp_path, monkeypatch, capsys):
+    import torch
+
+    from deniednav.agents.dreamer import requirement
+    from deniednav.cli import main
+
+    out = tmp_path / "never"
+    base = ["train", "--algo", "dreamerv3", "--preset", "smoke", "--steps", "100", "--out", str(out)]
+    assert main([*base, "--sheeprl", "algo.horizon_typo=3"]) == 2
+    assert "sheeprl does not know ['algo.horizon_typo=3']" in capsys.readouterr().err
+    if not torch.cuda.is_available():
+        assert main([*base, "--device", "cuda"]) == 2
+        assert "sees no CUDA GPU" in capsys.readouterr().err
+    monkeypatch.setattr(requirement.metadata, "version", lambda name: "0.6.0")
+    assert main(base) == 2
+    assert "needs sheeprl 0.8.x (tested with 0.8.4), but 0.6.0 is installed" in capsys.readouterr().err
+    assert not out.exists()

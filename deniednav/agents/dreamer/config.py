@@ -44,9 +44,14 @@ def observation_keys(modality: str) -> tuple[list[str], list[str]]:
     return ([IMAGE_KEY] if modality != "lidar" else []), ([VECTOR_KEY] if modality != "camera" else [])
 
 
-def overrides(params: DreamerV3Params, env: EnvConfig, *, steps: int, seed: int, checkpoint_every: int) -> list[str]:
-    """The Hydra overrides of a run, deniednav's first and then ``params.sheeprl``."""
+def compose_run(params: DreamerV3Params, env: EnvConfig, *, steps: int, seed: int, checkpoint_every: int) -> Any:
+    """sheeprl's configuration of a run: deniednav's overrides, then the extra options ``params.sheeprl``."""
     check_options(params.sheeprl)
+    return compose(overrides(params, env, steps=steps, seed=seed, checkpoint_every=checkpoint_every), params.sheeprl)
+
+
+def overrides(params: DreamerV3Params, env: EnvConfig, *, steps: int, seed: int, checkpoint_every: int) -> list[str]:
+    """deniednav's Hydra overrides of sheeprl's ``exp=dreamer_v3`` for a run (without ``params.sheeprl``)."""
     cnn, mlp = observation_keys(env.modality)
     height, width = env.image_shape
     if env.modality != "lidar" and (height != width or height < 8 or height & (height - 1)):
@@ -69,7 +74,6 @@ def overrides(params: DreamerV3Params, env: EnvConfig, *, steps: int, seed: int,
         f"buffer.size={params.buffer_size}", "buffer.memmap=False", "buffer.checkpoint=True",
         f"checkpoint.every={checkpoint_every}", "checkpoint.save_last=True", "checkpoint.keep_last=null",
         f"fabric.accelerator={accelerator}", f"fabric.devices={devices}", "model_manager.disabled=True",
-        *params.sheeprl,
     ]  # fmt: skip
 
 
@@ -84,38 +88,25 @@ def check_options(options: Sequence[str]) -> None:
                 raise ValueError(f"sheeprl option {option!r}: deniednav sets {owned!r} itself ({how})")
 
 
-def compose(options: Sequence[str]) -> Any:
-    """sheeprl's configuration with ``options`` applied; an option sheeprl does not know is a ``ValueError``."""
+def compose(options: Sequence[str], extra: Sequence[str] = ()) -> Any:
+    """sheeprl's configuration with ``options`` and then ``extra`` applied; an ``extra`` option sheeprl does not know
+    (or whose value it refuses) is a ``ValueError`` naming it."""
     sheeprl_version()
     from hydra import compose as hydra_compose
     from hydra import initialize_config_module
     from hydra.errors import HydraException
     from omegaconf.errors import OmegaConfBaseException
 
-    try:
-        with initialize_config_module(config_module="sheeprl.configs", version_base="1.3"):
-            return hydra_compose(config_name="config", overrides=list(options))
-    except (HydraException, OmegaConfBaseException) as exc:
-        bad = _unknown_options(options)
-        named = f"sheeprl does not know {bad}" if bad else "sheeprl rejected the configuration"
-        raise ValueError(f"{named}: {str(exc).splitlines()[0]}") from exc
-
-
-def _unknown_options(options: Sequence[str]) -> list[str]:
-    """The options that fail on their own on top of the base experiment (the culprits of a failed compose)."""
-    from hydra import compose as hydra_compose
-    from hydra import initialize_config_module
-    from hydra.errors import HydraException
-    from omegaconf.errors import OmegaConfBaseException
-
-    base = [o for o in options if o.startswith(("exp=", "algo=", "env="))]
-    bad = []
+    errors = (HydraException, OmegaConfBaseException)
     with initialize_config_module(config_module="sheeprl.configs", version_base="1.3"):
-        for option in options:
-            if option in base:
-                continue
-            try:
-                hydra_compose(config_name="config", overrides=[*base, option])
-            except (HydraException, OmegaConfBaseException):
-                bad.append(option)
-    return bad
+        try:
+            return hydra_compose(config_name="config", overrides=[*options, *extra])
+        except errors as exc:
+            bad = []
+            for option in extra:  # the culprits: the extra options that fail on their own
+                try:
+                    hydra_compose(config_name="config", overrides=[*options, option])
+                except errors:
+                    bad.append(option)
+            named = f"sheeprl does not know {bad}" if bad else "sheeprl rejected the configuration"
+            raise ValueError(f"{named}: {str(exc).splitlines()[0]}") from exc

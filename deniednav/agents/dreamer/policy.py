@@ -122,6 +122,14 @@ def load_policy(path: Path | str, config: EnvConfig, sheeprl_config: Path | str,
                 ) -> DreamerV3Policy:  # fmt: skip
     """Load a DreamerV3 checkpoint (``model.ckpt``, ``best_model.ckpt`` or ``final_model.ckpt``) trained on
     ``config``'s observations, with the run's composed sheeprl configuration (``sheeprl.yaml``)."""
+    state = read_checkpoint(path, config)
+    cfg = yaml.safe_load(Path(sheeprl_config).read_text())
+    return policy_from_state(state, cfg, config, device)
+
+
+def read_checkpoint(path: Path | str, config: EnvConfig) -> dict[str, Any]:
+    """A DreamerV3 checkpoint's contents, with a clear error when the file is missing, corrupt, not a DreamerV3
+    checkpoint, or trained on observations other than ``config``'s."""
     import torch
 
     sheeprl_version()
@@ -137,8 +145,7 @@ def load_policy(path: Path | str, config: EnvConfig, sheeprl_config: Path | str,
     wanted, saved = observation_layout(config), state.get(LAYOUT_KEY)
     if saved is not None and saved != wanted:
         raise ValueError(f"{path} was trained on {_describe(saved)}; it cannot act on {_describe(wanted)}")
-    cfg = yaml.safe_load(Path(sheeprl_config).read_text())
-    return policy_from_state(state, cfg, config, device)
+    return state
 
 
 def _describe(layout: dict[str, Any]) -> str:
