@@ -16,6 +16,10 @@ from deniednav.sensors.lidar import LidarConfig, add_range_noise, cast_lidar
 from deniednav.sim.geometry import Geometry
 
 VECTOR_SIZE = 24
+IMAGE_KEY = "image"
+"""The key of the camera image in a fusion observation."""
+VECTOR_KEY = "vector"
+"""The key of the 24-vector in a fusion observation."""
 GOAL_SCALE = 10.0
 """Distances in the vector are divided by this [m] (and the goal distance capped at 1)."""
 
@@ -36,7 +40,7 @@ def observation_space(config: EnvConfig) -> spaces.Space:
         return vector_space()
     if config.modality == "camera":
         return image
-    return spaces.Dict({"image": image, "vector": vector_space()})
+    return spaces.Dict({IMAGE_KEY: image, VECTOR_KEY: vector_space()})
 
 
 @dataclass(frozen=True, eq=False)
@@ -89,4 +93,4 @@ class Sensors:
         vector[:, 4:] = self.lidar_readings(poses, in_lidar_zone, stream) / self.lidar.max_range
         if self.config.modality == "lidar":
             return vector
-        return {"image": self.images(poses, goals, in_camera_zone), "vector": vector}
+        return {IMAGE_KEY: self.images(poses, goals, in_camera_zone), VECTOR_KEY: vector}

@@ -37,8 +37,6 @@ from deniednav.experiments.config import TrainConfig
 from deniednav.experiments.run_dir import EPISODE_COLUMNS, RunDir
 
 log = logging.getLogger("deniednav.sheeprl")
-BUFFERS = "checkpoint_buffers"
-"""The folder of ``checkpoints/`` with the replay buffer of the latest checkpoint (where sheeprl looks for it)."""
 
 
 class Monitor:
@@ -49,6 +47,8 @@ class Monitor:
     def __init__(self, total: int, initial: int, desc: str, enabled: bool) -> None:
         self.bar = tqdm(total=total, initial=initial, unit="step", desc=desc, disable=not enabled, dynamic_ncols=True)
         self.recent: deque[bool] = deque(maxlen=RECENT_EPISODES)
+        self.steps: dict[int, int] = {}
+        """Steps of each environment in this session (kept here: sheeprl may rebuild an environment that raised)."""
 
     @classmethod
     def of(cls, run_dir: str, **kwargs: Any) -> Monitor:
@@ -75,20 +75,19 @@ class EpisodeLog(gym.Wrapper):
         super().__init__(env)
         self.run, self.index, self.num_envs, self.step_offset = run, index, num_envs, step_offset
         self.monitor = monitor
-        self.steps = 0
+        monitor.steps.setdefault(index, 0)
         self._return, self._length = 0.0, 0
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[Any, dict[str, Any]]:
-        # a resumed run starts new episodes, not a replay of the first ones of the run
         self._return, self._length = 0.0, 0
-        return self.env.reset(seed=None if seed is None else seed + self.step_offset, options=options)
+        return self.env.reset(seed=seed, options=options)
 
     def step(self, action: Any) -> tuple[Any, Any, bool, bool, dict[str, Any]]:
         obs, reward, terminated, truncated, info = self.env.step(action)
-        self.steps += 1
+        self.monitor.steps[self.index] += 1
         self._return += float(reward)
         self._length += 1
-        step = self.step_offset + self.steps * self.num_envs
+        step = self.step_offset + self.monitor.steps[self.index] * self.num_envs
         if terminated or truncated:
             outcome = Outcome(info["outcome"])
             row = {"step": step, "env": self.index, "return": round(self._return, 6), "length": self._length,
@@ -97,7 +96,7 @@ class EpisodeLog(gym.Wrapper):
             self.monitor.recent.append(outcome == Outcome.SUCCESS)
         if self.index == 0:
             self.monitor.bar.update(step - self.monitor.bar.n)
-            if self.monitor.recent and self.steps % 50 == 0:
+            if self.monitor.recent and self.monitor.steps[0] % 50 == 0:
                 self.monitor.bar.set_postfix(success=f"{np.mean(self.monitor.recent):.0%}", refresh=False)
         return obs, reward, terminated, truncated, info
 
@@ -134,8 +133,7 @@ class RunCheckpoint(CheckpointCallback):
         self.sheeprl_config = yaml.safe_load(self.run.sheeprl_config.read_text())
         self.state = self.run.read_state()
         self._wall_before = self.state.wall_s  # training time of earlier sessions of this run
-        n = self.config.params.n_envs
-        self.total = self.config.steps // n * n
+        self.total = int(self.sheeprl_config["algo"]["total_steps"])
         self._session_start = time.perf_counter()
         self._next_checkpoint = step_offset + self.config.checkpoint_every
         every = self.config.eval_every
@@ -170,11 +168,10 @@ class RunCheckpoint(CheckpointCallback):
 
         name = f"step_{step:09d}"
         folder, tmp = self.run.checkpoints / name, self.run.checkpoints / f".{name}.tmp"
-        buffers = self.run.checkpoints / BUFFERS
         shutil.rmtree(tmp, ignore_errors=True)
         tmp.mkdir(parents=True)
-        buffers.mkdir(exist_ok=True)
-        buffer_file = buffers / f"{name}_buffer_rank_0.pt"
+        buffer_file = self.run.sheeprl_buffer(name)
+        buffer_file.parent.mkdir(exist_ok=True)
         if replay_buffer is not None:
             saved = self._ckpt_rb(replay_buffer)
             self.run.save_file(lambda path: torch.save(replay_buffer, path), buffer_file)
@@ -185,15 +182,20 @@ class RunCheckpoint(CheckpointCallback):
         os.replace(tmp, folder)
         self.state = replace(self.state, steps=step, checkpoint=f"checkpoints/{name}")
         self.run.write_state(self.state)
-        for old in buffers.glob("step_*_buffer_rank_*.pt"):
+        for old in buffer_file.parent.glob("step_*_buffer_rank_*.pt"):
             if old != buffer_file:
                 old.unlink()
 
     def _evaluate(self, fabric: Fabric, step: int, state: dict[str, Any]) -> None:
-        policy = policy_from_state(state, self.sheeprl_config, self.config.env, device=str(fabric.device))
-        self.state, row = periodic_evaluation(policy, self.config, self.run, self.state, step, self._wall_s(),
-                                              lambda path: self.run.save_file(
-                                                  lambda tmp: _save_weights(state, tmp), path))  # fmt: skip
+        """The periodic evaluation, in a forked random stream: building the networks draws their initial weights,
+        which must not shift the training's stream."""
+        import torch
+
+        with torch.random.fork_rng(devices=[fabric.device] if fabric.device.type == "cuda" else []):
+            policy = policy_from_state(state, self.sheeprl_config, self.config.env, device=str(fabric.device))
+            self.state, row = periodic_evaluation(policy, self.config, self.run, self.state, step, self._wall_s(),
+                                                  lambda path: self.run.save_file(
+                                                      lambda tmp: _save_weights(state, tmp), path))  # fmt: skip
         if fabric.loggers:
             fabric.log_dict({f"eval/{k}": float(row[k]) for k in ("success", "collision", "timeout", "mean_return")},
                             step)  # fmt: skip

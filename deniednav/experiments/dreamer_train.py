@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import logging
+import math
 from pathlib import Path
 from typing import Any
 
 import yaml
 
-from deniednav.agents.dreamer.config import compose_run
+from deniednav.agents.dreamer.config import compose_run, resolve
 from deniednav.agents.dreamer.policy import read_checkpoint
 from deniednav.agents.dreamer.requirement import sheeprl_version
 from deniednav.agents.params import DreamerV3Params
@@ -31,8 +32,9 @@ def sheeprl_config(config: TrainConfig, run: RunDir, *, step_offset: int = 0, re
     total = config.steps // n * n
     if total < 1:
         raise ValueError(f"steps={config.steps} is fewer than one step of the {n} environments of the run")
-    every = min(config.checkpoint_every, config.eval_every or config.checkpoint_every)
-    cfg = compose_run(params, config.env, steps=total, seed=config.seed, checkpoint_every=every)
+    every = math.gcd(config.checkpoint_every, config.eval_every)  # sheeprl calls back at both periods' multiples
+    # a resumed session seeds PyTorch and the environments anew, so it does not replay the first session's streams
+    cfg = compose_run(params, config.env, steps=total, seed=config.seed + step_offset, checkpoint_every=every)
     root = str(run.path.resolve())
     with open_dict(cfg):
         cfg.env.wrapper = {
@@ -53,7 +55,7 @@ def train_dreamer(config: TrainConfig, *, resume: bool = False, force: bool = Fa
     run directory is touched; then sheeprl trains in this process, its hooks writing the run directory."""
     sheeprl_version()
     run = RunDir(config.run_dir, config.algo)
-    sheeprl_config(config, run, progress=False)  # an unknown or forbidden sheeprl option fails here
+    resolve(sheeprl_config(config, run, progress=False))  # an unknown, forbidden or broken sheeprl option fails here
     state = prepare_run(run, config, resume=resume, force=force)
     if state.status == "done":
         print(f"{run.path} is already trained to {state.steps} steps; nothing to do")
@@ -62,6 +64,8 @@ def train_dreamer(config: TrainConfig, *, resume: bool = False, force: bool = Fa
     if state.checkpoint:
         model, _ = run.checkpoint_files(state)
         read_checkpoint(model, config.env)  # a corrupt or foreign checkpoint is an error before anything is written
+        if not run.sheeprl_buffer(model.parent.name).is_file():
+            raise FileNotFoundError(f"the replay buffer of {model} is missing: {run.sheeprl_buffer(model.parent.name)}")
         resume_from = str(model.resolve())
     cfg = sheeprl_config(config, run, step_offset=state.steps, resume_from=resume_from, progress=progress)
     _launch(cfg, run, state.steps)
@@ -73,14 +77,12 @@ def train_dreamer(config: TrainConfig, *, resume: bool = False, force: bool = Fa
 def _launch(cfg: Any, run: RunDir, step_offset: int) -> None:
     """Write ``sheeprl.yaml`` (the resolved configuration, which the policy loader builds the networks from) and run
     sheeprl's DreamerV3 in this process."""
-    from omegaconf import OmegaConf
     from sheeprl.cli import check_configs, run_algorithm
     from sheeprl.utils.utils import dotdict
 
     from deniednav.experiments.dreamer_hooks import Monitor
 
-    resolved = OmegaConf.to_container(cfg, resolve=True, throw_on_missing=True)
-    assert isinstance(resolved, dict)
+    resolved = resolve(cfg)
     run.sheeprl_config.write_text(yaml.safe_dump(resolved, sort_keys=False))
     run.truncate_logs(step_offset)
     settings = dotdict(resolved)

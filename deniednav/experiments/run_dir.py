@@ -72,6 +72,8 @@ class RunDir:
         self.best_model = self.path / f"best_model{self.model_suffix}"
         self.final_model = self.path / f"final_model{self.model_suffix}"
         self.sheeprl_config = self.path / "sheeprl.yaml"
+        self.sheeprl_buffers = self.checkpoints / "checkpoint_buffers"
+        """DreamerV3's replay buffer of the latest checkpoint (where sheeprl looks for it, beside the checkpoints)."""
 
     def is_run(self) -> bool:
         return self.config.is_file()
@@ -127,6 +129,10 @@ class RunDir:
             if old.parent != final:
                 old.unlink()
         return state
+
+    def sheeprl_buffer(self, checkpoint: str) -> Path:
+        """The replay buffer file of DreamerV3 checkpoint ``step_N``."""
+        return self.sheeprl_buffers / f"{checkpoint}_buffer_rank_0.pt"
 
     def checkpoint_files(self, state: RunState) -> tuple[Path, Path | None]:
         """The model and (if any) replay buffer of the state's checkpoint, with a clear error if missing."""

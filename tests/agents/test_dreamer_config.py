@@ -1,11 +1,12 @@
 """The sheeprl configuration composed for each preset and modality, and the checks on sheeprl and its options."""
 
+import sys
 from importlib import metadata
 
 import pytest
 
 from deniednav.agents.dreamer import requirement
-from deniednav.agents.dreamer.config import IMAGE_KEY, VECTOR_KEY, compose_run
+from deniednav.agents.dreamer.config import IMAGE_KEY, VECTOR_KEY, compose_run, resolve
 from deniednav.agents.dreamer.requirement import SheeprlMissing, check_version, sheeprl_version
 from deniednav.experiments.config import make_train_config
 
@@ -67,11 +68,23 @@ def test_unknown_sheeprl_option_is_named():
 @pytest.mark.parametrize(("option", "hint"), [
     ("algo.per_rank_batch_size=4", "--hp batch_size=VALUE"), ("seed=3", "--seed"),
     ("env.num_envs=2", "the environment flags"), ("fabric.callbacks=[]", "deniednav fixes it"),
+    ("algo.normalize_actions=False", "deniednav fixes it"), ("buffer.memmap=True", "deniednav fixes it"),
 ])  # fmt: skip
 def test_options_deniednav_sets_are_refused(option, hint):
     config = make_train_config("dreamerv3", "lidar", steps=100, preset="smoke", params={"sheeprl": (option,)})
     with pytest.raises(ValueError, match=f"deniednav sets .*{hint}"):
         compose_run(config.params, config.env, steps=100, seed=0, checkpoint_every=50)
+
+
+def test_values_sheeprl_refuses_are_errors_before_anything_runs():
+    config = make_train_config("dreamerv3", "lidar", steps=100, preset="smoke",
+                               params={"sheeprl": ("float32_matmul_precision=low",)})  # fmt: skip
+    with pytest.raises(ValueError, match="Invalid value 'low'"):
+        resolve(compose_run(config.params, config.env, steps=100, seed=0, checkpoint_every=50))
+    config = make_train_config("dreamerv3", "lidar", steps=100, preset="smoke",
+                               params={"sheeprl": ("algo.horizon=${algo.no_such_key}",)})  # fmt: skip
+    with pytest.raises(ValueError, match="does not resolve"):
+        resolve(compose_run(config.params, config.env, steps=100, seed=0, checkpoint_every=50))
 
 
 def test_bad_dreamer_params_are_named():
@@ -87,10 +100,17 @@ def test_bad_dreamer_params_are_named():
 
 
 def test_sheeprl_version_checks():
-    assert sheeprl_version() == requirement.SHEEPRL_VERSION
+    assert sheeprl_version() == metadata.version("sheeprl")
     assert check_version("0.8.9") == "0.8.9"
-    with pytest.raises(SheeprlMissing, match=r"needs sheeprl 0\.8\.x .* but 0\.5\.7 is installed: pip install"):
-        check_version("0.5.7")
+    for old in ("0.5.7", "0.8.2", "1.0.0", "dev"):
+        with pytest.raises(SheeprlMissing, match=rf"sheeprl 0\.8\.x from 0\.8\.4 on, but {old} is installed: pip"):
+            check_version(old)
+
+
+def test_sheeprl_that_cannot_be_imported_is_named(monkeypatch):
+    monkeypatch.setitem(sys.modules, "sheeprl", None)
+    with pytest.raises(SheeprlMissing, match="installed but cannot be imported"):
+        sheeprl_version()
 
 
 def test_missing_sheeprl_says_what_to_install(monkeypatch):

@@ -146,8 +146,10 @@ def test_resume_after_sigkill(tmp_path):
     state = run.read_state()
     assert (state.status, state.steps) == ("done", 1200) and run.final_model.is_file()
     with run.episodes.open() as f:
-        steps = [int(r["step"]) for r in csv.DictReader(f)]
+        rows = [(int(r["step"]), int(r["env"])) for r in csv.DictReader(f)]
+    steps = [step for step, _ in rows]
     assert steps == sorted(steps) and steps[-1] > checkpoint
+    assert len(set(rows)) == len(rows)  # the rows written after the checkpoint were cut before the resume
     assert sorted(p.name for p in (run.tensorboard / "dreamer_v3").iterdir()) == ["version_0", "version_1"]
     shutil.rmtree(out)
 
@@ -167,5 +169,5 @@ def test_cli_errors_before_anything_is_written(tmp_path, monkeypatch, capsys):
         assert "sees no CUDA GPU" in capsys.readouterr().err
     monkeypatch.setattr(requirement.metadata, "version", lambda name: "0.6.0")
     assert main(base) == 2
-    assert "needs sheeprl 0.8.x (tested with 0.8.4), but 0.6.0 is installed" in capsys.readouterr().err
+    assert "needs sheeprl 0.8.x from 0.8.4 on, but 0.6.0 is installed" in capsys.readouterr().err
     assert not out.exists()

@@ -9,21 +9,19 @@ use instead.
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Sequence
 from typing import Any
 
 from deniednav.agents.dreamer.requirement import sheeprl_version
 from deniednav.agents.params import DreamerV3Params
 from deniednav.envs.config import EnvConfig
+from deniednav.envs.observations import IMAGE_KEY, VECTOR_KEY
 
 SHEEPRL_ALGO = "dreamer_v3"
 """sheeprl's DreamerV3 of the 2023 paper (``dreamer_v3_5``, its Nature 2025 port, is not used)."""
 SHEEPRL_EXP = "dreamer_v3"
 """The sheeprl experiment the configuration starts from: its default DreamerV3 recipe."""
-IMAGE_KEY = "image"
-"""The observation key of the camera image (sheeprl's CNN encoder and decoder)."""
-VECTOR_KEY = "vector"
-"""The observation key of the 24-vector of the Lidar and fusion modalities (sheeprl's MLP encoder and decoder)."""
 
 OWNED = {
     "seed": "--seed", "algo.total_steps": "--steps", "algo.per_rank_batch_size": "batch_size",
@@ -31,7 +29,8 @@ OWNED = {
     "algo.learning_starts": "learning_starts", "algo.gamma": "gamma", "algo.horizon": "horizon",
     "algo.world_model.optimizer.lr": "learning_rate", "algo.actor.optimizer.lr": "actor_lr",
     "algo.critic.optimizer.lr": "critic_lr", "algo.cnn_keys": "--modality", "algo.mlp_keys": "--modality",
-    "algo.name": "--algo", "algo.run_test": None, "buffer.size": "buffer_size", "buffer.checkpoint": None,
+    "algo.name": "--algo", "algo.run_test": None, "algo.normalize_actions": None, "buffer.size": "buffer_size",
+    "buffer.checkpoint": None, "buffer.memmap": None, "fabric._target_": None,
     "env": "the environment flags", "checkpoint": "--checkpoint-every", "fabric.accelerator": "--device",
     "fabric.devices": "--device", "fabric.callbacks": None, "log_root": "--out", "root_dir": "--out",
     "run_name": "--out", "exp": None, "model_manager": None,
@@ -40,7 +39,8 @@ OWNED = {
 
 
 def observation_keys(modality: str) -> tuple[list[str], list[str]]:
-    """The CNN keys and the MLP keys of a modality's observation ``Dict``."""
+    """The CNN keys and the MLP keys of a modality's observation ``Dict``: the camera image under
+    :data:`IMAGE_KEY` (sheeprl's CNN encoder and decoder), the 24-vector under :data:`VECTOR_KEY` (its MLP ones)."""
     return ([IMAGE_KEY] if modality != "lidar" else []), ([VECTOR_KEY] if modality != "camera" else [])
 
 
@@ -90,7 +90,7 @@ def check_options(options: Sequence[str]) -> None:
 
 def compose(options: Sequence[str], extra: Sequence[str] = ()) -> Any:
     """sheeprl's configuration with ``options`` and then ``extra`` applied; an ``extra`` option sheeprl does not know
-    (or whose value it refuses) is a ``ValueError`` naming it."""
+    is a ``ValueError`` naming it. Values are checked by :func:`resolve`."""
     sheeprl_version()
     from hydra import compose as hydra_compose
     from hydra import initialize_config_module
@@ -110,3 +110,20 @@ def compose(options: Sequence[str], extra: Sequence[str] = ()) -> Any:
                     bad.append(option)
             named = f"sheeprl does not know {bad}" if bad else "sheeprl rejected the configuration"
             raise ValueError(f"{named}: {str(exc).splitlines()[0]}") from exc
+
+
+def resolve(cfg: Any) -> dict[str, Any]:
+    """The composed configuration as plain data, interpolations resolved, checked by sheeprl's ``check_configs``
+    (what its command line does before it runs); a broken value is a ``ValueError``."""
+    from omegaconf import OmegaConf
+    from omegaconf.errors import OmegaConfBaseException
+    from sheeprl.cli import check_configs
+    from sheeprl.utils.utils import dotdict
+
+    try:
+        resolved = OmegaConf.to_container(cfg, resolve=True, throw_on_missing=True)
+    except OmegaConfBaseException as exc:
+        raise ValueError(f"the sheeprl configuration does not resolve: {str(exc).splitlines()[0]}") from exc
+    assert isinstance(resolved, dict)
+    check_configs(dotdict(copy.deepcopy(resolved)))
+    return resolved  # type: ignore[return-value]

@@ -5,13 +5,12 @@ from __future__ import annotations
 from typing import Any
 
 import gymnasium as gym
-import numpy as np
 from gymnasium import spaces
 
-from deniednav.agents.dreamer.config import IMAGE_KEY, VECTOR_KEY
+from deniednav.agents.vec_env import channels_first
 from deniednav.envs.config import EnvConfig
 from deniednav.envs.env import DeniedNavEnv
-from deniednav.envs.observations import vector_space
+from deniednav.envs.observations import IMAGE_KEY, VECTOR_KEY, observation_space
 
 
 class DictObservation(gym.ObservationWrapper):
@@ -39,11 +38,9 @@ def make_env(config: EnvConfig) -> gym.Env:
 
 def sheeprl_observation_space(config: EnvConfig) -> spaces.Dict:
     """The observation space sheeprl's networks see for ``config``: images channels first, ``(3, H, W)``."""
-    height, width = config.image_shape
-    image = spaces.Box(0, 255, (3, height, width), dtype=np.uint8)
-    named: dict[str, spaces.Space] = {IMAGE_KEY: image, VECTOR_KEY: vector_space()}
-    if config.modality != "fusion":
-        key = DictObservation.key_of(config.modality)
-        assert key is not None
-        named = {key: named[key]}
-    return spaces.Dict(named)
+    space = channels_first(observation_space(config))
+    if isinstance(space, spaces.Dict):
+        return space
+    key = DictObservation.key_of(config.modality)
+    assert key is not None
+    return spaces.Dict({key: space})

@@ -6,7 +6,8 @@ and a call with ``state=None`` (the first of a rollout) resets them all. Actions
 ``[-1, 1]`` and are rescaled to the environment's bounds, as sheeprl's ``NormalizeAction`` does in training.
 
 Deterministic acting takes the mode of the posterior where sheeprl's player samples it, and the median of the
-actor's distribution (``tanh`` of its mean) where sheeprl's greedy action is the likeliest of 100 samples: the
+actor's distribution (``tanh`` of its Normal's mean) where sheeprl's greedy action is the likeliest of 100 samples
+(the actor's forward still draws one sample, inside a forked random stream that is then dropped): the
 policy is then a function of the observations, and an evaluation's records do not depend on the number of
 environments or on PyTorch's random stream. Stochastic acting is sheeprl's player step as it trains.
 """
@@ -19,13 +20,13 @@ from typing import Any
 import numpy as np
 import yaml
 
-from deniednav.agents.dreamer.config import IMAGE_KEY, VECTOR_KEY, observation_keys
-from deniednav.agents.dreamer.env import sheeprl_observation_space
+from deniednav.agents.dreamer.config import observation_keys
+from deniednav.agents.dreamer.env import make_env, sheeprl_observation_space
 from deniednav.agents.dreamer.requirement import sheeprl_version
 from deniednav.agents.vec_env import channels_first
 from deniednav.envs.config import EnvConfig
-from deniednav.envs.observations import observation_space
-from deniednav.envs.vector_env import ACTION_HIGH, ACTION_LOW
+from deniednav.envs.observations import IMAGE_KEY, VECTOR_KEY, observation_space
+from deniednav.envs.vector_env import ACTION_LOW
 
 LAYOUT_KEY = "deniednav"
 """The entry of a checkpoint that names the observation layout it was trained on."""
@@ -41,9 +42,14 @@ class DreamerV3Policy:
     """SB3's ``predict`` over a sheeprl ``PlayerDV3``. Stateful: one rollout at a time per policy object."""
 
     def __init__(self, player: Any, fabric: Any, config: EnvConfig) -> None:
+        from sheeprl.envs.wrappers import NormalizeAction
+
         self.player, self.fabric, self.config = player, fabric, config
         self.observation_space = channels_first(observation_space(config))
         self.cnn_keys, self.mlp_keys = observation_keys(config.modality)
+        env = make_env(config)
+        self._normalize = NormalizeAction(env)  # the rescaling of training, applied to the batch
+        env.close()
 
     def predict(
         self, observation: Any, state: Any = None, episode_start: Any = None, deterministic: bool = False
@@ -63,15 +69,14 @@ class DreamerV3Policy:
             torch_obs = prepare_obs(self.fabric, obs, cnn_keys=self.cnn_keys, num_envs=n)
             actions = self._mode_step(torch_obs) if deterministic else self.player.get_actions(torch_obs)
             normalized = torch.cat(actions, -1).reshape(n, -1).cpu().numpy()
-        normalized = np.clip(normalized, -1.0, 1.0)
-        low, high = np.asarray(ACTION_LOW), np.asarray(ACTION_HIGH)
-        return (low + (normalized + 1.0) / 2.0 * (high - low)).astype(np.float32), n
+        return self._normalize.action(normalized), n
 
     def _mode_step(self, obs: dict[str, Any]) -> Any:
         """sheeprl's ``PlayerDV3.get_actions`` with the posterior's mode and the actor's median, not samples."""
         import torch
         from sheeprl.algos.dreamer_v2.utils import compute_stochastic_state
         from sheeprl.algos.dreamer_v3.agent import clip_actions
+        from torch.distributions import TransformedDistribution
 
         player, rssm = self.player, self.player.rssm
         embedded = player.encoder(obs)
@@ -81,12 +86,12 @@ class DreamerV3Policy:
         logits = rssm._uniform_mix(rssm.representation_model(features))
         stochastic = compute_stochastic_state(logits, discrete=rssm.discrete, sample=False)
         player.stochastic_state = stochastic.view(*stochastic.shape[:-2], player.stochastic_size * player.discrete_size)
-        actor = player.actor.module if hasattr(player.actor, "module") else player.actor
-        head = actor.mlp_heads[0](actor.model(torch.cat((player.stochastic_state, player.recurrent_state), -1)))
-        mean = torch.chunk(head, 2, -1)[0]
-        median = {"tanh_normal": lambda m: torch.tanh(5 * torch.tanh(m / 5)), "normal": lambda m: m,
-                  "scaled_normal": torch.tanh}[actor.distribution](mean)  # fmt: skip
-        player.actions = clip_actions(median, actor._action_clip)
+        latent = torch.cat((player.stochastic_state, player.recurrent_state), -1)
+        with torch.random.fork_rng(devices=[self.fabric.device] if self.fabric.device.type == "cuda" else []):
+            _, (distribution,) = player.actor(latent, False)  # the wrapped forward: Fabric's precision applies
+        base: Any = distribution.base_dist  # Independent(Normal) or Independent(TransformedDistribution(Normal, tanh))
+        median = torch.tanh(base.base_dist.loc) if isinstance(base, TransformedDistribution) else base.loc
+        player.actions = clip_actions(median, player.actor._action_clip)
         return [player.actions]
 
     def _named(self, observation: Any) -> dict[str, np.ndarray]:
@@ -110,7 +115,7 @@ def policy_from_state(state: dict[str, Any], sheeprl_config: dict[str, Any], con
     fabric = Fabric(accelerator=accelerator, devices=[int(device.split(":")[1])] if ":" in device else 1,
                     precision=cfg.fabric.precision)  # fmt: skip
     try:
-        _, _, _, _, player = build_agent(fabric, (2,), True, cfg, sheeprl_observation_space(config),
+        _, _, _, _, player = build_agent(fabric, ACTION_LOW.shape, True, cfg, sheeprl_observation_space(config),
                                          state["world_model"], state["actor"])  # fmt: skip
     except (KeyError, RuntimeError) as exc:
         raise ValueError(f"the checkpoint does not fit a DreamerV3 on {_describe(observation_layout(config))}: "

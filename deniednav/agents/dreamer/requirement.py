@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import importlib
 from importlib import metadata
 
 SHEEPRL_VERSION = "0.8.4"
 """The sheeprl release deniednav is tested with (``pip install 'deniednav[dreamer]'`` installs it)."""
 SHEEPRL_SERIES = (0, 8)
-"""Releases of this minor series share the configuration and checkpoint layout deniednav relies on."""
+"""Releases of this minor series from :data:`SHEEPRL_VERSION` on share the configuration and checkpoint layout
+deniednav relies on."""
 INSTALL = f"pip install 'sheeprl=={SHEEPRL_VERSION}' 'torch==2.13.0'"
 
 
@@ -22,17 +24,23 @@ def sheeprl_version() -> str:
     except metadata.PackageNotFoundError:
         raise SheeprlMissing(f"DreamerV3 needs sheeprl {SHEEPRL_VERSION}, which is not installed: {INSTALL} "
                              "(or install deniednav with its [dreamer] extra)") from None  # fmt: skip
-    return check_version(version)
+    check_version(version)
+    try:
+        importlib.import_module("sheeprl")
+    except ImportError as exc:
+        raise SheeprlMissing(f"sheeprl {version} is installed but cannot be imported ({exc}): {INSTALL}") from exc
+    return version
 
 
 def check_version(version: str) -> str:
     """``version`` if it is of the supported series, else :class:`SheeprlMissing` naming the one to install."""
     try:
-        series = tuple(int(part) for part in version.split(".")[:2])
+        release = tuple(int(part) for part in version.split(".")[:3])
     except ValueError:
-        series = ()
-    if series != SHEEPRL_SERIES:
+        release = ()
+    oldest = tuple(int(part) for part in SHEEPRL_VERSION.split("."))
+    if release[:2] != SHEEPRL_SERIES or release < oldest:
         wanted = ".".join(map(str, SHEEPRL_SERIES))
-        raise SheeprlMissing(f"DreamerV3 needs sheeprl {wanted}.x (tested with {SHEEPRL_VERSION}), but {version} is "
+        raise SheeprlMissing(f"DreamerV3 needs sheeprl {wanted}.x from {SHEEPRL_VERSION} on, but {version} is "
                              f"installed: {INSTALL}")  # fmt: skip
     return version
