@@ -90,7 +90,8 @@ class DreamerV3Policy:
         with torch.random.fork_rng(devices=[self.fabric.device] if self.fabric.device.type == "cuda" else []):
             _, (distribution,) = player.actor(latent, False)  # the wrapped forward: Fabric's precision applies
         base: Any = distribution.base_dist  # Independent(Normal) or Independent(TransformedDistribution(Normal, tanh))
-        median = torch.tanh(base.base_dist.loc) if isinstance(base, TransformedDistribution) else base.loc
+        normal: Any = base.base_dist if isinstance(base, TransformedDistribution) else base
+        median = torch.tanh(normal.loc) if normal is not base else normal.loc
         player.actions = clip_actions(median, player.actor._action_clip)
         return [player.actions]
 
