@@ -82,7 +82,7 @@ def test_values_sheeprl_refuses_are_errors_before_anything_runs():
     with pytest.raises(ValueError, match="Invalid value 'low'"):
         resolve(compose_run(config.params, config.env, steps=100, seed=0, checkpoint_every=50))
     config = make_train_config("dreamerv3", "lidar", steps=100, preset="smoke",
-                               params={"sheeprl": ("algo.horizon=${algo.no_such_key}",)})  # fmt: skip
+                               params={"sheeprl": ("algo.world_model.kl_free_nats=${algo.no_such_key}",)})  # fmt: skip
     with pytest.raises(ValueError, match="does not resolve"):
         resolve(compose_run(config.params, config.env, steps=100, seed=0, checkpoint_every=50))
 
