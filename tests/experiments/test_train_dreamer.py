@@ -3,10 +3,8 @@ with the protocol, a killed run resumes, and a checkpoint of another observation
 
 import csv
 import shutil
-import signal
 import subprocess
 import sys
-import time
 from dataclasses import replace
 
 import numpy as np
@@ -20,6 +18,8 @@ from deniednav.experiments.config import TrainConfig, make_train_config
 from deniednav.experiments.evaluate import evaluate, load_run_policy
 from deniednav.experiments.run_dir import EPISODE_COLUMNS, RunDir
 from deniednav.experiments.train import train
+
+from .killing import kill_after_checkpoint
 
 
 def smoke_config(modality="camera", steps=400, out="", **run):
@@ -128,16 +128,8 @@ def test_resume_after_sigkill(tmp_path):
     args = [sys.executable, "-m", "deniednav.cli", "train", "--algo", "dreamerv3", "--modality", "lidar", "--preset",
             "smoke", "--steps", "1200", "--out", str(out), "--no-progress", "--eval-every", "0",
             "--checkpoint-every", "200", "--threads", "1"]  # fmt: skip
-    proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     run = RunDir(out, "dreamerv3")
-    deadline = time.monotonic() + 180
-    while time.monotonic() < deadline and proc.poll() is None:
-        if run.state_file.is_file() and run.read_state().steps >= 200:
-            break
-        time.sleep(0.05)
-    assert proc.poll() is None, proc.stderr.read().decode() if proc.stderr else ""
-    proc.send_signal(signal.SIGKILL)
-    proc.wait()
+    kill_after_checkpoint(args, run, 200, timeout=180)
     checkpoint = run.read_state().steps
     assert checkpoint < 1200 and not run.final_model.exists()
     done = subprocess.run([*args[:4], "--resume", str(out), "--no-progress", "--threads", "1"],

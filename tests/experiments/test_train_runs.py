@@ -1,8 +1,6 @@
 """Run directories: determinism, stop and resume, refusing to overwrite, broken checkpoints, the CLI."""
 
 import dataclasses
-import signal
-import subprocess
 import sys
 import time
 
@@ -17,6 +15,7 @@ from deniednav.experiments import callback as callback_module
 from deniednav.experiments.run_dir import RunDir
 from deniednav.experiments.train import train
 
+from .killing import kill_after_checkpoint
 from .tiny import TINY_PARAMS, tiny_config
 
 
@@ -169,16 +168,8 @@ def test_resume_after_sigkill_of_the_cli(tmp_path):
             "--no-progress", "--eval-every", "0", "--checkpoint-every", "128", "--threads", "1"]  # fmt: skip
     for key, value in TINY_PARAMS["ppo"].items():
         args += ["--hp", f"{key}={list(value) if isinstance(value, tuple) else value}"]
-    proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     run = RunDir(out)
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and proc.poll() is None:
-        if run.state_file.is_file() and run.read_state().steps >= 256:
-            break
-        time.sleep(0.05)
-    assert proc.poll() is None, proc.stderr.read().decode() if proc.stderr else ""
-    proc.send_signal(signal.SIGKILL)
-    proc.wait()
+    kill_after_checkpoint(args, run, 256, timeout=120)
     with run.episodes.open("a") as f:
         f.write("999999,1,-1.0")  # a row cut short by the kill
     stopped = run.read_state()
