@@ -6,10 +6,11 @@ by name, and an unknown name is an error that lists the allowed ones.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Any
+
+from deniednav.validation import check_fields
 
 
 @dataclass(frozen=True)
@@ -203,10 +204,7 @@ def params_class(algo: str) -> type[AlgoParams]:
 def build_params(algo: str, values: dict[str, Any]) -> AlgoParams:
     """The algorithm's hyper-parameters from a mapping, naming any key the algorithm does not have."""
     cls = params_class(algo)
-    names = {f.name for f in dataclasses.fields(cls)}
-    unknown = sorted(set(values) - names)
-    if unknown:
-        raise ValueError(f"unknown {algo} hyper-parameter(s) {unknown}; allowed: {sorted(names)}")
+    check_fields(cls, values, f"{algo} hyper-parameter(s)")
     values = {k: tuple(v) if isinstance(v, list) else v for k, v in values.items()}
     return cls(**values)
 

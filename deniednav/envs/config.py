@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from typing import Any
+
+from deniednav.validation import check_fields
 
 MODALITIES = ("lidar", "camera", "fusion")
 GOAL_MODES = ("random", "static")
@@ -104,10 +106,7 @@ class EnvConfig:
     @classmethod
     def from_kwargs(cls, **kwargs: Any) -> EnvConfig:
         """Build from keyword arguments, naming any that is not a field."""
-        names = {f.name for f in fields(cls)}
-        unknown = sorted(set(kwargs) - names)
-        if unknown:
-            raise TypeError(f"unknown environment argument(s) {unknown}; allowed: {sorted(names)}")
+        check_fields(cls, kwargs, "environment argument(s)", TypeError)
         for key in ("goal_position", "zone_center", "spawn_pose", "image_size"):
             if isinstance(kwargs.get(key), list):
                 kwargs[key] = tuple(kwargs[key])

@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from deniednav.envs.config import EnvConfig
+from deniednav.validation import check_fields
 
 DENIED = ("auto", "lidar", "camera", "both")
 MODALITY_DENIED = {"lidar": "lidar", "camera": "camera", "fusion": "both"}
@@ -68,10 +69,7 @@ class EvalSpec:
     @classmethod
     def from_kwargs(cls, **kwargs: Any) -> EvalSpec:
         """Build from keyword arguments (lists become tuples), naming any that is not a field."""
-        names = {f.name for f in fields(cls)}
-        unknown = sorted(set(kwargs) - names)
-        if unknown:
-            raise TypeError(f"unknown evaluation argument(s) {unknown}; allowed: {sorted(names)}")
+        check_fields(cls, kwargs, "evaluation argument(s)", TypeError)
         for key in ("zones", "zone_center"):
             if isinstance(kwargs.get(key), (list, int, float)):
                 value = kwargs[key]

@@ -12,6 +12,7 @@ import yaml
 from deniednav.agents.params import AlgoParams, build_params, params_class
 from deniednav.envs.config import MODALITIES, EnvConfig
 from deniednav.experiments.presets import preset_overlay
+from deniednav.validation import check_fields
 
 PAPER_GOAL = {"lidar": "random", "camera": "static", "fusion": "random"}
 """The goal mode of each modality in the paper's experiments, used when none is given."""
@@ -73,10 +74,7 @@ class TrainConfig:
         """The inverse of :meth:`to_dict`, naming any unknown or missing key."""
         if not isinstance(data, dict):
             raise ValueError(f"a training config must be a mapping, got {type(data).__name__}")
-        names = {f.name for f in dataclasses.fields(cls)}
-        unknown = sorted(set(data) - names)
-        if unknown:
-            raise ValueError(f"unknown training config key(s) {unknown}; allowed: {sorted(names)}")
+        check_fields(cls, data, "training config key(s)")
         missing = sorted({"algo", "env", "params", "steps"} - set(data))
         if missing:
             raise ValueError(f"training config lacks {missing}")
