@@ -230,6 +230,8 @@ def _add_train_parser(sub: Any) -> None:
 
 # ----------------------------------------------------------------------------------------------- evaluate
 
+MODEL_HELP = "final, best, or the path of a checkpoint's model.zip (model.ckpt for DreamerV3) (default: final)"
+
 
 def _evaluate_command(ns: argparse.Namespace) -> None:
     from deniednav.evaluation.spec import EvalSpec
@@ -256,7 +258,7 @@ def _add_evaluate_parser(sub: Any) -> None:
                                    "repeats x episodes, and write Parquet records and a summary to --out.")  # fmt: skip
     p.add_argument("run_dir", help="the run directory (written by deniednav train)")
     p.add_argument("--out", help="results directory to write (default: results/<run name>)")
-    p.add_argument("--model", default="final", help="final, best, or the path of a model.zip (default: final)")
+    p.add_argument("--model", default="final", help=MODEL_HELP)
     p.add_argument("--modality", choices=MODALITIES, help="refuse unless the run was trained on this modality")
     p.add_argument("--policy-id", help="the policy's name in the records (default: the run directory's name)")
     p.add_argument(
@@ -293,7 +295,7 @@ def _add_record_parser(sub: Any) -> None:
     p.add_argument("--out", default="episodes.gif", help="GIF file to write (default: episodes.gif)")
     p.add_argument("--episodes", type=int, default=3, help="episodes to record (default: 3)")
     p.add_argument("--zone", type=float, default=3.0, help="side of the denial zone [m]; 0 = clean (default: 3)")
-    p.add_argument("--model", default="final", help="final, best, or the path of a model.zip (default: final)")
+    p.add_argument("--model", default="final", help=MODEL_HELP)
     p.add_argument("--device", default="auto", help="PyTorch device for the model (default: auto)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_dataclass_arguments(p, EvalSpec, skip=("zones", "episodes", "repeats"))

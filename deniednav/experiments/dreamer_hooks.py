@@ -145,7 +145,7 @@ class RunCheckpoint(CheckpointCallback):
         step = int(state["iter_num"]) * self.config.params.n_envs
         state[LAYOUT_KEY] = observation_layout(self.config.env)
         last = step >= self.total
-        self.state = replace(self.run.read_state(), wall_s=self._wall_s())
+        self.state = replace(self.state, wall_s=self._wall_s())  # this hook is the only writer of state.json
         if last:
             self.run.save_file(lambda path: _save_weights(state, path), self.run.final_model)
         elif step >= self._next_checkpoint:

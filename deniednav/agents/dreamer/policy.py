@@ -21,11 +21,11 @@ import numpy as np
 import yaml
 
 from deniednav.agents.dreamer.config import observation_keys
-from deniednav.agents.dreamer.env import make_env, sheeprl_observation_space
+from deniednav.agents.dreamer.env import DictObservation, make_env, sheeprl_observation_space
 from deniednav.agents.dreamer.requirement import sheeprl_version
 from deniednav.agents.vec_env import channels_first
 from deniednav.envs.config import EnvConfig
-from deniednav.envs.observations import IMAGE_KEY, VECTOR_KEY, observation_space
+from deniednav.envs.observations import observation_space
 from deniednav.envs.vector_env import ACTION_LOW
 
 LAYOUT_KEY = "deniednav"
@@ -98,7 +98,9 @@ class DreamerV3Policy:
     def _named(self, observation: Any) -> dict[str, np.ndarray]:
         if isinstance(observation, dict):
             return {k: np.asarray(v) for k, v in observation.items()}
-        return {IMAGE_KEY if self.config.modality == "camera" else VECTOR_KEY: np.asarray(observation)}
+        key = DictObservation.key_of(self.config.modality)
+        assert key is not None  # fusion observations are dicts
+        return {key: np.asarray(observation)}
 
 
 def policy_from_state(state: dict[str, Any], sheeprl_config: dict[str, Any], config: EnvConfig,
