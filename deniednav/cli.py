@@ -7,13 +7,8 @@ its help, so the command line and the Python API cannot drift apart.
 from __future__ import annotations
 
 import argparse
-import ast
 import dataclasses
-import inspect
-import itertools
 import sys
-import types
-import typing
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -21,69 +16,8 @@ from typing import Any
 import numpy as np
 
 from deniednav.agents.dreamer.requirement import SheeprlMissing
+from deniednav.cli_flags import add_dataclass_arguments, dataclass_from_args, given_fields, parse_assignments
 from deniednav.envs.config import EnvConfig
-
-
-def field_docs(cls: type) -> dict[str, str]:
-    """The one-line docstring under each field of a dataclass, read from its source."""
-    tree = ast.parse(inspect.getsource(cls))
-    body = tree.body[0].body  # type: ignore[attr-defined]
-    docs: dict[str, str] = {}
-    for node, nxt in itertools.pairwise(body):
-        if (
-            isinstance(node, ast.AnnAssign)
-            and isinstance(node.target, ast.Name)
-            and isinstance(nxt, ast.Expr)
-            and isinstance(nxt.value, ast.Constant)
-            and isinstance(nxt.value.value, str)
-        ):
-            docs[node.target.id] = " ".join(nxt.value.value.split())
-    return docs
-
-
-def add_dataclass_arguments(parser: argparse.ArgumentParser, cls: type, skip: Sequence[str] = ()) -> None:
-    """One ``--flag`` per dataclass field, typed from its annotation, defaulting to the field's default."""
-    docs = field_docs(cls)
-    hints = typing.get_type_hints(cls)
-    for f in dataclasses.fields(cls):
-        if f.name in skip:
-            continue
-        flag = "--" + f.name.replace("_", "-")
-        hint, default = hints[f.name], f.default
-        help_text = f"{docs.get(f.name, '')} (default: {default})".replace("%", "%%")
-        args = typing.get_args(hint)
-        if isinstance(hint, types.UnionType) and type(None) in args and len(args) == 2:
-            hint = next(a for a in args if a is not type(None))  # optional: unset means None
-            args = typing.get_args(hint)
-        if hint is bool:
-            parser.add_argument(flag, action=argparse.BooleanOptionalAction, default=None, help=help_text)
-        elif typing.get_origin(hint) is tuple or (isinstance(hint, types.UnionType) and any(
-                typing.get_origin(a) is tuple for a in args)):  # fmt: skip
-            parser.add_argument(flag, nargs="+", type=float if f.name != "image_size" else int, default=None,
-                                metavar="N", help=help_text)  # fmt: skip
-        elif hint in (int, float, str):
-            parser.add_argument(flag, type=hint, default=None, help=help_text)
-        else:
-            raise TypeError(f"no command-line type for {cls.__name__}.{f.name}: {hint}")
-
-
-def dataclass_from_args(cls: type, ns: argparse.Namespace, **fixed: Any) -> Any:
-    """Build the dataclass from parsed flags; flags left unset keep the field's default."""
-    kwargs = {**given_fields(cls, ns), **fixed}
-    return cls.from_kwargs(**kwargs) if hasattr(cls, "from_kwargs") else cls(**kwargs)
-
-
-def given_fields(cls: type, ns: argparse.Namespace) -> dict[str, Any]:
-    """The dataclass fields that were given as flags, with list values as the field expects them."""
-    kwargs: dict[str, Any] = {}
-    for f in dataclasses.fields(cls):
-        value = getattr(ns, f.name, None)
-        if value is None:
-            continue
-        if isinstance(value, list):
-            value = tuple(value) if len(value) > 1 or f.name != "image_size" else value[0]
-        kwargs[f.name] = value
-    return kwargs
 
 
 def _set_threads(threads: int | None) -> None:
@@ -122,22 +56,6 @@ def _render_command(ns: argparse.Namespace) -> None:
 
 TRAIN_RUN_FLAGS = ("algo", "steps", "preset", "seed", "lr", "hp", "sheeprl", "out", "checkpoint_every",
                    "eval_every", "eval_episodes", "device", "n_envs")  # fmt: skip
-
-
-def parse_assignments(items: Sequence[str]) -> dict[str, Any]:
-    """``["batch_size=64", "net_arch=[256, 256]"]`` -> ``{"batch_size": 64, "net_arch": [256, 256]}`` (YAML values)."""
-    import yaml
-
-    values: dict[str, Any] = {}
-    for item in items:
-        key, sep, text = item.partition("=")
-        if not sep or not key:
-            raise ValueError(f"--hp takes KEY=VALUE, got {item!r}")
-        try:
-            values[key.strip().replace("-", "_")] = yaml.safe_load(text)
-        except yaml.YAMLError as exc:
-            raise ValueError(f"--hp {item!r}: the value is not valid YAML ({exc})") from exc
-    return values
 
 
 def _train_command(ns: argparse.Namespace) -> None:
@@ -325,6 +243,60 @@ def _add_report_parser(sub: Any) -> None:
     p.set_defaults(func=_report_command)
 
 
+# ---------------------------------------------------------------------------------------------------- run
+
+
+def _run_command(ns: argparse.Namespace) -> int:
+    from deniednav.experiments.jobs import count_by_study, expand
+    from deniednav.experiments.runner import run_suite
+    from deniednav.experiments.suite import load_suite
+
+    suite = load_suite(ns.suite)
+    store = ns.store or f"stores/{suite.name}-{ns.budget}"
+    if ns.dry_run:
+        jobs = expand(suite, ns.budget)
+        counts_of = count_by_study(jobs)
+        for study, counts in ((s.name, counts_of[s.name]) for s in suite.studies):
+            print(f"{study:>20}: {counts['train']:3d} training jobs, {counts['evaluate']:3d} evaluation jobs")
+        trains = [j for j in jobs if j.kind == "train"]
+        print(f"{suite.name} at {ns.budget}: {len(jobs)} jobs ({len(trains)} training, {len(jobs) - len(trains)} "
+              f"evaluation; shared runs counted once), {sum(j.config['steps'] for j in trains):,} training steps, "
+              f"{sum(1 for j in jobs if j.gpus)} jobs on a GPU; store {store}")  # fmt: skip
+        return 0
+    result = run_suite(suite, ns.budget, store, executor=ns.executor, workers=ns.workers, address=ns.address,
+                       progress=not ns.no_progress, report=not ns.no_report)  # fmt: skip
+    print(f"{result.done} of {result.jobs} jobs done ({result.skipped} were done before); store {store}")
+    for name, error in result.failed:
+        print(f"  failed: {name}: {error}", file=sys.stderr)
+    if result.failed:
+        print(f"tracebacks: {store}/jobs.parquet (column error) and {store}/logs/; run the same command to retry",
+              file=sys.stderr)  # fmt: skip
+    if result.report is not None:
+        print(f"report: {result.report}")
+    return 1 if result.failed else 0
+
+
+def _add_run_parser(sub: Any) -> None:
+    from deniednav.experiments.executors import EXECUTORS
+    from deniednav.experiments.suite import BUDGETS, shipped_suites
+
+    p = sub.add_parser("run", help="run an experiment suite (train, evaluate, report) into a resumable store",
+                       description="Expand a suite into training and evaluation jobs, run those the store does not "
+                                   "hold yet, and write the report. Run the same command again to resume.")  # fmt: skip
+    p.add_argument("suite", help=f"a shipped suite {shipped_suites()} or a suite file (.toml, .yaml)")
+    p.add_argument("--budget", default="smoke", help="; ".join(f"{k}: {v.note}" for k, v in BUDGETS.items())
+                   + "; or one of the suite file's own (default: smoke)")  # fmt: skip
+    p.add_argument("--store", help="the results store directory (default: stores/<suite>-<budget>)")
+    p.add_argument("--executor", choices=EXECUTORS, default="local",
+                   help="local: worker processes here; ray: tasks on a Ray cluster (default: local)")  # fmt: skip
+    p.add_argument("--address", help="--executor ray: the cluster head's HOST:PORT, or 'auto' on a cluster node")
+    p.add_argument("--workers", type=int, help="jobs at once (default: local, one per core; ray, the cluster's CPUs)")
+    p.add_argument("--dry-run", action="store_true", help="print the jobs per study and stop")
+    p.add_argument("--no-report", action="store_true", help="do not write the report at the end")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=_run_command)
+
+
 # --------------------------------------------------------------------------------------------------- main
 
 
@@ -343,6 +315,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_evaluate_parser(sub)
     _add_record_parser(sub)
     _add_report_parser(sub)
+    _add_run_parser(sub)
     return parser
 
 
@@ -350,13 +323,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     ns = parser.parse_args(argv)
     try:
-        ns.func(ns)
+        code = ns.func(ns)
     except (ValueError, TypeError, FileNotFoundError, FileExistsError, SheeprlMissing) as exc:
         print(f"deniednav {ns.command}: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        return 130  # what was written is kept; the train command says how to resume
-    return 0
+        return 130  # what was written is kept; train --resume and run continue from it
+    return code if isinstance(code, int) else 0
 
 
 if __name__ == "__main__":

@@ -1,9 +1,12 @@
-"""Checks shared by every typed config: a mapping's keys against a dataclass's fields."""
+"""Checks shared by every typed config: a mapping's keys against a dataclass's fields, integers; plain data."""
 
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
+from typing import Any
+
+import numpy as np
 
 
 def check_fields(cls: type, keys: Iterable[str], what: str, error: type[Exception] = ValueError) -> None:
@@ -13,3 +16,18 @@ def check_fields(cls: type, keys: Iterable[str], what: str, error: type[Exceptio
     unknown = sorted(set(keys) - names)
     if unknown:
         raise error(f"unknown {what} {unknown}; allowed: {sorted(names)}")
+
+
+def check_integer(name: str, value: object, minimum: int) -> None:
+    """A ``ValueError`` unless ``value`` is an integer (not a bool) >= ``minimum``."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
+        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+
+
+def plain(value: Any) -> Any:
+    """Mappings and sequences as dicts and lists, all the way down (for YAML, TOML and JSON)."""
+    if isinstance(value, Mapping):
+        return {k: plain(v) for k, v in value.items()}
+    if isinstance(value, (tuple, list)):
+        return [plain(v) for v in value]
+    return value

@@ -6,6 +6,7 @@ path plots and the configurations.
 from __future__ import annotations
 
 import json
+from collections.abc import Collection, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -32,8 +33,9 @@ def figures_dir(out: Path) -> Path:
 
 
 def write_report(
-    results_dir: Path, out: Path, window: int = DEFAULT_WINDOW, progress: bool = False
-) -> tuple[Path, Path]:
+    results_dir: Path, out: Path, window: int = DEFAULT_WINDOW, progress: bool = False,
+    sources: Sequence[Path] | None = None, path_policies: Collection[str] | None = None,
+) -> tuple[Path, Path]:  # fmt: skip
     """Write the report of every results directory at or under ``results_dir``; return ``(html, markdown)``.
 
     ``out`` (must end in ``.html``) is one self-contained page, figures embedded as base64 PNG, each
@@ -41,12 +43,13 @@ def write_report(
     written as ``<name>.svg`` and ``<name>.png`` to :func:`figures_dir`; SVG and PNG files left there by an
     earlier report are removed first, so the folder holds exactly what the report shows. Errors about the
     results come from :func:`~deniednav.analysis.results.load_results`. ``progress`` shows a bar over the path
-    figures, the slow part (about a second each).
+    figures, the slow part (about a second each). ``sources`` limits the report to those results directories;
+    ``path_policies`` limits the path plots to those policy ids (None = every policy).
     """
     out = Path(out)
     if out.suffix != ".html":
         raise ValueError(f"the report must be an .html file, got {out}")
-    results = load_results(Path(results_dir))
+    results = load_results(Path(results_dir), sources)
     folder = figures_dir(out)
     for stale in [*folder.glob("*.svg"), *folder.glob("*.png")]:
         stale.unlink()
@@ -55,7 +58,7 @@ def write_report(
     _success_sections(page, results)
     _training_section(page, results, window)
     _lr_section(page, results, window)
-    _paths_section(page, results, progress)
+    _paths_section(page, results, progress, path_policies)
     _configurations(page, results)
     title = "deniednav report"
     md = out.with_suffix(".md")
@@ -125,11 +128,14 @@ def _lr_section(page: Page, results: Results, window: int) -> None:
         page.table(lr_table(study, results.summary))
 
 
-def _paths_section(page: Page, results: Results, progress: bool) -> None:
+def _paths_section(page: Page, results: Results, progress: bool, policies: Collection[str] | None) -> None:
     page.heading(2, "Paths")
     page.text("Every episode of the first repeat: green dot success, red dot crash, grey cross timeout; denial "
               "zones shaded (one static zone, or every episode's random zone faintly); stars mark goals.")  # fmt: skip
     episodes = results.episodes
+    if policies is not None:
+        page.text(f"Drawn for {', '.join(sorted(policies))}.")
+        episodes = episodes[episodes["policy_id"].isin(list(policies))]
     groups = episodes.groupby(["policy_id", *CONDITION], sort=True)
     for (policy_id, *values), rows in tqdm(groups, desc="report: path plots", unit="fig", disable=not progress):
         condition = dict(zip(CONDITION, values, strict=True))

@@ -7,7 +7,7 @@ evaluation writes before swapping it into place) are skipped.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -74,15 +74,18 @@ def find_result_dirs(root: Path) -> list[Path]:
     return found
 
 
-def load_results(root: Path) -> Results:
-    """Read every results directory at or under ``root`` (sorted, so the result is deterministic) and join them.
+def load_results(root: Path, dirs: Sequence[Path] | None = None) -> Results:
+    """Read every results directory at or under ``root`` (sorted, so the result is deterministic) and join them;
+    or only ``dirs``, when given (a suite's report covers its own evaluations, not whatever else is in its store).
 
     Raises ``FileNotFoundError`` when ``root`` is missing or holds no results, ``ValueError`` naming the file when
     a records file, ``evaluation.yaml`` or ``training_episodes.csv`` is empty, corrupt or lacks columns, and
     ``ValueError`` naming both directories when two of them hold the same condition of the same policy or
     disagree about what a policy is.
     """
-    sources = tuple(find_result_dirs(root))
+    sources = tuple(find_result_dirs(root)) if dirs is None else tuple(sorted(Path(d) for d in dirs))
+    if not sources:
+        raise FileNotFoundError(f"no results directories were given under {root}")
     episodes, steps = [], []
     evaluations: dict[str, list[dict[str, Any]]] = {}
     logs: dict[str, pd.DataFrame] = {}

@@ -1,0 +1,140 @@
+"""``deniednav run``: a suite at a budget, into a results store, on an executor, ending with the report.
+
+Re-running the same command skips the jobs that are done, resumes the ones a dead process left running (a
+training run continues from its last checkpoint), and runs the rest; within one run, a job that fails is tried
+once more, and a job still failing is reported with its traceback while the others go on.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from tqdm.auto import tqdm
+
+from deniednav.experiments.executors import Executor, make_executor
+from deniednav.experiments.jobs import Job, expand
+from deniednav.experiments.store import JobIndex, ResultsStore
+from deniednav.experiments.suite import Suite
+from deniednav.experiments.worker import Outcome, is_complete
+
+TRIES = 2
+"""Times a job is started in one run of a suite before it is reported as failed."""
+POLL_S = 0.5
+"""How often the scheduler looks at its jobs [s]."""
+
+
+@dataclass(frozen=True)
+class SuiteRun:
+    """What one ``deniednav run`` did."""
+
+    jobs: int
+    """Jobs in the suite."""
+    skipped: int
+    """Already done when it started."""
+    done: int
+    """Done at the end, the skipped ones included."""
+    failed: tuple[tuple[str, str], ...]
+    """``(job name, last line of its error)`` of every job that failed."""
+    report: Path | None
+    """The report, or None when no evaluation is done."""
+
+
+def run_suite(
+    suite: Suite, budget: str, store_dir: Path | str, *, executor: str = "local", workers: int | None = None,
+    address: str | None = None, progress: bool = True, report: bool = True,
+) -> SuiteRun:  # fmt: skip
+    """Run every job of ``suite`` at ``budget`` that the store does not hold yet, then write the report.
+
+    Every check (the suite's values, the store's owner, the executor's address and GPUs) is done before the first
+    job starts. The report, ``STORE/report.html``, covers every evaluation of the suite that is done.
+    """
+    jobs = expand(suite, budget)
+    store = ResultsStore(Path(store_dir).absolute())
+    store.check(suite, budget)
+    runner = make_executor(executor, str(store.root), jobs, workers, address)
+    try:
+        with store.open(suite, budget):
+            index = JobIndex(store)
+            states = index.sync(jobs, {j.id: is_complete(j, store.root) for j in jobs})
+            skipped = sum(s == "done" for s in states.values())
+            scheduler = _Scheduler(jobs, states, index, runner)
+            scheduler.run(f"{suite.name} ({budget})", progress)
+            path = _report(suite, jobs, scheduler.done, store, progress) if report else None
+    finally:
+        runner.close()
+    failed = tuple((j.name, _last_line(str(index.rows[j.id]["error"]))) for j in jobs if j.id in scheduler.failed)
+    return SuiteRun(len(jobs), skipped, len(scheduler.done), failed, path)
+
+
+class _Scheduler:
+    """Starts each job once its training job is done and the executor has room; records every change."""
+
+    def __init__(self, jobs: list[Job], states: dict[str, str], index: JobIndex, executor: Executor) -> None:
+        self.jobs, self.index, self.executor = jobs, index, executor
+        self.done = {i for i, s in states.items() if s == "done"}
+        self.todo = [j for j in jobs if j.id not in self.done]
+        self.failed: set[str] = set()
+        self.tries: dict[str, int] = {}
+        self.names = {j.id: j.name for j in jobs}
+
+    def run(self, title: str, progress: bool) -> None:
+        bar = tqdm(total=len(self.jobs), initial=len(self.done), desc=f"suite {title}", unit="job",
+                   disable=not progress, dynamic_ncols=True)  # fmt: skip
+        try:
+            while self.todo or self.executor.running:
+                self._start_ready()
+                for outcome in self.executor.wait(POLL_S):
+                    self._record(outcome)
+                bar.n = len(self.done) + len(self.failed)
+                bar.set_postfix(done=len(self.done), running=self.executor.running, failed=len(self.failed))
+        except BaseException:
+            self.executor.close()  # a dead or interrupted suite leaves no job behind; they are resumed next time
+            raise
+        finally:
+            bar.close()
+
+    def _start_ready(self) -> None:
+        for job in list(self.todo):
+            if job.needs in self.failed:
+                self.todo.remove(job)
+                self.failed.add(job.id)
+                self.index.mark(job.id, "failed", error=f"not run: its training job {self.names[job.needs]} failed")
+            elif (job.needs is None or job.needs in self.done) and self.executor.has_room(job):
+                self.todo.remove(job)
+                self.tries[job.id] = self.tries.get(job.id, 0) + 1
+                self.index.mark(job.id, "running")
+                self.executor.start(job)
+        if self.todo and not self.executor.running:
+            raise RuntimeError(f"{len(self.todo)} jobs can never start (they need more than the executor has): a bug")
+
+    def _record(self, outcome: Outcome) -> None:
+        wall = round(outcome.wall_s, 2)
+        if outcome.state == "done":
+            self.done.add(outcome.job_id)
+            self.index.mark(outcome.job_id, "done", wall_s=wall, error="")
+        elif self.tries[outcome.job_id] < TRIES:
+            self.index.mark(outcome.job_id, "pending", wall_s=wall, error=outcome.error)
+            self.todo.insert(0, next(j for j in self.jobs if j.id == outcome.job_id))
+        else:
+            self.failed.add(outcome.job_id)
+            self.index.mark(outcome.job_id, "failed", wall_s=wall, error=outcome.error)
+
+
+def _report(suite: Suite, jobs: list[Job], done: set[str], store: ResultsStore, progress: bool) -> Path | None:
+    """The report of the suite's finished evaluations (path plots for the studies that ask, else for all)."""
+    from deniednav.analysis.report import write_report
+
+    sources = [store.path(j) for j in jobs if j.kind == "evaluate" and j.id in done]
+    if not sources:
+        return None
+    asking = {s.name for s in suite.studies if s.paths}
+    paths = sorted({j.name for j in jobs if j.kind == "train" and asking & set(j.studies)}) if asking else None
+    html, _ = write_report(store.root / "results", store.report, sources=sources, path_policies=paths,
+                           progress=progress)  # fmt: skip
+    return html
+
+
+def _last_line(error: str) -> str:
+    lines = [line for line in error.strip().splitlines() if line.strip()]
+    return lines[-1] if lines else "unknown error"

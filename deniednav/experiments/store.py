@@ -1,0 +1,186 @@
+"""The results store of a suite: a directory tree of run and results directories, and an index of its jobs.
+
+::
+
+    STORE/
+      store.yaml          the suite and budget this store belongs to, and the suite as it was last run
+      jobs.parquet        the index: one row per job (INDEX_COLUMNS), rewritten atomically on every change
+      runs/<policy>-<id8>/                     a training job's run directory (deniednav train's layout)
+      results/<policy>-<id8>/<evaluation>/     an evaluation job's results directory (deniednav evaluate's)
+      logs/<job id>.log   what a job printed
+      report.html         the report of every evaluation of the suite (with report.md and report_figures/)
+
+Only the process that runs the suite writes the index and ``store.yaml``; jobs write their own directories,
+each atomically or resumably, so a store on shared storage can be written by jobs on many machines. One lock
+file keeps two suite processes off one store.
+"""
+
+from __future__ import annotations
+
+import fcntl
+import json
+import os
+import time
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+import yaml
+
+from deniednav.evaluation.records import write_atomic, write_text_atomic
+from deniednav.experiments.jobs import Job
+from deniednav.experiments.suite import Suite
+
+STATES = ("pending", "running", "done", "failed")
+INDEX_COLUMNS = {
+    "job_id": "content hash of the job's resolved config",
+    "kind": "train or evaluate",
+    "name": "the policy id, or <policy>/<evaluation>",
+    "studies": "the studies that ask for it, comma-separated",
+    "needs": "the id of the job it waits for ('' for none)",
+    "state": "pending, running, done or failed",
+    "attempts": "times it was started, over every run of the suite",
+    "error": "the traceback of its last failure ('' unless failed)",
+    "started": "UTC time its last attempt started ('' if never)",
+    "finished": "UTC time its last attempt ended ('' if not yet)",
+    "wall_s": "wall time of its last attempt [s]",
+    "output": "its directory, relative to the store",
+    "cpus": "CPU cores it asks for",
+    "gpus": "GPUs it asks for",
+    "config": "its resolved config as JSON",
+}
+"""The columns of ``jobs.parquet``."""
+IDENTITY_FILE = "store.yaml"
+INDEX_FILE = "jobs.parquet"
+LOCK_FILE = ".lock"
+
+
+class StoreError(ValueError):
+    """The store cannot take this suite: it belongs to another, or another process is using it."""
+
+
+class ResultsStore:
+    """Paths, identity, lock and index of one store directory."""
+
+    def __init__(self, root: Path | str) -> None:
+        self.root = Path(root)
+        self.identity = self.root / IDENTITY_FILE
+        self.index_file = self.root / INDEX_FILE
+        self.report = self.root / "report.html"
+
+    def path(self, job: Job) -> Path:
+        return self.root / job.output
+
+    def log(self, job: Job) -> Path:
+        return self.root / "logs" / f"{job.id}.log"
+
+    def check(self, suite: Suite, budget: str) -> None:
+        """A ``StoreError`` unless the store is new, empty, or holds ``suite`` at ``budget``. Writes nothing."""
+        if self.root.exists() and not self.root.is_dir():
+            raise StoreError(f"--store {self.root} is a file, not a store directory")
+        if not self.identity.is_file():
+            if self.root.is_dir() and any(p.name != LOCK_FILE for p in self.root.iterdir()):
+                raise StoreError(f"{self.root} is not empty and is not a deniednav store (no {IDENTITY_FILE}); "
+                                 "pick another --store")  # fmt: skip
+            return
+        try:
+            data = yaml.safe_load(self.identity.read_text())
+            owner, at = data["suite"], data["budget"]
+        except (yaml.YAMLError, TypeError, KeyError) as exc:
+            raise StoreError(f"{self.identity} is not a valid store file ({exc!r}); pick another --store") from exc
+        if (owner, at) != (suite.name, budget):
+            raise StoreError(f"{self.root} belongs to suite {owner!r} at budget {at!r}, not {suite.name!r} at "
+                             f"{budget!r}: pick another --store (a store holds one suite at one budget)")  # fmt: skip
+
+    @contextmanager
+    def open(self, suite: Suite, budget: str) -> Iterator[None]:
+        """Create the store if needed and hold its lock; a ``StoreError`` if another process holds it."""
+        self.check(suite, budget)
+        self.root.mkdir(parents=True, exist_ok=True)
+        with open(self.root / LOCK_FILE, "a+") as lock:
+            try:
+                fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError as exc:
+                lock.seek(0)
+                raise StoreError(f"another deniednav run ({lock.read().strip() or 'unknown process'}) is using "
+                                 f"{self.root}; wait for it or pick another --store") from exc  # fmt: skip
+            lock.seek(0)
+            lock.truncate()
+            lock.write(f"pid {os.getpid()} on {os.uname().nodename}")
+            lock.flush()
+            identity = {"suite": suite.name, "budget": budget, "definition": suite.to_dict()}
+            write_text_atomic(yaml.safe_dump(identity, sort_keys=False), self.identity)
+            try:
+                yield
+            finally:
+                fcntl.flock(lock, fcntl.LOCK_UN)
+
+    def read_index(self) -> pd.DataFrame:
+        """``jobs.parquet``, or an empty index; a corrupt file is a ``StoreError`` naming it."""
+        if not self.index_file.is_file():
+            return pd.DataFrame({c: pd.Series(dtype=_dtype(c)) for c in INDEX_COLUMNS})
+        try:
+            frame = pd.read_parquet(self.index_file)
+        except Exception as exc:  # pyarrow raises several kinds
+            raise StoreError(f"{self.index_file} is not a readable index ({exc}); move it away to rebuild it "
+                             "(finished jobs are recognised from their directories)") from exc  # fmt: skip
+        missing = sorted(set(INDEX_COLUMNS) - set(frame.columns))
+        if missing:
+            raise StoreError(f"{self.index_file} lacks the column(s) {missing}: it is not a deniednav job index")
+        return frame[list(INDEX_COLUMNS)]
+
+
+class JobIndex:
+    """The index rows in memory, written to ``jobs.parquet`` after every change."""
+
+    def __init__(self, store: ResultsStore) -> None:
+        self.store = store
+        self.rows: dict[str, dict[str, Any]] = {r["job_id"]: r for r in store.read_index().to_dict("records")}
+
+    def sync(self, jobs: list[Job], complete: dict[str, bool]) -> dict[str, str]:
+        """Add the suite's new jobs as pending and bring every row up to date with its directory.
+
+        ``complete`` says, per job id, whether its directory holds its finished output. A job marked done whose
+        output is gone, or one left running by a process that died, is pending again. Returns each job's state.
+        """
+        for job in jobs:
+            row = self.rows.setdefault(job.id, _new_row(job))
+            row.update(name=job.name, studies=",".join(job.studies), output=job.output)
+            if complete[job.id]:
+                row["state"] = "done"
+                row["error"] = ""
+            elif row["state"] in ("done", "running"):
+                row["state"] = "pending"
+        self.write()
+        return {job.id: str(self.rows[job.id]["state"]) for job in jobs}
+
+    def mark(self, job_id: str, state: str, **fields: Any) -> None:
+        """Set a job's state (and other columns), stamping the start or end time; write the index."""
+        row = self.rows[job_id]
+        row["state"] = state
+        now = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
+        if state == "running":
+            row.update(started=now, finished="", attempts=int(row["attempts"]) + 1, error="")
+        elif state in ("done", "failed") and fields.get("wall_s") is not None:
+            row["finished"] = now
+        row.update(fields)
+        self.write()
+
+    def write(self) -> None:
+        frame = pd.DataFrame(list(self.rows.values()), columns=list(INDEX_COLUMNS))
+        write_atomic(frame.astype({c: _dtype(c) for c in INDEX_COLUMNS}), self.store.index_file)
+
+
+def _new_row(job: Job) -> dict[str, Any]:
+    return {
+        "job_id": job.id, "kind": job.kind, "name": job.name, "studies": ",".join(job.studies),
+        "needs": job.needs or "", "state": "pending", "attempts": 0, "error": "", "started": "", "finished": "",
+        "wall_s": float("nan"), "output": job.output, "cpus": job.cpus, "gpus": job.gpus,
+        "config": json.dumps(dict(job.config), sort_keys=True),
+    }  # fmt: skip
+
+
+def _dtype(column: str) -> str:
+    return {"attempts": "int64", "cpus": "int64", "gpus": "int64", "wall_s": "float64"}.get(column, "object")

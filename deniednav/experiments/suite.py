@@ -1,0 +1,387 @@
+"""An experiment suite as typed, frozen data: studies of training grids, the evaluations run on their policies, and
+the budgets that scale them. A suite is read from a TOML or YAML file (or is the shipped ``paper`` suite) and
+expanded into jobs by :mod:`deniednav.experiments.jobs`.
+
+A suite file, in TOML::
+
+    name = "my-suite"
+    description = "PPO against TD3 under Lidar noise"
+
+    [[evaluations]]            # run on every policy of every study (unless a study names its own)
+    name = "main"
+    zones = [0, 3, 5, 7]       # any EvalSpec field but episodes and repeats, which come from the budget
+
+    [[studies]]
+    name = "noise"
+    title = "Lidar noise study"
+
+    [[studies.train]]          # a grid: every combination is one training job
+    algos = ["td3", "ppo"]
+    modalities = ["lidar"]
+    zones = [0, 3]
+    steps = 500000             # at the paper budget; other budgets scale it
+    zone_steps = 100000        # for the runs trained with a zone
+
+    [budgets.tiny]             # optional: budgets of the suite's own, beside paper, cpu and smoke
+    preset = "smoke"
+    ...
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+import typing
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from deniednav.agents.params import ALGORITHMS
+from deniednav.envs.config import MODALITIES
+from deniednav.evaluation.spec import EvalSpec
+from deniednav.experiments.presets import PRESETS
+from deniednav.validation import check_fields, check_integer, plain
+
+DEVICES = ("cpu", "cuda")
+BUDGET_FIELDS_FROM_EVAL = ("episodes", "repeats")
+"""EvalSpec fields a suite's evaluation may not set: the budget decides them."""
+
+
+@dataclass(frozen=True)
+class Budget:
+    """How big a suite runs: the hyper-parameter preset, the share of the suite's steps, the evaluation size."""
+
+    preset: str
+    """The hyper-parameter preset of every run (``paper``, ``cpu`` or ``smoke``)."""
+    step_scale: float
+    """Each run trains for this share of the steps the suite gives it (1 = the published budget)."""
+    min_steps: int
+    """But at least this many steps."""
+    episodes: int
+    """Evaluation episodes per repeat."""
+    repeats: int
+    """Evaluation repeats (episode sets), each seeded differently."""
+    checkpoints: int
+    """Checkpoints per run, evenly spaced; a run killed between two continues from the last."""
+    evaluations: int
+    """Periodic deterministic evaluations per run (they choose ``best_model``); 0 = none."""
+    eval_episodes: int
+    """Episodes of each periodic evaluation."""
+    image_device: str = "cpu"
+    """PyTorch device of the camera, fusion and DreamerV3 jobs: ``cpu`` or ``cuda`` (Lidar jobs run on CPUs)."""
+    note: str = ""
+    """One line for the help text."""
+
+    def __post_init__(self) -> None:
+        if self.preset not in PRESETS:
+            raise ValueError(f"budget preset {self.preset!r} is unknown; choose one of {sorted(PRESETS)}")
+        if not isinstance(self.step_scale, (int, float)) or not math.isfinite(self.step_scale) or self.step_scale <= 0:
+            raise ValueError(f"step_scale must be a number > 0, got {self.step_scale!r}")
+        for name in ("min_steps", "episodes", "repeats", "checkpoints", "eval_episodes"):
+            check_integer(name, getattr(self, name), 1)
+        check_integer("evaluations", self.evaluations, 0)
+        if self.image_device not in DEVICES:
+            raise ValueError(f"image_device must be one of {list(DEVICES)}, got {self.image_device!r}")
+
+    def steps(self, paper_steps: int) -> int:
+        """The steps of a run the suite gives ``paper_steps`` at the published budget."""
+        return max(self.min_steps, round(paper_steps * self.step_scale))
+
+
+BUDGETS: dict[str, Budget] = {
+    "paper": Budget("paper", 1.0, 1, episodes=100, repeats=5, checkpoints=10, evaluations=10, eval_episodes=50,
+                    image_device="cuda", note="the published steps, episodes and repeats; camera and DreamerV3 jobs "
+                    "on a GPU"),
+    "cpu": Budget("cpu", 0.2, 1000, episodes=100, repeats=5, checkpoints=5, evaluations=5, eval_episodes=50,
+                  note="the CPU presets (not the paper's) for a fifth of the steps, the full evaluation protocol"),
+    "smoke": Budget("smoke", 0.002, 256, episodes=10, repeats=2, checkpoints=1, evaluations=0, eval_episodes=10,
+                    note="tiny networks and a few hundred steps per run, to check the whole pipeline in minutes"),
+}  # fmt: skip
+"""The budgets every suite has; a suite file may add its own."""
+
+
+@dataclass(frozen=True)
+class TrainGrid:
+    """Training runs as a grid: every combination of the tuples below is one run."""
+
+    algos: tuple[str, ...]
+    """Algorithms: ``td3``, ``ppo``, ``recurrent_ppo``, ``dreamerv3``."""
+    modalities: tuple[str, ...] = ("lidar",)
+    """Observation modalities: ``lidar``, ``camera``, ``fusion``."""
+    goals: tuple[str, ...] = ()
+    """Goal modes, ``random`` or ``static``; empty = the paper's for each modality and algorithm."""
+    zones: tuple[float, ...] = (0.0,)
+    """Side of the training denial zone of the modality's sensor(s) [m]; 0 = trained clean."""
+    learning_rates: tuple[float, ...] = ()
+    """Learning rates; empty = the preset's."""
+    seeds: tuple[int, ...] = (0,)
+    """Training seeds."""
+    steps: int = 500_000
+    """Environment steps of each run at the ``paper`` budget; other budgets scale it."""
+    zone_steps: int | None = None
+    """Steps of the runs trained with a zone > 0 at the ``paper`` budget; None = ``steps``."""
+    env: Mapping[str, Any] = field(default_factory=dict)
+    """Further EnvConfig fields of every run (``map``, ``lidar_effect``, ...)."""
+    params: Mapping[str, Any] = field(default_factory=dict)
+    """Further hyper-parameters of every run, over the preset's."""
+
+    def __post_init__(self) -> None:
+        _members("algos", self.algos, ALGORITHMS)
+        _members("modalities", self.modalities, MODALITIES)
+        _members("goals", self.goals, ("random", "static"), empty=True)
+        for name in ("zones", "learning_rates"):
+            for value in getattr(self, name):
+                if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
+                        or value < 0 or (name == "learning_rates" and value == 0):  # fmt: skip
+                    raise ValueError(f"{name} must hold finite numbers > 0 (zones >= 0), got {value!r}")
+        if not self.seeds:
+            raise ValueError("seeds must not be empty")
+        for seed in self.seeds:
+            check_integer("seeds", seed, 0)
+        check_integer("steps", self.steps, 1)
+        if self.zone_steps is not None:
+            check_integer("zone_steps", self.zone_steps, 1)
+        for name in ("modality", "goal", "lidar_zone", "camera_zone"):
+            if name in self.env:
+                raise ValueError(f"env may not set {name!r}: the grid's modalities, goals and zones do")
+        if "learning_rate" in self.params:
+            raise ValueError("params may not set 'learning_rate': use learning_rates")
+
+    def steps_for(self, zone: float) -> int:
+        """The ``paper``-budget steps of the run trained on ``zone``."""
+        return self.steps if zone == 0 or self.zone_steps is None else self.zone_steps
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """An evaluation run on a study's policies: an :class:`EvalSpec` less the budget's episodes and repeats."""
+
+    name: str
+    """Its name, unique in the suite; the results directory of a policy's evaluation is named after it."""
+    spec: EvalSpec
+    """Zones, map, placement, effects, seed (episodes and repeats are set by the budget)."""
+    modalities: tuple[str, ...] = MODALITIES
+    """Only policies of these modalities get this evaluation."""
+
+    def __post_init__(self) -> None:
+        _name("evaluation", self.name)
+        _members("modalities", self.modalities, MODALITIES)
+
+
+@dataclass(frozen=True)
+class Study:
+    """One study of the suite: its training runs, and which evaluations and report sections they get."""
+
+    name: str
+    """Its name (letters, digits, ``-`` and ``_``)."""
+    train: tuple[TrainGrid, ...]
+    """Its training runs; a run that several studies share is trained once."""
+    title: str = ""
+    """One line saying what it shows."""
+    evaluations: tuple[str, ...] | None = None
+    """Names of the suite's evaluations run on its policies; None = all of them."""
+    paths: bool = False
+    """Draw path plots of its policies in the report (when no study asks, every policy gets them)."""
+
+    def __post_init__(self) -> None:
+        _name("study", self.name)
+        if not self.train:
+            raise ValueError(f"study {self.name!r} has no training runs (train = [])")
+
+
+@dataclass(frozen=True)
+class Suite:
+    """A whole experiment: studies, the evaluations of their policies, and the budgets it can run at."""
+
+    name: str
+    """Its name; a results store holds one suite at one budget."""
+    studies: tuple[Study, ...]
+    """Its studies."""
+    evaluations: tuple[Evaluation, ...]
+    """Evaluations run on the studies' policies."""
+    description: str = ""
+    """What it is for."""
+    budgets: Mapping[str, Budget] = field(default_factory=lambda: dict(BUDGETS))
+    """The budgets it runs at: ``paper``, ``cpu``, ``smoke`` and any of its own."""
+
+    def __post_init__(self) -> None:
+        _name("suite", self.name)
+        if not self.studies:
+            raise ValueError(f"suite {self.name!r} has no studies")
+        for what, names in (("study", [s.name for s in self.studies]), ("evaluation",
+                            [e.name for e in self.evaluations])):  # fmt: skip
+            repeated = sorted({n for n in names if names.count(n) > 1})
+            if repeated:
+                raise ValueError(f"suite {self.name!r} has more than one {what} named {repeated}")
+        known = [e.name for e in self.evaluations]
+        for study in self.studies:
+            unknown = sorted(set(study.evaluations or ()) - set(known))
+            if unknown:
+                raise ValueError(f"study {study.name!r} asks for evaluations {unknown}; the suite has {known}")
+
+    def budget(self, name: str) -> Budget:
+        """The budget called ``name``, or a ``ValueError`` naming the suite's budgets."""
+        if name not in self.budgets:
+            raise ValueError(f"suite {self.name!r} has no budget {name!r}; choose one of {sorted(self.budgets)}")
+        return self.budgets[name]
+
+    def evaluations_of(self, study: Study) -> tuple[Evaluation, ...]:
+        """The evaluations a study's policies get."""
+        wanted = study.evaluations
+        return tuple(e for e in self.evaluations if wanted is None or e.name in wanted)
+
+    @classmethod
+    def from_dict(cls, data: Any, source: str = "suite") -> Suite:
+        """Build from plain data (a parsed file), naming any unknown key and where it is."""
+        if not isinstance(data, dict):
+            raise ValueError(f"{source} must be a mapping, got {type(data).__name__}")
+        check_fields(cls, data, f"key(s) in {source}")
+        values = dict(data)
+        values["studies"] = tuple(_study(s, f"{source}: studies[{i}]") for i, s in enumerate(_list(data, "studies")))
+        values["evaluations"] = tuple(_evaluation(e, f"{source}: evaluations[{i}]")
+                                      for i, e in enumerate(_list(data, "evaluations")))  # fmt: skip
+        budgets = data.get("budgets") or {}
+        if not isinstance(budgets, dict):
+            raise ValueError(f"{source}: budgets must be a table of budgets, got {type(budgets).__name__}")
+        values["budgets"] = {**BUDGETS, **{str(k): _budget(v, f"{source}: budgets.{k}") for k, v in budgets.items()}}
+        for key in ("name", "description"):
+            if key in values and not isinstance(values[key], str):
+                raise ValueError(f"{source}: {key} must be a string, got {values[key]!r}")
+        return _build(cls, values, source)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain data (lists, not tuples), the inverse of :meth:`from_dict`."""
+        data = dataclasses.asdict(self)
+        data["evaluations"] = [{"name": e.name, "modalities": list(e.modalities), **e.spec.to_dict()}
+                               for e in self.evaluations]  # fmt: skip
+        for key in BUDGET_FIELDS_FROM_EVAL:
+            for evaluation in data["evaluations"]:
+                evaluation.pop(key)
+        data["budgets"] = {k: dataclasses.asdict(v) for k, v in self.budgets.items() if BUDGETS.get(k) != v}
+        return plain(data)
+
+
+SUITES_DIR = Path(__file__).parent / "suites"
+"""The suites shipped with deniednav, one file each."""
+
+
+def shipped_suites() -> list[str]:
+    """The names of the shipped suites (``paper``)."""
+    return sorted(p.stem for p in SUITES_DIR.glob("*.toml"))
+
+
+def load_suite(ref: str | Path) -> Suite:
+    """A shipped suite by name (``paper``), or a suite file by path."""
+    if str(ref) in shipped_suites():
+        return load_suite_file(SUITES_DIR / f"{ref}.toml")
+    if Path(ref).suffix not in (".toml", ".yaml", ".yml"):
+        raise ValueError(f"unknown suite {str(ref)!r}: name a shipped suite {shipped_suites()} or a .toml / .yaml "
+                         "suite file")  # fmt: skip
+    return load_suite_file(ref)
+
+
+def load_suite_file(path: Path | str) -> Suite:
+    """Read a suite from a ``.toml``, ``.yaml`` or ``.yml`` file; a broken file is a ``ValueError`` naming it."""
+    path = Path(path)
+    if path.suffix not in (".toml", ".yaml", ".yml"):
+        raise ValueError(f"a suite file must be .toml, .yaml or .yml, got {path}")
+    if not path.is_file():
+        raise FileNotFoundError(f"no suite file at {path}")
+    try:
+        data = tomllib.loads(path.read_text()) if path.suffix == ".toml" else yaml.safe_load(path.read_text())
+    except (tomllib.TOMLDecodeError, yaml.YAMLError, UnicodeDecodeError) as exc:
+        raise ValueError(f"{path} is not a valid {path.suffix[1:].upper()} file: {exc}") from exc
+    return Suite.from_dict(data, str(path))
+
+
+# ------------------------------------------------------------------------------------------------ parsing
+
+
+def _study(data: Any, source: str) -> Study:
+    if not isinstance(data, dict):
+        raise ValueError(f"{source} must be a table, got {type(data).__name__}")
+    check_fields(Study, data, f"key(s) in {source}")
+    values = dict(data)
+    values["train"] = tuple(_grid(g, f"{source}.train[{i}]") for i, g in enumerate(_list(data, "train")))
+    if values.get("evaluations") is not None:
+        values["evaluations"] = tuple(_list(data, "evaluations"))
+    return _build(Study, values, source)
+
+
+def _grid(data: Any, source: str) -> TrainGrid:
+    if not isinstance(data, dict):
+        raise ValueError(f"{source} must be a table, got {type(data).__name__}")
+    check_fields(TrainGrid, data, f"key(s) in {source}")
+    values = {k: tuple(v) if isinstance(v, list) else v for k, v in data.items()}
+    for key in ("algos", "modalities", "goals", "zones", "learning_rates", "seeds"):
+        if isinstance(values.get(key), (str, int, float)):
+            values[key] = (values[key],)
+    values["zones"] = tuple(float(z) if isinstance(z, int) and not isinstance(z, bool) else z
+                            for z in values.get("zones", (0.0,)))  # fmt: skip
+    for key in ("env", "params"):
+        if not isinstance(values.get(key, {}), dict):
+            raise ValueError(f"{source}: {key} must be a table, got {values[key]!r}")
+    return _build(TrainGrid, values, source)
+
+
+def _evaluation(data: Any, source: str) -> Evaluation:
+    if not isinstance(data, dict):
+        raise ValueError(f"{source} must be a table, got {type(data).__name__}")
+    values = dict(data)
+    name, modalities = values.pop("name", None), values.pop("modalities", MODALITIES)
+    if name is None:
+        raise ValueError(f"{source} needs a name")
+    fixed = sorted(set(values) & set(BUDGET_FIELDS_FROM_EVAL))
+    if fixed:
+        raise ValueError(f"{source} sets {fixed}: the budget decides the episodes and repeats of every evaluation")
+    try:
+        spec = EvalSpec.from_kwargs(**values)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{source}: {exc}") from exc
+    modalities = (modalities,) if isinstance(modalities, str) else tuple(modalities)
+    return _build(Evaluation, {"name": name, "spec": spec, "modalities": modalities}, source)
+
+
+def _budget(data: Any, source: str) -> Budget:
+    if not isinstance(data, dict):
+        raise ValueError(f"{source} must be a table, got {type(data).__name__}")
+    check_fields(Budget, data, f"key(s) in {source}")
+    return _build(Budget, data, source)
+
+
+def _build(cls: Any, values: dict[str, Any], source: str) -> Any:
+    """``cls(**values)``, with a missing field or a bad value named with where it is."""
+    required = [f.name for f in dataclasses.fields(cls)
+                if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING]  # fmt: skip
+    missing = [name for name in required if name not in values]
+    if missing:
+        raise ValueError(f"{source} lacks {missing}")
+    try:
+        return cls(**values)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{source}: {exc}") from exc
+
+
+def _list(data: dict[str, Any], key: str) -> list[Any]:
+    value = data.get(key, [])
+    if isinstance(value, str) or not isinstance(value, (list, tuple)):
+        raise ValueError(f"{key} must be a list, got {value!r}")
+    return list(value)
+
+
+def _members(name: str, values: object, allowed: typing.Iterable[str], empty: bool = False) -> None:
+    allowed = tuple(allowed)
+    if not isinstance(values, tuple) or (not values and not empty):
+        raise ValueError(f"{name} must be a non-empty list, got {values!r}")
+    unknown = [v for v in values if v not in allowed]
+    if unknown:
+        raise ValueError(f"unknown {name} {unknown}; allowed: {sorted(allowed)}")
+
+
+def _name(what: str, name: object) -> None:
+    if not isinstance(name, str) or not name or not all(c.isalnum() or c in "-_" for c in name):
+        raise ValueError(f"a {what} name must be letters, digits, '-' and '_', got {name!r}")

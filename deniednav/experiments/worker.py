@@ -1,0 +1,117 @@
+"""One job, run in its own process: a training run (resumed if interrupted) or an evaluation of a trained policy.
+
+The same :func:`execute` runs under both executors, a local process or a Ray task: it writes only the job's own
+directory (and its log) in the store, and returns an :class:`Outcome` instead of raising, with the traceback of
+a failure, so that the process running the suite records it and carries on with the other jobs.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import sys
+import time
+import traceback
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+from deniednav.evaluation.spec import EvalSpec
+from deniednav.experiments.config import TrainConfig
+from deniednav.experiments.jobs import EVAL_NUM_ENVS, Job
+from deniednav.experiments.run_dir import RunDir
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """How a job ended."""
+
+    job_id: str
+    """The job."""
+    state: str
+    """``done`` or ``failed``."""
+    wall_s: float
+    """Its wall time [s]."""
+    error: str = ""
+    """The traceback, when it failed."""
+
+
+def execute(job: Job, root: str) -> Outcome:
+    """Run ``job`` against the store at ``root``, its output going to ``logs/<id>.log``; never raises an Exception."""
+    start = time.perf_counter()
+    log = Path(root) / "logs" / f"{job.id}.log"
+    try:
+        with _output_to(log):
+            print(f"--- {job.kind} {job.name} ({job.id}), pid {os.getpid()}, {time.strftime('%Y-%m-%d %H:%M:%S')}")
+            _limit_threads(job.cpus)
+            run_job(job, Path(root))
+    except Exception:
+        error = traceback.format_exc()
+        with contextlib.suppress(OSError), open(log, "a") as f:
+            f.write(error)
+        return Outcome(job.id, "failed", time.perf_counter() - start, error)
+    return Outcome(job.id, "done", time.perf_counter() - start)
+
+
+def run_job(job: Job, root: Path) -> Path:
+    """Train or evaluate, in this process; return the job's directory."""
+    from deniednav.experiments.evaluate import evaluate
+    from deniednav.experiments.train import train
+
+    out = root / job.output
+    if job.kind == "train":
+        config = TrainConfig.from_dict({**job.config, "out": str(out)})
+        resume = RunDir(out).is_run()  # an interrupted run continues from its last checkpoint
+        return train(config, resume=resume, force=not resume, progress=False)
+    spec = EvalSpec.from_kwargs(**job.config["spec"])
+    return evaluate(root / train_output(job), spec, out, model=job.config["model"], policy_id=job.config["policy_id"],
+                    num_envs=EVAL_NUM_ENVS, device="cuda" if job.gpus else "cpu", force=True,
+                    progress=False)  # fmt: skip
+
+
+def train_output(job: Job) -> str:
+    """The run directory (relative to the store) an evaluation job evaluates."""
+    return f"runs/{job.config['policy_id']}-{job.config['train'][:8]}"
+
+
+def is_complete(job: Job, root: Path) -> bool:
+    """Whether the job's directory holds its finished output: a run trained to the end, a whole evaluation."""
+    out = root / job.output
+    if job.kind == "evaluate":
+        return (out / "episodes.parquet").is_file() and (out / "evaluation.yaml").is_file()
+    run = RunDir(out, str(job.config["algo"]))
+    if not (run.is_run() and run.state_file.is_file() and run.final_model.is_file()):
+        return False
+    try:
+        return run.read_state().status == "done"
+    except (OSError, ValueError):
+        return False
+
+
+@contextlib.contextmanager
+def _output_to(log: Path) -> Iterator[None]:
+    """Send this process's stdout and stderr (Python's and the C libraries') to ``log``."""
+    log.parent.mkdir(parents=True, exist_ok=True)
+    sys.stdout.flush()
+    sys.stderr.flush()
+    saved = os.dup(1), os.dup(2)
+    with open(log, "a") as f:
+        os.dup2(f.fileno(), 1)
+        os.dup2(f.fileno(), 2)
+        try:
+            yield
+        finally:
+            sys.stdout.flush()
+            sys.stderr.flush()
+            os.dup2(saved[0], 1)
+            os.dup2(saved[1], 2)
+            os.close(saved[0])
+            os.close(saved[1])
+
+
+def _limit_threads(cpus: int) -> None:
+    """PyTorch uses the job's declared cores, no more: jobs side by side do not oversubscribe the machine, and a
+    job's numbers do not depend on which executor ran it."""
+    import torch
+
+    torch.set_num_threads(cpus)
