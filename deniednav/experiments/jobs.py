@@ -16,6 +16,7 @@ from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from typing import Any
 
+from deniednav.envs.config import EnvConfig
 from deniednav.evaluation.spec import MODALITY_DENIED
 from deniednav.experiments.config import TrainConfig, make_train_config
 from deniednav.experiments.suite import Budget, Evaluation, Suite, TrainGrid
@@ -67,22 +68,26 @@ def job_id(kind: str, content: Mapping[str, Any]) -> str:
 def expand(suite: Suite, budget_name: str) -> list[Job]:
     """Every job of ``suite`` at the budget ``budget_name``: training jobs first (in study order), then evaluations.
 
-    A job several studies ask for appears once, with all of them in ``studies``. Any bad value (an unknown
-    algorithm, a zone larger than the map, a preset without the algorithm) is a ``ValueError`` naming the study.
+    A job several studies ask for appears once, with all of them in ``studies``. Different runs that would get the
+    same name (grids that differ only in ``env`` or ``params``) are told apart by their id: ``<name>-<id6>``. Any
+    bad value (an unknown algorithm, a zone larger than the map, a preset without the algorithm) is a
+    ``ValueError`` naming the study.
     """
     budget = suite.budget(budget_name)
     trains: dict[str, Job] = {}
-    evaluations: dict[str, Job] = {}
+    wanted: list[tuple[str, str, Evaluation]] = []  # (training job id, study, evaluation)
     for study in suite.studies:
         for index, grid in enumerate(study.train):
             for config, name in _grid_configs(grid, budget, f"study {study.name!r}, train[{index}]"):
                 train = _merge(trains, _train_job(config, name, study.name))
-                for evaluation in suite.evaluations_of(study):
-                    if config.env.modality in evaluation.modalities:
-                        _merge(evaluations, _eval_job(train, evaluation, budget, study.name))
-    jobs = [*trains.values(), *evaluations.values()]
-    _check_names(jobs)
-    return jobs
+                wanted += [(train.id, study.name, e) for e in suite.evaluations_of(study)
+                           if config.env.modality in e.modalities]  # fmt: skip
+    _check_tasks(trains, wanted)
+    named = _distinct_names(list(trains.values()))
+    evaluations: dict[str, Job] = {}
+    for train_id, study, evaluation in wanted:
+        _merge(evaluations, _eval_job(named[train_id], evaluation, budget, study))
+    return [*named.values(), *evaluations.values()]
 
 
 def _grid_configs(grid: TrainGrid, budget: Budget, where: str) -> Iterator[tuple[TrainConfig, str]]:
@@ -110,6 +115,28 @@ def _grid_configs(grid: TrainGrid, budget: Budget, where: str) -> Iterator[tuple
         except (TypeError, ValueError) as exc:
             raise ValueError(f"{where} ({algo}, {modality}, zone {zone:g}): {exc}") from exc
         yield config, train_name(config, rate)
+
+
+def _check_tasks(trains: dict[str, Job], wanted: list[tuple[str, str, Evaluation]]) -> None:
+    """Build every distinct training task and evaluation condition once: a zone larger than the map, a missing or
+    broken map file, an unknown effect is an error here, naming the study, before any job starts."""
+    from deniednav.envs.vector_env import DeniedNavVectorEnv
+
+    seen: set[str] = set()
+    tasks = [(EnvConfig.from_kwargs(**j.config["env"]), None, j) for j in trains.values()]
+    tasks += [(EnvConfig.from_kwargs(**trains[t].config["env"]), e, trains[t]) for t, _, e in wanted]
+    for env, evaluation, job in tasks:
+        conditions = [env] if evaluation is None else [evaluation.spec.condition(env, z) for z in evaluation.spec.zones]
+        for config in conditions:
+            key = json.dumps(dataclasses.asdict(config), sort_keys=True)
+            if key in seen:
+                continue
+            seen.add(key)
+            try:
+                DeniedNavVectorEnv(1, **dataclasses.asdict(config)).close()
+            except (TypeError, ValueError, OSError) as exc:
+                what = f"evaluation {evaluation.name!r} of " if evaluation else ""
+                raise ValueError(f"{what}{job.name} (studies {list(job.studies)}): {exc}") from exc
 
 
 def _train_job(config: TrainConfig, name: str, study: str) -> Job:
@@ -153,24 +180,11 @@ def _merge(jobs: dict[str, Job], job: Job) -> Job:
     return have
 
 
-def _check_names(jobs: list[Job]) -> None:
-    """Two different jobs may not share a name: the report would take them for one policy."""
-    seen: dict[str, Job] = {}
-    for job in jobs:
-        other = seen.setdefault(job.name, job)
-        if other is not job:
-            diff = _first_difference(other.config, job.config)
-            raise ValueError(f"two different jobs are both named {job.name!r} (they differ in {diff}); give the grids "
-                             f"of studies {other.studies} and {job.studies} different values")  # fmt: skip
-
-
-def _first_difference(a: Mapping[str, Any], b: Mapping[str, Any], prefix: str = "") -> str:
-    for key in sorted(set(a) | set(b)):
-        if a.get(key) != b.get(key):
-            if isinstance(a.get(key), Mapping) and isinstance(b.get(key), Mapping):
-                return _first_difference(a[key], b[key], f"{prefix}{key}.")
-            return f"{prefix}{key}: {a.get(key)!r} vs {b.get(key)!r}"
-    return "nothing"
+def _distinct_names(jobs: list[Job]) -> dict[str, Job]:
+    """The jobs by id, each name that several of them share suffixed with each one's id."""
+    names = [j.name for j in jobs]
+    return {j.id: dataclasses.replace(j, name=f"{j.name}-{j.id[:6]}") if names.count(j.name) > 1 else j
+            for j in jobs}  # fmt: skip
 
 
 def count_by_study(jobs: list[Job]) -> dict[str, dict[str, int]]:

@@ -1,0 +1,169 @@
+"""Suites as data: the paper suite's expansion at each budget, job ids, and suite files with bad values."""
+
+import dataclasses
+import json
+import re
+import subprocess
+import sys
+
+import pytest
+
+from deniednav.experiments.jobs import count_by_study, expand, job_id
+from deniednav.experiments.suite import BUDGETS, Suite, load_suite, load_suite_file
+
+PAPER_COUNTS = {  # SPEC 7, study by study: (training jobs, evaluation jobs); a run shared by studies counts in each
+    "modality": (3, 5),  # PPO Lidar; PPO camera static and random goal (+2 empty-map evaluations)
+    "learning_rate": (16, 20),  # 4 rates x (TD3, PPO, RecurrentPPO on the Lidar, RecurrentPPO on the camera)
+    "lidar_noise": (8, 8),  # TD3 and PPO x 4 training zones, each on the main map
+    "camera_algorithms": (4, 8),  # 4 algorithms, each on the main and empty maps
+    "camera_denial": (10, 20),  # TD3, RecurrentPPO, DreamerV3 x zones 0, 3; PPO x 4 zones; main and empty maps
+    "paths": (4, 6),  # PPO 0x0 and 3x3 on the Lidar (main map) and the camera (main and empty maps)
+}
+
+
+@pytest.fixture(scope="module")
+def paper():
+    return load_suite("paper")
+
+
+@pytest.mark.parametrize("budget", sorted(BUDGETS))
+def test_paper_expands_to_every_study_at_every_budget(paper, budget):
+    jobs = expand(paper, budget)
+    counts = count_by_study(jobs)
+    assert {s: (c["train"], c["evaluate"]) for s, c in counts.items()} == PAPER_COUNTS
+    trains = [j for j in jobs if j.kind == "train"]
+    assert len(trains) == 35 and len(jobs) == 85  # shared runs once: 3 + 16 + 7 + 3 + 6 new per study
+    assert len({j.id for j in jobs}) == len(jobs) and len({j.name for j in jobs}) == len(jobs)
+    assert {j.config["preset"] for j in trains} == {BUDGETS[budget].preset}
+    by_name = {j.name.rsplit("-", 1)[0]: j for j in trains}
+    clean, noisy = by_name["ppo-lidar-random-z0"], by_name["ppo-lidar-random-z3"]
+    assert clean.studies == ("modality", "lidar_noise", "paths")
+    assert clean.config["steps"] == BUDGETS[budget].steps(500_000)
+    assert noisy.config["steps"] == BUDGETS[budget].steps(100_000)
+    assert noisy.config["env"]["lidar_zone"] == 3.0 and noisy.config["env"]["camera_zone"] == 0.0
+    assert by_name["dreamerv3-camera-random-z3"].config["env"]["camera_zone"] == 3.0
+    evaluations = [j for j in jobs if j.kind == "evaluate"]
+    assert all(j.needs in {t.id for t in trains} for j in evaluations)
+    assert {(j.config["spec"]["episodes"], j.config["spec"]["repeats"]) for j in evaluations} == {
+        (BUDGETS[budget].episodes, BUDGETS[budget].repeats)
+    }
+    empty = [j for j in evaluations if j.name.endswith("/empty")]
+    assert len(empty) == 15 and all(j.config["spec"]["map"] == "empty" for j in empty)
+
+
+def test_paper_budget_puts_camera_and_dreamer_jobs_on_a_gpu(paper):
+    jobs = [j for j in expand(paper, "paper") if j.kind == "train"]
+    on_gpu = {j.name for j in jobs if j.gpus}
+    image = {j.name for j in jobs if j.config["env"]["modality"] == "camera" or j.config["algo"] == "dreamerv3"}
+    assert on_gpu == image
+    assert all(j.config["params"]["device"] == ("cuda" if j.gpus else "cpu") for j in jobs)
+    assert not any(j.gpus for j in expand(paper, "cpu"))
+
+
+def test_paper_budget_has_the_published_settings(paper):
+    jobs = {j.name: j for j in expand(paper, "paper") if j.kind == "train"}
+    td3 = jobs["td3-lidar-random-z0-500k"].config
+    assert td3["params"]["batch_size"] == 16384 and td3["params"]["net_arch"] == [400, 300]
+    assert jobs["ppo-camera-static-z0-500k"].config["env"]["image_size"] == 160
+    assert {j.config["params"]["learning_rate"] for n, j in jobs.items() if n.startswith("ppo-lidar-random-z0-lr")} == {
+        3e-2, 3e-3, 3e-4, 3e-5}  # fmt: skip
+
+
+def test_job_ids_are_content_hashes_stable_across_processes(paper):
+    assert job_id("train", {"b": 1, "a": [1, 2]}) == job_id("train", {"a": [1, 2], "b": 1})
+    assert job_id("train", {"a": 1}) != job_id("evaluate", {"a": 1}) != job_id("train", {"a": 2})
+    assert job_id("train", {"a": 1}) == "56156198aa67a0c8"  # sha256(b'{"config":{"a":1},"kind":"train"}')
+    code = "from deniednav.experiments.jobs import expand; from deniednav.experiments.suite import load_suite; " \
+           "print(' '.join(j.id for j in expand(load_suite('paper'), 'smoke')))"  # fmt: skip
+    other = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                           env={"PYTHONHASHSEED": "123", "PATH": ""}).stdout.split()  # fmt: skip
+    assert other == [j.id for j in expand(paper, "smoke")]
+
+
+def test_a_changed_setting_changes_only_the_ids_it_touches(paper):
+    base = {j.name: j.id for j in expand(paper, "smoke")}
+    studies = list(paper.studies)  # the modality study's Lidar run now has 3 epochs; lidar_noise and paths keep 2
+    grid = studies[0].train[0]
+    studies[0] = dataclasses.replace(studies[0], train=(dataclasses.replace(grid, params={"n_epochs": 3}),
+                                                         *studies[0].train[1:]))  # fmt: skip
+    changed = {j.name: j for j in expand(dataclasses.replace(paper, studies=tuple(studies)), "smoke")}
+    name = "ppo-lidar-random-z0-1k"
+    twins = sorted(n for n in changed if n.startswith(f"{name}-") and "/" not in n)
+    assert len(twins) == 2  # one name, two runs: each named with its id
+    assert base[name] in {changed[t].id for t in twins}  # the unchanged run keeps its id
+    assert {changed[t].config["params"]["n_epochs"] for t in twins} == {2, 3}
+    assert sorted(set(changed) - set(base)) == sorted([*twins, *(f"{t}/main" for t in twins)])
+    assert all(changed[n].id == i for n, i in base.items() if not n.startswith(name))
+
+
+def test_suite_round_trips_through_plain_data(paper):
+    again = Suite.from_dict(json.loads(json.dumps(paper.to_dict())))
+    assert [j.id for j in expand(again, "cpu")] == [j.id for j in expand(paper, "cpu")]
+
+
+TINY = """
+name = "tiny"
+[[evaluations]]
+name = "main"
+zones = [0, 3]
+[[studies]]
+name = "one"
+[[studies.train]]
+algos = ["ppo"]
+steps = 1000
+"""
+
+
+@pytest.mark.parametrize(
+    "old, new, message",
+    [
+        ('name = "tiny"', 'name = "tiny"\ncolour = "red"', "unknown key(s) in"),
+        ('algos = ["ppo"]', 'algos = ["sac"]', "unknown algos ['sac']"),
+        ("zones = [0, 3]", "zones = [0, 3]\nframes = 4", "unknown evaluation argument(s) ['frames']"),
+        ("steps = 1000", "steps = -5", "steps must be an integer >= 1"),
+        ('algos = ["ppo"]', 'algos = ["ppo"]\nmodalities = ["sonar"]', "unknown modalities ['sonar']"),
+        ("zones = [0, 3]", "zones = [0, 3]\nepisodes = 10", "the budget decides the episodes"),
+        ("zones = [0, 3]", 'zones = [0, 3]\n[[evaluations]]\nname = "main"', "more than one evaluation named"),
+        ('name = "one"', 'name = "one"\nevaluations = ["mian"]', "asks for evaluations ['mian']"),
+    ],
+)
+def test_suite_file_errors_name_the_problem(tmp_path, old, new, message):
+    path = tmp_path / "suite.toml"
+    path.write_text(TINY.replace(old, new, 1))
+    with pytest.raises(ValueError, match=re.escape(message)):
+        load_suite_file(path)
+
+
+def test_expansion_errors_name_the_study(tmp_path):
+    path = tmp_path / "suite.yaml"
+    path.write_text("name: big\nevaluations: []\nstudies:\n- name: huge\n  train:\n  - algos: [ppo]\n"
+                    "    zones: [12]\n")  # fmt: skip
+    with pytest.raises(ValueError, match=r"ppo-lidar-random-z12-1k \(studies \['huge'\]\): lidar_zone=12.0 m is not"):
+        expand(load_suite_file(path), "smoke")
+    path.write_text("name: big\nevaluations: [{name: far, map: nowhere.toml}]\nstudies:\n- name: fine\n  train:\n"
+                    "  - algos: [ppo]\n")  # fmt: skip
+    where = r"evaluation 'far' of ppo-lidar-random-z0-500k \(studies \['fine'\]\): .*nowhere"
+    with pytest.raises(ValueError, match=where):
+        expand(load_suite_file(path), "paper")
+
+
+def test_unknown_suite_budget_and_file_kind(tmp_path, paper):
+    with pytest.raises(ValueError, match="unknown suite 'papper'"):
+        load_suite("papper")
+    with pytest.raises(ValueError, match="no budget 'huge'; choose one of"):
+        expand(paper, "huge")
+    (tmp_path / "s.json").write_text("{}")
+    with pytest.raises(ValueError, match=re.escape("must be .toml, .yaml or .yml")):
+        load_suite_file(tmp_path / "s.json")
+    (tmp_path / "s.toml").write_text("name = [")
+    with pytest.raises(ValueError, match="not a valid TOML file"):
+        load_suite_file(tmp_path / "s.toml")
+
+
+def test_a_suite_file_can_add_a_budget(tmp_path):
+    path = tmp_path / "suite.toml"
+    path.write_text(TINY + "[budgets.mini]\npreset = 'smoke'\nstep_scale = 0.5\nmin_steps = 64\nepisodes = 3\n"
+                    "repeats = 1\ncheckpoints = 1\nevaluations = 0\neval_episodes = 2\n")  # fmt: skip
+    jobs = expand(load_suite_file(path), "mini")
+    assert [j.config.get("steps") for j in jobs] == [500, None]
+    assert jobs[1].config["spec"]["episodes"] == 3
