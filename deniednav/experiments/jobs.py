@@ -85,8 +85,8 @@ def expand(suite: Suite, budget_name: str) -> list[Job]:
     _check_tasks(trains, wanted)
     named = _distinct_names(list(trains.values()))
     evaluations: dict[str, Job] = {}
-    for train_id, study, evaluation in wanted:
-        _merge(evaluations, _eval_job(named[train_id], evaluation, budget, study))
+    for train_id, asking, evaluation in wanted:
+        _merge(evaluations, _eval_job(named[train_id], evaluation, budget, asking))
     return [*named.values(), *evaluations.values()]
 
 
@@ -123,7 +123,9 @@ def _check_tasks(trains: dict[str, Job], wanted: list[tuple[str, str, Evaluation
     from deniednav.envs.vector_env import DeniedNavVectorEnv
 
     seen: set[str] = set()
-    tasks = [(EnvConfig.from_kwargs(**j.config["env"]), None, j) for j in trains.values()]
+    tasks: list[tuple[EnvConfig, Evaluation | None, Job]] = [
+        (EnvConfig.from_kwargs(**j.config["env"]), None, j) for j in trains.values()
+    ]
     tasks += [(EnvConfig.from_kwargs(**trains[t].config["env"]), e, trains[t]) for t, _, e in wanted]
     for env, evaluation, job in tasks:
         conditions = [env] if evaluation is None else [evaluation.spec.condition(env, z) for z in evaluation.spec.zones]
