@@ -225,8 +225,13 @@ def _add_record_parser(sub: Any) -> None:
 
 def _report_command(ns: argparse.Namespace) -> None:
     from deniednav.analysis.report import write_report
+    from deniednav.analysis.store_report import is_store, write_store_report
 
-    html, md = write_report(Path(ns.results_dir), Path(ns.out), window=ns.window, progress=not ns.no_progress)
+    if is_store(ns.results_dir):  # a suite's store: its current evaluations, with its studies
+        html, md = write_store_report(ns.results_dir, ns.out, window=ns.window, progress=not ns.no_progress)
+    else:
+        out = Path(ns.out or "report.html")
+        html, md = write_report(Path(ns.results_dir), out, window=ns.window, progress=not ns.no_progress)
     print(f"wrote {html} and {md}")
 
 
@@ -234,8 +239,8 @@ def _add_report_parser(sub: Any) -> None:
     p = sub.add_parser("report", help="one HTML page (and a Markdown twin) of every evaluation under a directory",
                        description="Tables and figures of every results directory under RESULTS_DIR, grouped "
                                    "like the paper's studies, with the configs that produced them.")  # fmt: skip
-    p.add_argument("results_dir", help="a results directory, or a folder holding several")
-    p.add_argument("--out", default="report.html", help="the HTML page to write (default: report.html); the "
+    p.add_argument("results_dir", help="a results directory, a folder holding several, or a suite's store")
+    p.add_argument("--out", help="the HTML page to write (default: report.html, STORE/report.html for a store); the "
                    "Markdown twin and a <name>_figures/ folder of SVG and PNG files go beside it")  # fmt: skip
     p.add_argument("--window", type=int, default=100,
                    help="training episodes in the rolling mean of the training curves (default: 100)")  # fmt: skip
@@ -264,15 +269,18 @@ def _run_command(ns: argparse.Namespace) -> int:
               f"{sum(1 for j in jobs if j.gpus)} jobs on a GPU; store {store}")  # fmt: skip
         return 0
     result = run_suite(suite, ns.budget, store, executor=ns.executor, workers=ns.workers, address=ns.address,
-                       progress=not ns.no_progress, report=not ns.no_report)  # fmt: skip
+                       progress=not ns.no_progress)  # fmt: skip
     print(f"{result.done} of {result.jobs} jobs done ({result.skipped} were done before); store {store}")
     for name, error in result.failed:
         print(f"  failed: {name}: {error}", file=sys.stderr)
     if result.failed:
         print(f"tracebacks: {store}/jobs.parquet (column error) and {store}/logs/; run the same command to retry",
               file=sys.stderr)  # fmt: skip
-    if result.report is not None:
-        print(f"report: {result.report}")
+    if not ns.no_report:
+        from deniednav.analysis.store_report import write_store_report
+
+        html, _ = write_store_report(store, progress=not ns.no_progress)
+        print(f"report: {html}")
     return 1 if result.failed else 0
 
 

@@ -16,7 +16,7 @@ from tqdm.auto import tqdm
 
 from deniednav.analysis.bars import success_bars
 from deniednav.analysis.curves import lr_curves, training_curves
-from deniednav.analysis.page import Page
+from deniednav.analysis.page import Page, Table
 from deniednav.analysis.paths import CONDITION, path_panels
 from deniednav.analysis.results import Results, load_results
 from deniednav.analysis.studies import DENIED_NAMES, lr_studies, lr_title, study_groups
@@ -35,6 +35,7 @@ def figures_dir(out: Path) -> Path:
 def write_report(
     results_dir: Path, out: Path, window: int = DEFAULT_WINDOW, progress: bool = False,
     sources: Sequence[Path] | None = None, path_policies: Collection[str] | None = None,
+    jobs: tuple[str, Table] | None = None,
 ) -> tuple[Path, Path]:  # fmt: skip
     """Write the report of every results directory at or under ``results_dir``; return ``(html, markdown)``.
 
@@ -44,7 +45,8 @@ def write_report(
     earlier report are removed first, so the folder holds exactly what the report shows. Errors about the
     results come from :func:`~deniednav.analysis.results.load_results`. ``progress`` shows a bar over the path
     figures, the slow part (about a second each). ``sources`` limits the report to those results directories;
-    ``path_policies`` limits the path plots to those policy ids (None = every policy).
+    ``path_policies`` limits the path plots to those policy ids (None = every policy). ``jobs``, a caption and a
+    table (an experiment suite's studies and the state of their jobs), opens the report when given.
     """
     out = Path(out)
     if out.suffix != ".html":
@@ -54,6 +56,10 @@ def write_report(
     for stale in [*folder.glob("*.svg"), *folder.glob("*.png")]:
         stale.unlink()
     page = Page(folder, md_prefix=folder.name)
+    if jobs is not None:
+        page.heading(2, "Studies")
+        page.text(jobs[0])
+        page.table(jobs[1])
     _overview(page, results, Path(results_dir))
     _success_sections(page, results)
     _training_section(page, results, window)

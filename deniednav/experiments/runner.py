@@ -1,4 +1,4 @@
-"""``deniednav run``: a suite at a budget, into a results store, on an executor, ending with the report.
+"""``deniednav run``: a suite at a budget, into a results store, on an executor.
 
 Re-running the same command skips the jobs that are done, resumes the ones a dead process left running (a
 training run continues from its last checkpoint), and runs the rest; within one run, a job that fails is tried
@@ -36,35 +36,33 @@ class SuiteRun:
     """Done at the end, the skipped ones included."""
     failed: tuple[tuple[str, str], ...]
     """``(job name, last line of its error)`` of every job that failed."""
-    report: Path | None
-    """The report, or None when no evaluation is done."""
 
 
 def run_suite(
     suite: Suite, budget: str, store_dir: Path | str, *, executor: str = "local", workers: int | None = None,
-    address: str | None = None, progress: bool = True, report: bool = True,
+    address: str | None = None, progress: bool = True,
 ) -> SuiteRun:  # fmt: skip
-    """Run every job of ``suite`` at ``budget`` that the store does not hold yet, then write the report.
+    """Run every job of ``suite`` at ``budget`` that the store does not hold yet.
 
     Every check (the suite's values, the store's owner, the executor's address and GPUs) is done before the first
-    job starts. The report, ``STORE/report.html``, covers every evaluation of the suite that is done.
+    job starts. :func:`deniednav.analysis.store_report.write_store_report` then writes the report of the store
+    (``deniednav run`` does).
     """
     jobs = expand(suite, budget)
     store = ResultsStore(Path(store_dir).absolute())
     store.check(suite, budget)
     runner = make_executor(executor, str(store.root), jobs, workers, address)
     try:
-        with store.open(suite, budget):
+        with store.open(suite, budget, [j.id for j in jobs]):
             index = JobIndex(store)
             states = index.sync(jobs, {j.id: is_complete(j, store.root) for j in jobs})
             skipped = sum(s == "done" for s in states.values())
             scheduler = _Scheduler(jobs, states, index, runner)
             scheduler.run(f"{suite.name} ({budget})", progress)
-            path = _report(suite, jobs, scheduler.done, store, progress) if report else None
     finally:
         runner.close()
     failed = tuple((j.name, _last_line(str(index.rows[j.id]["error"]))) for j in jobs if j.id in scheduler.failed)
-    return SuiteRun(len(jobs), skipped, len(scheduler.done), failed, path)
+    return SuiteRun(len(jobs), skipped, len(scheduler.done), failed)
 
 
 class _Scheduler:
@@ -119,20 +117,6 @@ class _Scheduler:
         else:
             self.failed.add(outcome.job_id)
             self.index.mark(outcome.job_id, "failed", wall_s=wall, error=outcome.error)
-
-
-def _report(suite: Suite, jobs: list[Job], done: set[str], store: ResultsStore, progress: bool) -> Path | None:
-    """The report of the suite's finished evaluations (path plots for the studies that ask, else for all)."""
-    from deniednav.analysis.report import write_report
-
-    sources = [store.path(j) for j in jobs if j.kind == "evaluate" and j.id in done]
-    if not sources:
-        return None
-    asking = {s.name for s in suite.studies if s.paths}
-    paths = sorted({j.name for j in jobs if j.kind == "train" and asking & set(j.studies)}) if asking else None
-    html, _ = write_report(store.root / "results", store.report, sources=sources, path_policies=paths,
-                           progress=progress)  # fmt: skip
-    return html
 
 
 def _last_line(error: str) -> str:

@@ -3,7 +3,7 @@
 ::
 
     STORE/
-      store.yaml          the suite and budget this store belongs to, and the suite as it was last run
+      store.yaml          the suite and budget this store belongs to, the suite as it was last run and its job ids
       jobs.parquet        the index: one row per job (INDEX_COLUMNS), rewritten atomically on every change
       runs/<policy>-<id8>/                     a training job's run directory (deniednav train's layout)
       results/<policy>-<id8>/<evaluation>/     an evaluation job's results directory (deniednav evaluate's)
@@ -95,8 +95,11 @@ class ResultsStore:
                              f"{budget!r}: pick another --store (a store holds one suite at one budget)")  # fmt: skip
 
     @contextmanager
-    def open(self, suite: Suite, budget: str) -> Iterator[None]:
-        """Create the store if needed and hold its lock; a ``StoreError`` if another process holds it."""
+    def open(self, suite: Suite, budget: str, job_ids: list[str]) -> Iterator[None]:
+        """Create the store if needed and hold its lock; a ``StoreError`` if another process holds it.
+
+        ``store.yaml`` records the suite's definition and its ``job_ids``: the jobs of the suite as it is now (the
+        index also keeps the rows of jobs that an earlier version of the suite had)."""
         self.check(suite, budget)
         self.root.mkdir(parents=True, exist_ok=True)
         with open(self.root / LOCK_FILE, "a+") as lock:
@@ -110,7 +113,7 @@ class ResultsStore:
             lock.truncate()
             lock.write(f"pid {os.getpid()} on {os.uname().nodename}")
             lock.flush()
-            identity = {"suite": suite.name, "budget": budget, "definition": suite.to_dict()}
+            identity = {"suite": suite.name, "budget": budget, "jobs": job_ids, "definition": suite.to_dict()}
             write_text_atomic(yaml.safe_dump(identity, sort_keys=False), self.identity)
             try:
                 yield

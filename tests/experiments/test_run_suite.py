@@ -11,6 +11,7 @@ import time
 import pandas as pd
 import pytest
 
+from deniednav.analysis.store_report import write_store_report
 from deniednav.cli import main
 from deniednav.experiments.runner import run_suite
 from deniednav.experiments.store import ResultsStore
@@ -72,6 +73,7 @@ def reference(tmp_path_factory):
     suite = write_suite(tmp)
     result = run_suite(load_suite_file(suite), "tiny", tmp / "store", workers=2, progress=False)
     assert result.done == result.jobs == 8 and not result.failed
+    write_store_report(tmp / "store")
     return suite, tmp / "store"
 
 
@@ -86,21 +88,27 @@ def test_a_suite_runs_every_job_once_and_writes_its_report(reference):
     for episodes, steps in records.values():
         assert len(episodes) == 2 * 2 * 4  # zones x repeats x episodes
         assert not episodes.duplicated(["eval_zone", "repeat", "episode"]).any() and len(steps) > 0
-    report = (store / "report.html").read_text()
+    report = (store / "report.md").read_text()
     assert all(f"td3-lidar-random-z{z}-300" in report for z in (0, 3))
+    assert "| one |  | 4 / 4 | 4 / 4 | none |" in report  # the studies and their jobs open the report
     assert all((store / p).is_dir() for p in jobs["output"])
+
+
+def test_report_command_on_a_store(reference, tmp_path):
+    assert main(["report", str(reference[1]), "--out", str(tmp_path / "again.html"), "--no-progress"]) == 0
+    assert "| one |  | 4 / 4 | 4 / 4 | none |" in (tmp_path / "again.md").read_text()
 
 
 def test_running_again_skips_what_is_done_and_redoes_what_is_gone(reference, tmp_path):
     suite, store = reference
     before = index(store).set_index("name")
     mtimes = {p: p.stat().st_mtime_ns for p in store.rglob("episodes.parquet")}
-    result = run_suite(load_suite_file(suite), "tiny", store, progress=False, report=False)
+    result = run_suite(load_suite_file(suite), "tiny", store, progress=False)
     assert (result.skipped, result.done) == (8, 8)
     assert {p: p.stat().st_mtime_ns for p in store.rglob("episodes.parquet")} == mtimes
     gone = store / before.loc["ppo-lidar-random-z3-300/main", "output"] / "episodes.parquet"
     gone.unlink()
-    result = run_suite(load_suite_file(suite), "tiny", store, progress=False, report=False)
+    result = run_suite(load_suite_file(suite), "tiny", store, progress=False)
     assert (result.skipped, result.done) == (7, 8) and gone.is_file()
     after = index(store).set_index("name")
     assert after.loc["ppo-lidar-random-z3-300/main", "attempts"] == 2 and len(after) == 8
@@ -151,7 +159,8 @@ def test_a_failing_job_is_retried_once_recorded_and_does_not_stop_the_others(tmp
     assert evaluation["state"] == "failed" and evaluation["attempts"] == 0 and "not run" in evaluation["error"]
     others = jobs[jobs["studies"] == "one"]
     assert len(others) == 8 and (others["state"] == "done").all()
-    assert (tmp_path / "store" / "report.html").is_file()
+    report = (tmp_path / "store" / "report.md").read_text()  # written from what is done
+    assert "| broken |  | 0 / 1 | 0 / 1 | ppo-lidar-random-z0-300-" in report
 
 
 def test_bad_input_is_refused_before_any_job(tmp_path, capsys, reference):
