@@ -42,18 +42,30 @@ def kinds(jobs: list[Job]) -> dict[tuple[str, str], list[Job]]:
     return out
 
 
-def probe(job: Job, steps: int, device: str, out: Path) -> float:
-    """Environment steps per second of ``job``'s config trained for ``steps`` steps past its learning start."""
+def probe(job: Job, steps: int, device: str, out: Path) -> tuple[float, int, float]:
+    """``(seconds of the learning start, its steps, env-steps/s after it)`` of ``job``'s config on this machine.
+
+    Off-policy runs act at random until ``learning_starts``, much faster than they learn after it, so both
+    phases are timed: one run to the learning start, one ``steps`` past it."""
     from deniednav.experiments.train import train
 
     config = TrainConfig.from_dict({**job.config, "out": str(out)})
-    start_steps = int(getattr(config.params, "learning_starts", 0) or 0)
-    total = min(config.steps, start_steps + steps)
+    start_steps = min(int(getattr(config.params, "learning_starts", 0) or 0), config.steps)
     params = dataclasses.replace(config.params, device=device)
-    config = dataclasses.replace(config, params=params, steps=total, checkpoint_every=total, eval_every=0)
-    start = time.perf_counter()
-    train(config, force=True, progress=False)
-    return total / (time.perf_counter() - start)
+
+    def timed(total: int) -> float:
+        run = dataclasses.replace(config, params=params, steps=total, checkpoint_every=total, eval_every=0)
+        begin = time.perf_counter()
+        train(run, force=True, progress=False)
+        return time.perf_counter() - begin
+
+    warm = timed(start_steps) if start_steps else 0.0
+    total = min(config.steps, start_steps + steps)
+    return warm, start_steps, (total - start_steps) / max(timed(total) - warm, 1e-9)
+
+
+def job_hours(job: Job, warm: float, start_steps: int, rate: float) -> float:
+    return (warm + (int(job.config["steps"]) - start_steps) / rate) / 3600
 
 
 def estimate(budget: str, steps: int, device: str, threads: int, modalities: list[str]) -> dict[str, object]:
@@ -66,13 +78,15 @@ def estimate(budget: str, steps: int, device: str, threads: int, modalities: lis
         for (algo, modality), group in sorted(kinds(jobs).items()):
             if modality not in modalities:
                 continue
-            rate = probe(group[0], steps, device, Path(tmp) / f"{algo}-{modality}")
+            warm, start_steps, rate = probe(group[0], steps, device, Path(tmp) / f"{algo}-{modality}")
             total = sum(int(j.config["steps"]) for j in group)
+            hours = sum(job_hours(j, warm, start_steps, rate) for j in group)
             rows.append({"algo": algo, "modality": modality, "jobs": len(group), "steps": total,
-                         "env_steps_per_s": round(rate, 1), "hours": round(total / rate / 3600, 2)})  # fmt: skip
-            print(f"{algo:>14} {modality:>7}: {len(group):2d} jobs, {total:>9,} steps, {rate:8.1f} env-steps/s, "
-                  f"{total / rate / 3600:6.2f} h", flush=True)  # fmt: skip
-    hours = sum(total / rate for total, rate in ((r["steps"], r["env_steps_per_s"]) for r in rows)) / 3600
+                         "learning_start_s": round(warm, 1), "env_steps_per_s": round(rate, 1),
+                         "hours": round(hours, 2)})  # fmt: skip
+            print(f"{algo:>14} {modality:>7}: {len(group):2d} jobs, {total:>9,} steps, {rate:8.1f} env-steps/s "
+                  f"after a learning start of {warm:.0f} s, {hours:6.2f} h", flush=True)  # fmt: skip
+    hours = sum(float(r["hours"]) for r in rows)
     count = sum(int(r["jobs"]) for r in rows)
     print(f"budget {budget} on {device}: {count} training jobs, {hours:.1f} h one at a time")
     return {"budget": budget, "device": device, "threads": threads, "probe_steps": steps, "kinds": rows,

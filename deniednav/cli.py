@@ -279,8 +279,11 @@ def _run_command(ns: argparse.Namespace) -> int:
     if not ns.no_report:
         from deniednav.analysis.store_report import write_store_report
 
-        html, _ = write_store_report(store, progress=not ns.no_progress)
-        print(f"report: {html}")
+        try:
+            html, _ = write_store_report(store, progress=not ns.no_progress)
+            print(f"report: {html}")
+        except (FileNotFoundError, ValueError) as exc:  # the jobs' outcome decides the exit status, not the report
+            print(f"no report: {exc}", file=sys.stderr)
     return 1 if result.failed else 0
 
 

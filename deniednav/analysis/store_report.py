@@ -9,11 +9,10 @@ from pathlib import Path
 from typing import Any
 
 import pandas as pd
-import yaml
 
 from deniednav.analysis.page import Table
 from deniednav.analysis.report import DEFAULT_WINDOW, write_report
-from deniednav.experiments.store import IDENTITY_FILE, INDEX_FILE
+from deniednav.experiments.store import IDENTITY_FILE, ResultsStore
 
 
 def is_store(path: Path | str) -> bool:
@@ -27,7 +26,7 @@ def write_store_report(
     """Write the report of the store (to ``STORE/report.html`` unless ``out``); return ``(html, markdown)``.
 
     A store with no finished evaluation is a ``FileNotFoundError``; a broken ``store.yaml`` or index a
-    ``ValueError`` naming it.
+    ``ValueError`` (:class:`~deniednav.experiments.store.StoreError`) naming it.
     """
     store = Path(store)
     identity, jobs = _read(store)
@@ -61,13 +60,7 @@ def studies_table(studies: list[dict[str, Any]], jobs: pd.DataFrame) -> Table:
 
 def _read(store: Path) -> tuple[dict[str, Any], pd.DataFrame]:
     """``store.yaml`` and the index rows of the suite's current jobs."""
-    try:
-        identity = yaml.safe_load((store / IDENTITY_FILE).read_text())
-        current = set(identity["jobs"])
-    except (OSError, yaml.YAMLError, TypeError, KeyError) as exc:
-        raise ValueError(f"{store / IDENTITY_FILE} is not a valid store file ({exc!r})") from exc
-    try:
-        jobs = pd.read_parquet(store / INDEX_FILE)
-    except Exception as exc:  # pyarrow raises several kinds
-        raise ValueError(f"{store / INDEX_FILE} is not a readable job index ({exc})") from exc
-    return identity, jobs[jobs["job_id"].isin(current)].reset_index(drop=True)
+    files = ResultsStore(store)
+    identity = files.read_identity()
+    jobs = files.read_index()
+    return identity, jobs[jobs["job_id"].isin(set(identity["jobs"]))].reset_index(drop=True)

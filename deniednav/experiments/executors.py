@@ -21,6 +21,8 @@ from deniednav.experiments.jobs import Job
 from deniednav.experiments.worker import Outcome, execute
 
 EXECUTORS = ("local", "ray")
+EXIT_S = 10.0
+"""How long a job's process may take to exit after it reported [s]."""
 PRELOAD = ["deniednav.experiments.train", "deniednav.experiments.evaluate", "deniednav.experiments.worker"]
 """Imported once by the local executor's fork server, so a job's process starts with PyTorch and SB3 loaded."""
 
@@ -88,59 +90,78 @@ class LocalExecutor:
     """Up to ``workers`` jobs at once (and one per GPU), each in a fresh process forked from a fork server."""
 
     def __init__(self, root: str, workers: int, gpus: int = 0) -> None:
-        self.root, self.workers, self.gpus = root, workers, gpus
+        self.root, self.workers = root, workers
+        self.free_gpus = list(range(gpus))
+        """The indices of the GPUs no job holds; a GPU job gets one as its only visible device."""
         self.context = mp.get_context("forkserver")
         self.context.set_forkserver_preload(PRELOAD)
-        self.jobs: dict[str, tuple[Job, BaseProcess, Connection]] = {}
+        self.jobs: dict[str, tuple[Job, BaseProcess, Connection, int | None]] = {}
 
     @property
     def running(self) -> int:
         return len(self.jobs)
 
     def has_room(self, job: Job) -> bool:
-        busy_gpus = sum(j.gpus for j, _, _ in self.jobs.values())
-        return self.running < self.workers and busy_gpus + job.gpus <= self.gpus
+        return self.running < self.workers and job.gpus <= len(self.free_gpus)
 
     def start(self, job: Job) -> None:
+        gpu = self.free_gpus.pop(0) if job.gpus else None
         receive, send = self.context.Pipe(duplex=False)
-        process = self.context.Process(target=_child, args=(job, self.root, send, os.getpid()), name=job.name)
-        process.start()
-        send.close()
-        self.jobs[job.id] = (job, process, receive)
+        try:
+            process = self.context.Process(target=_child, args=(job, self.root, send, os.getpid(), gpu), name=job.name)
+            process.start()
+        except BaseException:
+            receive.close()
+            if gpu is not None:
+                self.free_gpus.append(gpu)
+            raise
+        finally:
+            send.close()
+        self.jobs[job.id] = (job, process, receive, gpu)
 
     def wait(self, timeout: float) -> list[Outcome]:
         if not self.jobs:
             time.sleep(timeout)
             return []
-        handles = [h for _, process, receive in self.jobs.values() for h in (process.sentinel, receive)]
+        handles = [h for _, process, receive, _ in self.jobs.values() for h in (process.sentinel, receive)]
         ready = set(wait_for(handles, timeout))
-        ended = [i for i, (_, process, receive) in self.jobs.items() if process.sentinel in ready or receive in ready]
+        ended = [i for i, (_, p, r, _) in self.jobs.items() if p.sentinel in ready or r in ready]
         return [self._collect(job_id) for job_id in ended]
 
     def _collect(self, job_id: str) -> Outcome:
-        job, process, receive = self.jobs.pop(job_id)
+        job, process, receive, gpu = self.jobs.pop(job_id)
         try:
             outcome = receive.recv() if receive.poll() else None
         except (EOFError, OSError):
             outcome = None
         receive.close()
-        process.join()
-        if isinstance(outcome, Outcome):
-            return outcome
-        return Outcome(job.id, "failed", 0.0, f"the job's process ended with exit code {process.exitcode} before "
-                       "reporting (killed, out of memory, or crashed); see its log")  # fmt: skip
-
-    def close(self) -> None:
-        for _, process, receive in self.jobs.values():
+        process.join(EXIT_S)
+        if process.is_alive():  # it reported but does not exit (a stuck thread): it is done with the store
             process.kill()
             process.join()
+        code = process.exitcode
+        process.close()
+        if gpu is not None:
+            self.free_gpus.append(gpu)
+        if isinstance(outcome, Outcome):
+            return outcome
+        return Outcome(job.id, "failed", 0.0, f"the job's process ended with exit code {code} before reporting "
+                       "(killed, out of memory, or crashed); see its log")  # fmt: skip
+
+    def close(self) -> None:
+        for _, process, receive, _ in self.jobs.values():
+            process.kill()
+            process.join()
+            process.close()
             receive.close()
         self.jobs.clear()
 
 
-def _child(job: Job, root: str, send: Connection, suite_pid: int) -> None:
+def _child(job: Job, root: str, send: Connection, suite_pid: int, gpu: int | None) -> None:
     """A job's process: run it, send the outcome; exit at once if the suite's process dies."""
     threading.Thread(target=_exit_with, args=(suite_pid,), daemon=True).start()
+    if gpu is not None:  # before anything initialises CUDA: the job sees its GPU as cuda:0
+        os.environ["CUDA_VISIBLE_DEVICES"] = str(gpu)
     send.send(execute(job, root))
     send.close()
 
@@ -183,6 +204,10 @@ class RayExecutor:
             raise ValueError(f"could not join the Ray cluster at {address!r}: {exc}") from exc
         resources = ray.cluster_resources()
         self.cpus, self.gpus = int(resources.get("CPU", 0)), int(resources.get("GPU", 0))
+        if self.cpus < max((j.cpus for j in jobs), default=1):
+            ray.shutdown()
+            raise ValueError(f"the Ray cluster at {address} offers {self.cpus} CPUs; its jobs need at least one "
+                             "each: start its nodes with --num-cpus")  # fmt: skip
         needing = sum(1 for j in jobs if j.gpus)
         if needing and not self.gpus:
             ray.shutdown()

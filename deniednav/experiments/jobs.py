@@ -58,6 +58,11 @@ class Job:
         policy, evaluation = self.name.split("/")
         return f"results/{policy}-{self.config['train'][:8]}/{evaluation}"
 
+    @property
+    def run_output(self) -> str:
+        """An evaluation job's training run directory, relative to the store (the ``output`` of its training job)."""
+        return f"runs/{self.config['policy_id']}-{self.config['train'][:8]}"
+
 
 def job_id(kind: str, content: Mapping[str, Any]) -> str:
     """The content hash of a job: SHA-256 of its kind and config as canonical JSON (sorted keys, no spaces)."""
@@ -68,10 +73,9 @@ def job_id(kind: str, content: Mapping[str, Any]) -> str:
 def expand(suite: Suite, budget_name: str) -> list[Job]:
     """Every job of ``suite`` at the budget ``budget_name``: training jobs first (in study order), then evaluations.
 
-    A job several studies ask for appears once, with all of them in ``studies``. Different runs that would get the
-    same name (grids that differ only in ``env`` or ``params``) are told apart by their id: ``<name>-<id6>``. Any
-    bad value (an unknown algorithm, a zone larger than the map, a preset without the algorithm) is a
-    ``ValueError`` naming the study.
+    A job several studies ask for appears once, with all of them in ``studies``. Any bad value (an unknown
+    algorithm, a zone larger than the map, a preset without the algorithm, two evaluations of one policy on the
+    same condition) is a ``ValueError`` naming the study.
     """
     budget = suite.budget(budget_name)
     trains: dict[str, Job] = {}
@@ -83,11 +87,12 @@ def expand(suite: Suite, budget_name: str) -> list[Job]:
                 wanted += [(train.id, study.name, e) for e in suite.evaluations_of(study)
                            if config.env.modality in e.modalities]  # fmt: skip
     _check_tasks(trains, wanted)
-    named = _distinct_names(list(trains.values()))
     evaluations: dict[str, Job] = {}
     for train_id, asking, evaluation in wanted:
-        _merge(evaluations, _eval_job(named[train_id], evaluation, budget, asking))
-    return [*named.values(), *evaluations.values()]
+        _merge(evaluations, _eval_job(trains[train_id], evaluation, budget, asking))
+    jobs = [*trains.values(), *evaluations.values()]
+    _check_names(jobs)
+    return jobs
 
 
 def _grid_configs(grid: TrainGrid, budget: Budget, where: str) -> Iterator[tuple[TrainConfig, str]]:
@@ -114,31 +119,42 @@ def _grid_configs(grid: TrainGrid, budget: Budget, where: str) -> Iterator[tuple
             )  # fmt: skip
         except (TypeError, ValueError) as exc:
             raise ValueError(f"{where} ({algo}, {modality}, zone {zone:g}): {exc}") from exc
-        yield config, train_name(config, rate)
+        yield config, train_name(config, rate, {"env": dict(grid.env), "params": dict(grid.params)})
 
 
 def _check_tasks(trains: dict[str, Job], wanted: list[tuple[str, str, Evaluation]]) -> None:
     """Build every distinct training task and evaluation condition once: a zone larger than the map, a missing or
-    broken map file, an unknown effect is an error here, naming the study, before any job starts."""
+    broken map file, an unknown effect is an error here, naming the study, before any job starts. Two evaluations
+    that run one policy on the same condition are an error too: the report could not tell them apart."""
+    built: set[str] = set()
+    for job in trains.values():
+        _build(EnvConfig.from_kwargs(**job.config["env"]), built, job.name, job.studies)
+    owners: dict[tuple[str, str], str] = {}  # (training job, condition) -> the evaluation that runs it
+    for train_id, _, evaluation in dict.fromkeys(wanted):
+        job = trains[train_id]
+        env = EnvConfig.from_kwargs(**job.config["env"])
+        for zone in evaluation.spec.zones:
+            condition = evaluation.spec.condition(env, zone)
+            key = _build(condition, built, f"evaluation {evaluation.name!r} of {job.name}", job.studies)
+            denied = evaluation.spec.denied_sensor(env.modality)
+            first = owners.setdefault((train_id, f"{key}|{denied}"), evaluation.name)
+            if first != evaluation.name:
+                raise ValueError(f"evaluations {first!r} and {evaluation.name!r} both run {job.name} on zone "
+                                 f"{zone:g} of the same condition; drop the zone from one of them")  # fmt: skip
+
+
+def _build(config: EnvConfig, built: set[str], what: str, studies: tuple[str, ...]) -> str:
+    """Build the task once (``built`` holds the keys of those already built); return its key."""
     from deniednav.envs.vector_env import DeniedNavVectorEnv
 
-    seen: set[str] = set()
-    tasks: list[tuple[EnvConfig, Evaluation | None, Job]] = [
-        (EnvConfig.from_kwargs(**j.config["env"]), None, j) for j in trains.values()
-    ]
-    tasks += [(EnvConfig.from_kwargs(**trains[t].config["env"]), e, trains[t]) for t, _, e in wanted]
-    for env, evaluation, job in tasks:
-        conditions = [env] if evaluation is None else [evaluation.spec.condition(env, z) for z in evaluation.spec.zones]
-        for config in conditions:
-            key = json.dumps(dataclasses.asdict(config), sort_keys=True)
-            if key in seen:
-                continue
-            seen.add(key)
-            try:
-                DeniedNavVectorEnv(1, **dataclasses.asdict(config)).close()
-            except (TypeError, ValueError, OSError) as exc:
-                what = f"evaluation {evaluation.name!r} of " if evaluation else ""
-                raise ValueError(f"{what}{job.name} (studies {list(job.studies)}): {exc}") from exc
+    key = json.dumps(dataclasses.asdict(config), sort_keys=True)
+    if key not in built:
+        try:
+            DeniedNavVectorEnv(1, **dataclasses.asdict(config)).close()
+        except (TypeError, ValueError, OSError) as exc:
+            raise ValueError(f"{what} (studies {list(studies)}): {exc}") from exc
+        built.add(key)
+    return key
 
 
 def _train_job(config: TrainConfig, name: str, study: str) -> Job:
@@ -148,9 +164,14 @@ def _train_job(config: TrainConfig, name: str, study: str) -> Job:
     return Job(job_id("train", content), "train", name, (study,), content, gpus=gpus)
 
 
-def train_name(config: TrainConfig, learning_rate: float | None = None) -> str:
-    """``<algo>-<modality>-<goal>-z<zone>[-lr<rate>]-<steps>[-s<seed>]``: the policy id of a suite's run
-    (``lr`` only when the grid sets the rate)."""
+def train_name(
+    config: TrainConfig, learning_rate: float | None = None, overrides: Mapping[str, Mapping[str, Any]] | None = None
+) -> str:
+    """``<algo>-<modality>-<goal>-z<zone>[-lr<rate>]-<steps>[-s<seed>][-o<hash>]``: the policy id of a suite's run.
+
+    ``lr`` only when the grid sets the rate; ``o`` and six hex digits of the grid's ``env`` and ``params``
+    overrides when it has any, so that runs differing only in those have different names, each a function of
+    the run alone (adding a run to a suite renames nothing)."""
     env = config.env
     zone = env.lidar_zone if env.modality == "lidar" else env.camera_zone
     parts = [config.algo, env.modality, env.goal, f"z{zone:g}"]
@@ -160,6 +181,8 @@ def train_name(config: TrainConfig, learning_rate: float | None = None) -> str:
     parts.append(f"{steps // 1000}k" if steps % 1000 == 0 else str(steps))
     if config.seed:
         parts.append(f"s{config.seed}")
+    if overrides and any(overrides.values()):
+        parts.append(f"o{job_id('overrides', overrides)[:6]}")
     return "-".join(parts)
 
 
@@ -182,11 +205,14 @@ def _merge(jobs: dict[str, Job], job: Job) -> Job:
     return have
 
 
-def _distinct_names(jobs: list[Job]) -> dict[str, Job]:
-    """The jobs by id, each name that several of them share suffixed with each one's id."""
-    names = [j.name for j in jobs]
-    return {j.id: dataclasses.replace(j, name=f"{j.name}-{j.id[:6]}") if names.count(j.name) > 1 else j
-            for j in jobs}  # fmt: skip
+def _check_names(jobs: list[Job]) -> None:
+    """Names are unique by construction; a clash would merge two policies in the report, so it is an error."""
+    seen: dict[str, Job] = {}
+    for job in jobs:
+        other = seen.setdefault(job.name, job)
+        if other is not job:
+            raise ValueError(f"two different jobs are both named {job.name!r} (studies {list(other.studies)} and "
+                             f"{list(job.studies)}); give their grids different values")  # fmt: skip
 
 
 def count_by_study(jobs: list[Job]) -> dict[str, dict[str, int]]:

@@ -1,8 +1,8 @@
 """``deniednav run``: a suite at a budget, into a results store, on an executor.
 
 Re-running the same command skips the jobs that are done, resumes the ones a dead process left running (a
-training run continues from its last checkpoint), and runs the rest; within one run, a job that fails is tried
-once more, and a job still failing is reported with its traceback while the others go on.
+training run continues from its last checkpoint), and retries the ones that failed, once per run: a job that
+fails is recorded with its traceback and reported, while the others go on.
 """
 
 from __future__ import annotations
@@ -18,8 +18,6 @@ from deniednav.experiments.store import JobIndex, ResultsStore
 from deniednav.experiments.suite import Suite
 from deniednav.experiments.worker import Outcome, is_complete
 
-TRIES = 2
-"""Times a job is started in one run of a suite before it is reported as failed."""
 POLL_S = 0.5
 """How often the scheduler looks at its jobs [s]."""
 
@@ -55,7 +53,7 @@ def run_suite(
     try:
         with store.open(suite, budget, [j.id for j in jobs]):
             index = JobIndex(store)
-            states = index.sync(jobs, {j.id: is_complete(j, store.root) for j in jobs})
+            states = index.sync(jobs, _complete(jobs, store.root))
             skipped = sum(s == "done" for s in states.values())
             scheduler = _Scheduler(jobs, states, index, runner)
             scheduler.run(f"{suite.name} ({budget})", progress)
@@ -63,6 +61,13 @@ def run_suite(
         runner.close()
     failed = tuple((j.name, _last_line(str(index.rows[j.id]["error"]))) for j in jobs if j.id in scheduler.failed)
     return SuiteRun(len(jobs), skipped, len(scheduler.done), failed)
+
+
+def _complete(jobs: list[Job], root: Path) -> dict[str, bool]:
+    """Which jobs hold their finished output; an evaluation only if its training run does too (a run trained
+    again after its directory was lost must be evaluated again)."""
+    complete = {j.id: is_complete(j, root) for j in jobs}
+    return {j.id: complete[j.id] and (j.needs is None or complete.get(j.needs, False)) for j in jobs}
 
 
 class _Scheduler:
@@ -73,22 +78,18 @@ class _Scheduler:
         self.done = {i for i, s in states.items() if s == "done"}
         self.todo = [j for j in jobs if j.id not in self.done]
         self.failed: set[str] = set()
-        self.tries: dict[str, int] = {}
         self.names = {j.id: j.name for j in jobs}
 
     def run(self, title: str, progress: bool) -> None:
         bar = tqdm(total=len(self.jobs), initial=len(self.done), desc=f"suite {title}", unit="job",
                    disable=not progress, dynamic_ncols=True)  # fmt: skip
-        try:
+        try:  # on an exception (Ctrl-C included) run_suite closes the executor: no job is left behind
             while self.todo or self.executor.running:
                 self._start_ready()
                 for outcome in self.executor.wait(POLL_S):
                     self._record(outcome)
                 bar.n = len(self.done) + len(self.failed)
                 bar.set_postfix(done=len(self.done), running=self.executor.running, failed=len(self.failed))
-        except BaseException:
-            self.executor.close()  # a dead or interrupted suite leaves no job behind; they are resumed next time
-            raise
         finally:
             bar.close()
 
@@ -100,9 +101,8 @@ class _Scheduler:
                 self.index.mark(job.id, "failed", error=f"not run: its training job {self.names[job.needs]} failed")
             elif (job.needs is None or job.needs in self.done) and self.executor.has_room(job):
                 self.todo.remove(job)
-                self.tries[job.id] = self.tries.get(job.id, 0) + 1
-                self.index.mark(job.id, "running")
                 self.executor.start(job)
+                self.index.mark(job.id, "running")
         if self.todo and not self.executor.running:
             raise RuntimeError(f"{len(self.todo)} jobs can never start (they need more than the executor has): a bug")
 
@@ -111,9 +111,6 @@ class _Scheduler:
         if outcome.state == "done":
             self.done.add(outcome.job_id)
             self.index.mark(outcome.job_id, "done", wall_s=wall, error="")
-        elif self.tries[outcome.job_id] < TRIES:
-            self.index.mark(outcome.job_id, "pending", wall_s=wall, error=outcome.error)
-            self.todo.insert(0, next(j for j in self.jobs if j.id == outcome.job_id))
         else:
             self.failed.add(outcome.job_id)
             self.index.mark(outcome.job_id, "failed", wall_s=wall, error=outcome.error)

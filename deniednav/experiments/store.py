@@ -55,6 +55,11 @@ INDEX_COLUMNS = {
 IDENTITY_FILE = "store.yaml"
 INDEX_FILE = "jobs.parquet"
 LOCK_FILE = ".lock"
+"""Held (exclusively) by the suite's process for as long as it runs."""
+JOBS_LOCK_FILE = ".jobs.lock"
+"""Held (shared) by every running job; the suite's process takes it exclusively once before it starts jobs."""
+JOBS_GONE_S = 30.0
+"""How long a new suite process waits for the jobs of a dead one to exit [s]."""
 
 
 class StoreError(ValueError):
@@ -68,10 +73,6 @@ class ResultsStore:
         self.root = Path(root)
         self.identity = self.root / IDENTITY_FILE
         self.index_file = self.root / INDEX_FILE
-        self.report = self.root / "report.html"
-
-    def path(self, job: Job) -> Path:
-        return self.root / job.output
 
     def log(self, job: Job) -> Path:
         return self.root / "logs" / f"{job.id}.log"
@@ -81,18 +82,25 @@ class ResultsStore:
         if self.root.exists() and not self.root.is_dir():
             raise StoreError(f"--store {self.root} is a file, not a store directory")
         if not self.identity.is_file():
-            if self.root.is_dir() and any(p.name != LOCK_FILE for p in self.root.iterdir()):
+            if self.root.is_dir() and any(p.name not in (LOCK_FILE, JOBS_LOCK_FILE) for p in self.root.iterdir()):
                 raise StoreError(f"{self.root} is not empty and is not a deniednav store (no {IDENTITY_FILE}); "
                                  "pick another --store")  # fmt: skip
             return
-        try:
-            data = yaml.safe_load(self.identity.read_text())
-            owner, at = data["suite"], data["budget"]
-        except (yaml.YAMLError, TypeError, KeyError) as exc:
-            raise StoreError(f"{self.identity} is not a valid store file ({exc!r}); pick another --store") from exc
+        data = self.read_identity()
+        owner, at = data["suite"], data["budget"]
         if (owner, at) != (suite.name, budget):
             raise StoreError(f"{self.root} belongs to suite {owner!r} at budget {at!r}, not {suite.name!r} at "
                              f"{budget!r}: pick another --store (a store holds one suite at one budget)")  # fmt: skip
+
+    def read_identity(self) -> dict[str, Any]:
+        """``store.yaml``: ``suite``, ``budget``, ``jobs`` (the current job ids) and ``definition``."""
+        try:
+            data = yaml.safe_load(self.identity.read_text())
+            if not isinstance(data, dict) or not {"suite", "budget", "jobs"} <= set(data):
+                raise KeyError("suite, budget and jobs")
+        except (OSError, yaml.YAMLError, KeyError) as exc:
+            raise StoreError(f"{self.identity} is not a valid store file ({exc!r}); pick another --store") from exc
+        return data
 
     @contextmanager
     def open(self, suite: Suite, budget: str, job_ids: list[str]) -> Iterator[None]:
@@ -113,8 +121,35 @@ class ResultsStore:
             lock.truncate()
             lock.write(f"pid {os.getpid()} on {os.uname().nodename}")
             lock.flush()
+            self.check(suite, budget)  # again, now that no other suite process can write it
+            self._wait_for_old_jobs()
             identity = {"suite": suite.name, "budget": budget, "jobs": job_ids, "definition": suite.to_dict()}
             write_text_atomic(yaml.safe_dump(identity, sort_keys=False), self.identity)
+            try:
+                yield
+            finally:
+                fcntl.flock(lock, fcntl.LOCK_UN)
+
+    def _wait_for_old_jobs(self) -> None:
+        """The jobs of a suite process that died (SIGKILL) exit within a second; wait for them."""
+        with open(self.root / JOBS_LOCK_FILE, "a+") as lock:
+            deadline = time.monotonic() + JOBS_GONE_S
+            while True:
+                try:
+                    fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                    break
+                except BlockingIOError as exc:
+                    if time.monotonic() > deadline:
+                        raise StoreError(f"jobs of an earlier run still write to {self.root} after {JOBS_GONE_S:g} "
+                                         "s; stop them, then run again") from exc  # fmt: skip
+                    time.sleep(0.1)
+            fcntl.flock(lock, fcntl.LOCK_UN)
+
+    @contextmanager
+    def job_lock(self) -> Iterator[None]:
+        """Held by a job while it runs (shared: the jobs of one suite run side by side)."""
+        with open(self.root / JOBS_LOCK_FILE, "a+") as lock:
+            fcntl.flock(lock, fcntl.LOCK_SH)
             try:
                 yield
             finally:
@@ -148,6 +183,10 @@ class JobIndex:
         ``complete`` says, per job id, whether its directory holds its finished output. A job marked done whose
         output is gone, or one left running by a process that died, is pending again. Returns each job's state.
         """
+        current = {j.id for j in jobs}
+        for job_id, row in self.rows.items():
+            if job_id not in current and row["state"] == "running":
+                row["state"] = "pending"  # left behind by a dead process; no longer part of the suite
         for job in jobs:
             row = self.rows.setdefault(job.id, _new_row(job))
             row.update(name=job.name, studies=",".join(job.studies), output=job.output)
@@ -166,7 +205,7 @@ class JobIndex:
         now = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
         if state == "running":
             row.update(started=now, finished="", attempts=int(row["attempts"]) + 1, error="")
-        elif state in ("done", "failed") and fields.get("wall_s") is not None:
+        elif state in ("done", "failed"):
             row["finished"] = now
         row.update(fields)
         self.write()

@@ -191,6 +191,10 @@ class Study:
         _name("study", self.name)
         if not self.train:
             raise ValueError(f"study {self.name!r} has no training runs (train = [])")
+        if not isinstance(self.paths, bool):
+            raise ValueError(f"paths must be true or false, got {self.paths!r}")
+        if not isinstance(self.title, str):
+            raise ValueError(f"title must be a string, got {self.title!r}")
 
 
 @dataclass(frozen=True)
@@ -292,7 +296,10 @@ def load_suite_file(path: Path | str) -> Suite:
     if not path.is_file():
         raise FileNotFoundError(f"no suite file at {path}")
     try:
-        data = tomllib.loads(path.read_text()) if path.suffix == ".toml" else yaml.safe_load(path.read_text())
+        text = path.read_text()
+        data = tomllib.loads(text) if path.suffix == ".toml" else yaml.safe_load(text)
+    except OSError as exc:
+        raise ValueError(f"cannot read the suite file {path}: {exc}") from exc
     except (tomllib.TOMLDecodeError, yaml.YAMLError, UnicodeDecodeError) as exc:
         raise ValueError(f"{path} is not a valid {path.suffix[1:].upper()} file: {exc}") from exc
     return Suite.from_dict(data, str(path))
@@ -342,7 +349,10 @@ def _evaluation(data: Any, source: str) -> Evaluation:
         spec = EvalSpec.from_kwargs(**values)
     except (TypeError, ValueError) as exc:
         raise ValueError(f"{source}: {exc}") from exc
-    modalities = (modalities,) if isinstance(modalities, str) else tuple(modalities)
+    if isinstance(modalities, str):
+        modalities = (modalities,)
+    elif isinstance(modalities, (list, tuple)):
+        modalities = tuple(modalities)
     return _build(Evaluation, {"name": name, "spec": spec, "modalities": modalities}, source)
 
 

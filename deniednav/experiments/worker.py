@@ -20,6 +20,7 @@ from deniednav.evaluation.spec import EvalSpec
 from deniednav.experiments.config import TrainConfig
 from deniednav.experiments.jobs import EVAL_NUM_ENVS, Job
 from deniednav.experiments.run_dir import RunDir
+from deniednav.experiments.store import ResultsStore
 
 
 @dataclass(frozen=True)
@@ -37,11 +38,15 @@ class Outcome:
 
 
 def execute(job: Job, root: str) -> Outcome:
-    """Run ``job`` against the store at ``root``, its output going to ``logs/<id>.log``; never raises an Exception."""
+    """Run ``job`` against the store at ``root``, its output going to ``logs/<id>.log``; never raises an Exception.
+
+    The job holds a shared lock on the store's ``.jobs.lock`` while it runs: a new suite process waits for the jobs
+    of a dead one to be gone before it starts its own."""
     start = time.perf_counter()
-    log = Path(root) / "logs" / f"{job.id}.log"
+    store = ResultsStore(root)
+    log = store.log(job)
     try:
-        with _output_to(log):
+        with store.job_lock(), _output_to(log):
             print(f"--- {job.kind} {job.name} ({job.id}), pid {os.getpid()}, {time.strftime('%Y-%m-%d %H:%M:%S')}")
             _limit_threads(job.cpus)
             run_job(job, Path(root))
@@ -64,14 +69,9 @@ def run_job(job: Job, root: Path) -> Path:
         resume = RunDir(out).is_run()  # an interrupted run continues from its last checkpoint
         return train(config, resume=resume, force=not resume, progress=False)
     spec = EvalSpec.from_kwargs(**job.config["spec"])
-    return evaluate(root / train_output(job), spec, out, model=job.config["model"], policy_id=job.config["policy_id"],
+    return evaluate(root / job.run_output, spec, out, model=job.config["model"], policy_id=job.config["policy_id"],
                     num_envs=EVAL_NUM_ENVS, device="cuda" if job.gpus else "cpu", force=True,
                     progress=False)  # fmt: skip
-
-
-def train_output(job: Job) -> str:
-    """The run directory (relative to the store) an evaluation job evaluates."""
-    return f"runs/{job.config['policy_id']}-{job.config['train'][:8]}"
 
 
 def is_complete(job: Job, root: Path) -> bool:

@@ -6,14 +6,16 @@ import pandas as pd
 
 
 def store_records(root: Path) -> dict[str, tuple[pd.DataFrame, pd.DataFrame]]:
-    """``{results directory relative to the store: (episodes, steps)}`` with the store's path replaced by ``STORE``."""
+    """``{results directory relative to the store: (episodes, steps)}`` with the run directories' paths written
+    relative to their store (``STORE/runs/...``)."""
     root = Path(root).absolute()
     found = {}
     for episodes_file in sorted((root / "results").rglob("episodes.parquet")):
         if any(part.startswith(".") for part in episodes_file.relative_to(root).parts):
             continue
         episodes = pd.read_parquet(episodes_file)
-        episodes["train_config"] = episodes["train_config"].str.replace(str(root), "STORE", regex=False)
+        episodes["train_config"] = episodes["train_config"].str.replace(r'"out": "[^"]*/runs/', '"out": "STORE/runs/',
+                                                                        regex=True)  # fmt: skip
         steps = pd.read_parquet(episodes_file.parent / "steps.parquet")
         found[str(episodes_file.parent.relative_to(root))] = (episodes, steps)
     return found

@@ -2,6 +2,7 @@
 
 import os
 import secrets
+import shutil
 import signal
 import socket
 import subprocess
@@ -10,6 +11,7 @@ import time
 
 import pandas as pd
 import pytest
+import torch
 
 from deniednav.analysis.store_report import write_store_report
 from deniednav.cli import main
@@ -100,7 +102,8 @@ def test_report_command_on_a_store(reference, tmp_path):
 
 
 def test_running_again_skips_what_is_done_and_redoes_what_is_gone(reference, tmp_path):
-    suite, store = reference
+    suite, store = reference[0], tmp_path / "store"
+    shutil.copytree(reference[1], store)
     before = index(store).set_index("name")
     mtimes = {p: p.stat().st_mtime_ns for p in store.rglob("episodes.parquet")}
     result = run_suite(load_suite_file(suite), "tiny", store, progress=False)
@@ -112,6 +115,10 @@ def test_running_again_skips_what_is_done_and_redoes_what_is_gone(reference, tmp
     assert (result.skipped, result.done) == (7, 8) and gone.is_file()
     after = index(store).set_index("name")
     assert after.loc["ppo-lidar-random-z3-300/main", "attempts"] == 2 and len(after) == 8
+    shutil.rmtree(store / before.loc["td3-lidar-random-z0-300", "output"])  # a run lost: trained and evaluated again
+    result = run_suite(load_suite_file(suite), "tiny", store, progress=False)
+    assert (result.skipped, result.done) == (6, 8)
+    assert_same_records(reference[1], store)
 
 
 def test_sigkill_in_the_middle_then_the_same_command_gives_the_uninterrupted_records(reference, tmp_path):
@@ -129,11 +136,15 @@ def test_sigkill_in_the_middle_then_the_same_command_gives_the_uninterrupted_rec
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     killed = index(store)
-    interrupted = set(killed.loc[killed["state"] == "running", "name"])
-    assert interrupted and (killed["state"] != "done").sum() >= 2
-    time.sleep(1.5)  # its jobs' processes notice the suite's death within 0.5 s and exit
-    done = run_cli(suite, "--budget", "tiny", "--store", store)
+    interrupted = killed[killed["state"] == "running"]
+    assert len(interrupted) and (killed["state"] != "done").sum() >= 2
+    done = run_cli(suite, "--budget", "tiny", "--store", store)  # at once: it waits for the old jobs to exit
     assert done.returncode == 0, done.stderr
+    for job_id in interrupted["job_id"]:  # the killed suite's jobs are gone, not writing on beside the new ones
+        first = (store / "logs" / f"{job_id}.log").read_text().splitlines()[0]
+        with pytest.raises(ProcessLookupError):
+            os.kill(int(first.split(" pid ")[1].split(",")[0]), 0)
+    interrupted = set(interrupted["name"])
     jobs = index(store).set_index("name")
     assert len(jobs) == 8 and (jobs["state"] == "done").all()
     assert all(jobs.loc[n, "attempts"] == 2 for n in interrupted)
@@ -143,12 +154,16 @@ def test_sigkill_in_the_middle_then_the_same_command_gives_the_uninterrupted_rec
         assert log["step"].is_monotonic_increasing and not log.duplicated().any()
 
 
-def test_a_failing_job_is_retried_once_recorded_and_does_not_stop_the_others(tmp_path, capsys):
+def test_a_failing_job_is_recorded_does_not_stop_the_others_and_is_retried_once_per_run(tmp_path, capsys):
     suite = write_suite(tmp_path, TINY + BROKEN)
-    code = main(["run", str(suite), "--budget", "tiny", "--store", str(tmp_path / "store"), "--no-progress"])
-    assert code == 1
+    args = ["run", str(suite), "--budget", "tiny", "--store", str(tmp_path / "store"), "--no-progress"]
+    assert main(args) == 1
     err = capsys.readouterr().err
-    assert "failed: ppo-lidar-random-z0-300-" in err and "run the same command to retry" in err
+    assert "failed: ppo-lidar-random-z0-300-o" in err and "batch_size" in err and "run the same command" in err
+    first = index(tmp_path / "store").set_index("name")
+    assert (first.loc[first["studies"] == "broken", "attempts"] == [1, 0]).all()
+    assert main(args) == 1  # the next run retries it, once, and skips the rest
+    assert "8 of 10 jobs done (8 were done before)" in capsys.readouterr().out
     jobs = index(tmp_path / "store").set_index("name")
     broken = jobs[jobs["studies"] == "broken"]
     train = broken[broken["kind"] == "train"].iloc[0]
@@ -160,7 +175,7 @@ def test_a_failing_job_is_retried_once_recorded_and_does_not_stop_the_others(tmp
     others = jobs[jobs["studies"] == "one"]
     assert len(others) == 8 and (others["state"] == "done").all()
     report = (tmp_path / "store" / "report.md").read_text()  # written from what is done
-    assert "| broken |  | 0 / 1 | 0 / 1 | ppo-lidar-random-z0-300-" in report
+    assert "| broken |  | 0 / 1 | 0 / 1 | ppo-lidar-random-z0-300-o" in report
 
 
 def test_bad_input_is_refused_before_any_job(tmp_path, capsys, reference):
@@ -186,6 +201,9 @@ def test_bad_input_is_refused_before_any_job(tmp_path, capsys, reference):
     assert "unknown algos ['sac']" in capsys.readouterr().err
     assert main(["run", str(suite), "--budget", "tiny", "--store", str(fresh), "--workers", "0"]) == 2
     assert "--workers must be an integer >= 1" in capsys.readouterr().err
+    if not torch.cuda.is_available():
+        assert main(["run", "paper", "--budget", "paper", "--store", str(fresh)]) == 2
+        assert "45 jobs run on a CUDA GPU" in capsys.readouterr().err
     assert not fresh.exists()
 
 
@@ -208,8 +226,12 @@ def test_ray_cluster_gives_the_same_records_as_the_local_executor(tmp_path, refe
         args = [sys.executable, "-m", "deniednav.cli", "run", str(reference[0]), "--budget", "tiny", "--store",
                 str(store), "--executor", "ray", "--address", f"127.0.0.1:{port}", "--no-progress"]  # fmt: skip
         done = subprocess.run(args, env=env, capture_output=True, text=True, timeout=300)
+        gpu = subprocess.run([*args[:4], "paper", "--budget", "paper", "--store", str(tmp_path / "gpu"),
+                              *args[9:]], env=env, capture_output=True, text=True, timeout=120)  # fmt: skip
     finally:
         subprocess.run(["ray", "stop", "--force"], env=env, capture_output=True, timeout=120)
     assert done.returncode == 0, done.stderr
     assert "8 of 8 jobs done" in done.stdout
     assert_same_records(reference[1], store)
+    assert gpu.returncode == 2 and "45 jobs need a GPU" in gpu.stderr and "has none" in gpu.stderr, gpu.stderr
+    assert not (tmp_path / "gpu").exists()

@@ -80,20 +80,27 @@ def test_job_ids_are_content_hashes_stable_across_processes(paper):
     assert other == [j.id for j in expand(paper, "smoke")]
 
 
-def test_a_changed_setting_changes_only_the_ids_it_touches(paper):
+def test_a_changed_setting_adds_a_run_and_renames_nothing(paper):
     base = {j.name: j.id for j in expand(paper, "smoke")}
     studies = list(paper.studies)  # the modality study's Lidar run now has 3 epochs; lidar_noise and paths keep 2
     grid = studies[0].train[0]
     studies[0] = dataclasses.replace(studies[0], train=(dataclasses.replace(grid, params={"n_epochs": 3}),
                                                          *studies[0].train[1:]))  # fmt: skip
     changed = {j.name: j for j in expand(dataclasses.replace(paper, studies=tuple(studies)), "smoke")}
-    name = "ppo-lidar-random-z0-1k"
-    twins = sorted(n for n in changed if n.startswith(f"{name}-") and "/" not in n)
-    assert len(twins) == 2  # one name, two runs: each named with its id
-    assert base[name] in {changed[t].id for t in twins}  # the unchanged run keeps its id
-    assert {changed[t].config["params"]["n_epochs"] for t in twins} == {2, 3}
-    assert sorted(set(changed) - set(base)) == sorted([*twins, *(f"{t}/main" for t in twins)])
-    assert all(changed[n].id == i for n, i in base.items() if not n.startswith(name))
+    new = sorted(set(changed) - set(base))
+    assert len(new) == 2 and new[0].startswith("ppo-lidar-random-z0-1k-o") and new[1] == f"{new[0]}/main"
+    assert changed[new[0]].config["params"]["n_epochs"] == 3 and changed[new[0]].studies == ("modality",)
+    assert set(base) - set(changed) == set()  # every other job keeps its name and its id
+    assert all(changed[n].id == i for n, i in base.items())
+    assert changed["ppo-lidar-random-z0-1k"].studies == ("lidar_noise", "paths")
+
+
+def test_two_evaluations_of_one_condition_are_refused(tmp_path):
+    path = tmp_path / "suite.yaml"
+    path.write_text("name: twice\nevaluations: [{name: a, zones: [0, 3]}, {name: b, zones: [3, 5]}]\n"
+                    "studies: [{name: s, train: [{algos: [ppo]}]}]\n")  # fmt: skip
+    with pytest.raises(ValueError, match="evaluations 'a' and 'b' both run ppo-lidar-random-z0-1k on zone 3"):
+        expand(load_suite_file(path), "smoke")
 
 
 def test_suite_round_trips_through_plain_data(paper):
