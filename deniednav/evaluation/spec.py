@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 
 from deniednav.envs.config import EnvConfig
-from deniednav.validation import check_fields
+from deniednav.validation import check_fields, check_integer
 
 DENIED = ("auto", "lidar", "camera", "both")
 MODALITY_DENIED = {"lidar": "lidar", "camera": "camera", "fusion": "both"}
@@ -61,8 +61,8 @@ class EvalSpec:
         if self.denied not in DENIED:
             raise ValueError(f"denied={self.denied!r} is not allowed; choose one of {list(DENIED)}")
         for name in ("episodes", "repeats"):
-            _integer(name, getattr(self, name), 1)
-        _integer("seed", self.seed, 0)
+            check_integer(name, getattr(self, name), 1)
+        check_integer("seed", self.seed, 0)
         if not isinstance(self.deterministic, bool):
             raise ValueError(f"deterministic must be true or false, got {self.deterministic!r}")
 
@@ -107,8 +107,3 @@ def episode_seed(seed: int, *index: int) -> int:
     ``seed``: a pure function of its arguments."""
     entropy = [int(seed), *(int(i) for i in index)]
     return int(np.random.SeedSequence(entropy).generate_state(1, np.uint64)[0])
-
-
-def _integer(name: str, value: object, low: int) -> None:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
-        raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")

@@ -12,7 +12,7 @@ import yaml
 from deniednav.agents.params import AlgoParams, build_params, params_class
 from deniednav.envs.config import MODALITIES, EnvConfig
 from deniednav.experiments.presets import preset_overlay
-from deniednav.validation import check_fields
+from deniednav.validation import check_fields, check_integer, plain
 
 PAPER_GOAL = {"lidar": "random", "camera": "static", "fusion": "random"}
 """The goal mode of each modality in the paper's experiments, used when none is given."""
@@ -49,9 +49,9 @@ class TrainConfig:
             raise ValueError(f"algo {self.algo!r} needs {params_class(self.algo).__name__}, got "
                              f"{type(self.params).__name__}")  # fmt: skip
         for name in ("steps", "checkpoint_every", "eval_episodes"):
-            _integer(name, getattr(self, name), 1)
-        _integer("eval_every", self.eval_every, 0)
-        _integer("seed", self.seed, 0)
+            check_integer(name, getattr(self, name), 1)
+        check_integer("eval_every", self.eval_every, 0)
+        check_integer("seed", self.seed, 0)
 
     @property
     def run_dir(self) -> Path:
@@ -60,7 +60,7 @@ class TrainConfig:
 
     def to_dict(self) -> dict[str, Any]:
         """Plain data (lists, not tuples) for YAML."""
-        return _plain(dataclasses.asdict(self))
+        return plain(dataclasses.asdict(self))
 
     def same_run(self, other: TrainConfig) -> bool:
         """Whether two configs describe the same run (the output directory aside)."""
@@ -124,16 +124,3 @@ def make_train_config(
         param_values["sheeprl"] = (*overlay["params"]["sheeprl"], *params["sheeprl"])  # type: ignore[index]
     return TrainConfig(algo=algo, env=EnvConfig.from_kwargs(**env_values), params=build_params(algo, param_values),
                        steps=steps, seed=seed, preset=preset, **run)  # fmt: skip
-
-
-def _integer(name: str, value: object, minimum: int) -> None:
-    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
-
-
-def _plain(value: Any) -> Any:
-    if isinstance(value, dict):
-        return {k: _plain(v) for k, v in value.items()}
-    if isinstance(value, (tuple, list)):
-        return [_plain(v) for v in value]
-    return value

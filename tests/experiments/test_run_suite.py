@@ -20,28 +20,8 @@ from deniednav.experiments.store import ResultsStore
 from deniednav.experiments.suite import load_suite_file
 
 from .store_records import assert_same_records, store_records
+from .tiny import TINY_SUITE as TINY
 
-TINY = """
-name = "tiny"
-[[evaluations]]
-name = "main"
-zones = [0, 3]
-[[studies]]
-name = "one"
-[[studies.train]]
-algos = ["ppo", "td3"]
-zones = [0, 3]
-steps = 300
-[budgets.tiny]
-preset = "smoke"
-step_scale = 1.0
-min_steps = 64
-episodes = 4
-repeats = 2
-checkpoints = 1
-evaluations = 0
-eval_episodes = 2
-"""
 BROKEN = """
 [[studies]]
 name = "broken"

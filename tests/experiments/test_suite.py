@@ -11,6 +11,8 @@ import pytest
 from deniednav.experiments.jobs import count_by_study, expand, job_id
 from deniednav.experiments.suite import BUDGETS, Suite, load_suite, load_suite_file
 
+from .tiny import TINY_SUITE as TINY
+
 PAPER_COUNTS = {  # SPEC 7, study by study: (training jobs, evaluation jobs); a run shared by studies counts in each
     "modality": (3, 5),  # PPO Lidar; PPO camera static and random goal (+2 empty-map evaluations)
     "learning_rate": (16, 20),  # 4 rates x (TD3, PPO, RecurrentPPO on the Lidar, RecurrentPPO on the camera)
@@ -108,27 +110,16 @@ def test_suite_round_trips_through_plain_data(paper):
     assert [j.id for j in expand(again, "cpu")] == [j.id for j in expand(paper, "cpu")]
 
 
-TINY = """
-name = "tiny"
-[[evaluations]]
-name = "main"
-zones = [0, 3]
-[[studies]]
-name = "one"
-[[studies.train]]
-algos = ["ppo"]
-steps = 1000
-"""
-
-
 @pytest.mark.parametrize(
     "old, new, message",
     [
         ('name = "tiny"', 'name = "tiny"\ncolour = "red"', "unknown key(s) in"),
-        ('algos = ["ppo"]', 'algos = ["sac"]', "unknown algos ['sac']"),
+        ('algos = ["ppo", "td3"]', 'algos = ["sac"]', "unknown algos ['sac']"),
         ("zones = [0, 3]", "zones = [0, 3]\nframes = 4", "unknown evaluation argument(s) ['frames']"),
-        ("steps = 1000", "steps = -5", "steps must be an integer >= 1"),
-        ('algos = ["ppo"]', 'algos = ["ppo"]\nmodalities = ["sonar"]', "unknown modalities ['sonar']"),
+        ("steps = 300", "steps = -5", "steps must be an integer >= 1"),
+        ('algos = ["ppo", "td3"]', 'algos = ["ppo"]\nmodalities = ["sonar"]', "unknown modalities ['sonar']"),
+        ("episodes = 4", "episodes = 0", "budgets.tiny: episodes must be an integer >= 1"),
+        ('name = "one"', 'name = "one"\npaths = "no"', "paths must be true or false"),
         ("zones = [0, 3]", "zones = [0, 3]\nepisodes = 10", "the budget decides the episodes"),
         ("zones = [0, 3]", 'zones = [0, 3]\n[[evaluations]]\nname = "main"', "more than one evaluation named"),
         ('name = "one"', 'name = "one"\nevaluations = ["mian"]', "asks for evaluations ['mian']"),
@@ -172,5 +163,5 @@ def test_a_suite_file_can_add_a_budget(tmp_path):
     path.write_text(TINY + "[budgets.mini]\npreset = 'smoke'\nstep_scale = 0.5\nmin_steps = 64\nepisodes = 3\n"
                     "repeats = 1\ncheckpoints = 1\nevaluations = 0\neval_episodes = 2\n")  # fmt: skip
     jobs = expand(load_suite_file(path), "mini")
-    assert [j.config.get("steps") for j in jobs] == [500, None]
-    assert jobs[1].config["spec"]["episodes"] == 3
+    assert [j.config.get("steps") for j in jobs] == [150] * 4 + [None] * 4
+    assert {j.config["spec"]["episodes"] for j in jobs[4:]} == {3}

@@ -17,3 +17,27 @@ def tiny_config(algo="ppo", modality="lidar", steps=256, out="", **run):
     run.setdefault("eval_episodes", 4)
     return make_train_config(algo, modality, steps=steps, preset="cpu", env=dict(TINY_ENV), params=TINY_PARAMS[algo],
                              out=str(out), **run)  # fmt: skip
+
+
+TINY_SUITE = """
+name = "tiny"
+[[evaluations]]
+name = "main"
+zones = [0, 3]
+[[studies]]
+name = "one"
+[[studies.train]]
+algos = ["ppo", "td3"]
+zones = [0, 3]
+steps = 300
+[budgets.tiny]
+preset = "smoke"
+step_scale = 1.0
+min_steps = 64
+episodes = 4
+repeats = 2
+checkpoints = 1
+evaluations = 0
+eval_episodes = 2
+"""
+"""A suite of four tiny Lidar runs (PPO and TD3, clean and on 3 m zones) and their evaluations, at its own budget."""
