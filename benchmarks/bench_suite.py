@@ -68,7 +68,9 @@ def job_hours(job: Job, warm: float, start_steps: int, rate: float) -> float:
     return (warm + (int(job.config["steps"]) - start_steps) / rate) / 3600
 
 
-def estimate(budget: str, steps: int, device: str, threads: int, modalities: list[str]) -> dict[str, object]:
+def estimate(
+    budget: str, steps: int, device: str, threads: int, modalities: list[str], algos: list[str]
+) -> dict[str, object]:
     import torch
 
     torch.set_num_threads(threads)
@@ -76,7 +78,7 @@ def estimate(budget: str, steps: int, device: str, threads: int, modalities: lis
     rows: list[dict[str, Any]] = []
     with tempfile.TemporaryDirectory() as tmp:
         for (algo, modality), group in sorted(kinds(jobs).items()):
-            if modality not in modalities:
+            if modality not in modalities or algo not in algos:
                 continue
             warm, start_steps, rate = probe(group[0], steps, device, Path(tmp) / f"{algo}-{modality}")
             total = sum(int(j.config["steps"]) for j in group)
@@ -104,6 +106,8 @@ def main() -> None:
     p.add_argument("--device", default="cpu")
     p.add_argument("--threads", type=int, default=1, help="PyTorch threads (a suite job uses 1)")
     p.add_argument("--modalities", nargs="+", default=["lidar", "camera"], help="only these jobs (default: all)")
+    p.add_argument("--algos", nargs="+", default=["td3", "ppo", "recurrent_ppo", "dreamerv3"],
+                   help="only these algorithms (default: all)")  # fmt: skip
     p.add_argument("--json", help="write the numbers to this file")
     ns = parser.parse_args()
     if ns.command == "smoke":
@@ -111,7 +115,7 @@ def main() -> None:
             wall = smoke(Path(ns.store or Path(tmp) / "store"))
         print(f"deniednav run paper --budget smoke: {wall:.1f} s")
         return
-    result = estimate(ns.budget, ns.probe, ns.device, ns.threads, ns.modalities)
+    result = estimate(ns.budget, ns.probe, ns.device, ns.threads, ns.modalities, ns.algos)
     if ns.json:
         Path(ns.json).write_text(json.dumps(result, indent=2))
 

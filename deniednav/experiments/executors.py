@@ -17,8 +17,7 @@ from multiprocessing.connection import wait as wait_for
 from multiprocessing.process import BaseProcess
 from typing import Any, Protocol
 
-from deniednav.experiments.jobs import Job
-from deniednav.experiments.worker import Outcome, execute
+from deniednav.experiments.jobs import Job, Outcome
 
 EXECUTORS = ("local", "ray")
 EXIT_S = 10.0
@@ -77,7 +76,7 @@ def _local_gpus(jobs: list[Job]) -> int:
 
     count = torch.cuda.device_count()
     if count == 0:
-        raise ValueError(f"{needing} jobs run on a CUDA GPU (camera and DreamerV3 jobs at this budget), but PyTorch "
+        raise ValueError(f"{needing} jobs run on a CUDA GPU (see the budget's gpu_jobs), but PyTorch "
                          "sees none here: run them on a GPU machine or a Ray cluster with GPUs, or use --budget "
                          "cpu")  # fmt: skip
     return count
@@ -162,6 +161,7 @@ def _child(job: Job, root: str, send: Connection, suite_pid: int, gpu: int | Non
     threading.Thread(target=_exit_with, args=(suite_pid,), daemon=True).start()
     if gpu is not None:  # before anything initialises CUDA: the job sees its GPU as cuda:0
         os.environ["CUDA_VISIBLE_DEVICES"] = str(gpu)
+    from deniednav.experiments.worker import execute  # preloaded by the fork server
     send.send(execute(job, root))
     send.close()
 
@@ -211,10 +211,12 @@ class RayExecutor:
         needing = sum(1 for j in jobs if j.gpus)
         if needing and not self.gpus:
             ray.shutdown()
-            raise ValueError(f"{needing} jobs need a GPU (camera and DreamerV3 jobs at this budget), but the Ray "
+            raise ValueError(f"{needing} jobs need a GPU (see the budget's gpu_jobs), but the Ray "
                              f"cluster at {address} has none: add GPU nodes, or use --budget cpu")  # fmt: skip
         self.slots = min(workers or self.cpus, self.cpus)
         self.root = root
+        from deniednav.experiments.worker import execute
+
         self.task = ray.remote(max_calls=1, max_retries=0)(execute)
         self.refs: dict[Any, Job] = {}
 

@@ -64,6 +64,20 @@ class Job:
         return f"runs/{self.config['policy_id']}-{self.config['train'][:8]}"
 
 
+@dataclass(frozen=True)
+class Outcome:
+    """How a job ended."""
+
+    job_id: str
+    """The job."""
+    state: str
+    """``done`` or ``failed``."""
+    wall_s: float
+    """Its wall time [s]."""
+    error: str = ""
+    """The traceback, when it failed."""
+
+
 def job_id(kind: str, content: Mapping[str, Any]) -> str:
     """The content hash of a job: SHA-256 of its kind and config as canonical JSON (sorted keys, no spaces)."""
     text = json.dumps({"kind": kind, "config": content}, sort_keys=True, separators=(",", ":"), allow_nan=False)
@@ -105,8 +119,8 @@ def _grid_configs(grid: TrainGrid, budget: Budget, where: str) -> Iterator[tuple
                "camera_zone": zone if denied in ("camera", "both") else 0.0}  # fmt: skip
         if goal is not None:
             env["goal"] = goal
-        image = modality != "lidar" or algo == "dreamerv3"
-        params = {**grid.params, "device": budget.image_device if image else "cpu"}
+        on_gpu = algo in budget.gpu_jobs or modality in budget.gpu_jobs
+        params = {**grid.params, "device": "cuda" if on_gpu else "cpu"}
         if rate is not None:
             params["learning_rate"] = rate
         steps = budget.steps(grid.steps_for(zone))

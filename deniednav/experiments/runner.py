@@ -13,10 +13,10 @@ from pathlib import Path
 from tqdm.auto import tqdm
 
 from deniednav.experiments.executors import Executor, make_executor
-from deniednav.experiments.jobs import Job, expand
+from deniednav.experiments.jobs import Job, Outcome, expand
 from deniednav.experiments.store import JobIndex, ResultsStore
 from deniednav.experiments.suite import Suite
-from deniednav.experiments.worker import Outcome, is_complete
+from deniednav.experiments.worker import is_complete
 
 POLL_S = 0.5
 """How often the scheduler looks at its jobs [s]."""

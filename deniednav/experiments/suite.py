@@ -46,9 +46,22 @@ from deniednav.evaluation.spec import EvalSpec
 from deniednav.experiments.presets import PRESETS
 from deniednav.validation import check_fields, check_integer, plain
 
-DEVICES = ("cpu", "cuda")
 BUDGET_FIELDS_FROM_EVAL = ("episodes", "repeats")
 """EvalSpec fields a suite's evaluation may not set: the budget decides them."""
+
+
+def _members(name: str, values: object, allowed: typing.Iterable[str], empty: bool = False) -> None:
+    allowed = tuple(allowed)
+    if not isinstance(values, tuple) or (not values and not empty):
+        raise ValueError(f"{name} must be a non-empty list, got {values!r}")
+    unknown = [v for v in values if v not in allowed]
+    if unknown:
+        raise ValueError(f"unknown {name} {unknown}; allowed: {sorted(allowed)}")
+
+
+def _name(what: str, name: object) -> None:
+    if not isinstance(name, str) or not name or not all(c.isalnum() or c in "-_" for c in name):
+        raise ValueError(f"a {what} name must be letters, digits, '-' and '_', got {name!r}")
 
 
 @dataclass(frozen=True)
@@ -71,8 +84,9 @@ class Budget:
     """Periodic deterministic evaluations per run (they choose ``best_model``); 0 = none."""
     eval_episodes: int
     """Episodes of each periodic evaluation."""
-    image_device: str = "cpu"
-    """PyTorch device of the camera, fusion and DreamerV3 jobs: ``cpu`` or ``cuda`` (Lidar jobs run on CPUs)."""
+    gpu_jobs: tuple[str, ...] = ()
+    """The jobs that run on a CUDA GPU: those whose algorithm or modality is listed (``camera``, ``dreamerv3``,
+    ...); the others run on CPUs."""
     note: str = ""
     """One line for the help text."""
 
@@ -84,18 +98,21 @@ class Budget:
         for name in ("min_steps", "episodes", "repeats", "checkpoints", "eval_episodes"):
             check_integer(name, getattr(self, name), 1)
         check_integer("evaluations", self.evaluations, 0)
-        if self.image_device not in DEVICES:
-            raise ValueError(f"image_device must be one of {list(DEVICES)}, got {self.image_device!r}")
+        _members("gpu_jobs", self.gpu_jobs, (*ALGORITHMS, *MODALITIES), empty=True)
 
     def steps(self, paper_steps: int) -> int:
         """The steps of a run the suite gives ``paper_steps`` at the published budget."""
         return max(self.min_steps, round(paper_steps * self.step_scale))
 
 
+PAPER_GPU_JOBS = ("camera", "fusion", "dreamerv3", "td3")
+"""At the paper budget: every image job, and TD3 on the Lidar too, whose 16,384-transition batches make one CPU core
+train at 1.3 env-steps/s (254 h for the suite's 8 Lidar TD3 runs; ``benchmarks/bench_suite.py``)."""
+
 BUDGETS: dict[str, Budget] = {
     "paper": Budget("paper", 1.0, 1, episodes=100, repeats=5, checkpoints=10, evaluations=10, eval_episodes=50,
-                    image_device="cuda", note="the published steps, episodes and repeats; camera and DreamerV3 jobs "
-                    "on a GPU"),
+                    gpu_jobs=PAPER_GPU_JOBS, note="the published steps, episodes and repeats; camera, DreamerV3 and "
+                    "TD3 jobs on a GPU"),
     "cpu": Budget("cpu", 0.2, 1000, episodes=100, repeats=5, checkpoints=5, evaluations=5, eval_episodes=50,
                   note="the CPU presets (not the paper's) for a fifth of the steps, the full evaluation protocol"),
     "smoke": Budget("smoke", 0.002, 256, episodes=10, repeats=2, checkpoints=1, evaluations=0, eval_episodes=10,
@@ -360,7 +377,10 @@ def _budget(data: Any, source: str) -> Budget:
     if not isinstance(data, dict):
         raise ValueError(f"{source} must be a table, got {type(data).__name__}")
     check_fields(Budget, data, f"key(s) in {source}")
-    return _build(Budget, data, source)
+    values = dict(data)
+    if isinstance(values.get("gpu_jobs"), list):
+        values["gpu_jobs"] = tuple(values["gpu_jobs"])
+    return _build(Budget, values, source)
 
 
 def _build(cls: Any, values: dict[str, Any], source: str) -> Any:
@@ -381,17 +401,3 @@ def _list(data: dict[str, Any], key: str) -> list[Any]:
     if isinstance(value, str) or not isinstance(value, (list, tuple)):
         raise ValueError(f"{key} must be a list, got {value!r}")
     return list(value)
-
-
-def _members(name: str, values: object, allowed: typing.Iterable[str], empty: bool = False) -> None:
-    allowed = tuple(allowed)
-    if not isinstance(values, tuple) or (not values and not empty):
-        raise ValueError(f"{name} must be a non-empty list, got {values!r}")
-    unknown = [v for v in values if v not in allowed]
-    if unknown:
-        raise ValueError(f"unknown {name} {unknown}; allowed: {sorted(allowed)}")
-
-
-def _name(what: str, name: object) -> None:
-    if not isinstance(name, str) or not name or not all(c.isalnum() or c in "-_" for c in name):
-        raise ValueError(f"a {what} name must be letters, digits, '-' and '_', got {name!r}")

@@ -13,28 +13,13 @@ import sys
 import time
 import traceback
 from collections.abc import Iterator
-from dataclasses import dataclass
 from pathlib import Path
 
 from deniednav.evaluation.spec import EvalSpec
 from deniednav.experiments.config import TrainConfig
-from deniednav.experiments.jobs import EVAL_NUM_ENVS, Job
+from deniednav.experiments.jobs import EVAL_NUM_ENVS, Job, Outcome
 from deniednav.experiments.run_dir import RunDir
 from deniednav.experiments.store import ResultsStore
-
-
-@dataclass(frozen=True)
-class Outcome:
-    """How a job ended."""
-
-    job_id: str
-    """The job."""
-    state: str
-    """``done`` or ``failed``."""
-    wall_s: float
-    """Its wall time [s]."""
-    error: str = ""
-    """The traceback, when it failed."""
 
 
 def execute(job: Job, root: str) -> Outcome:

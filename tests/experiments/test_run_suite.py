@@ -183,7 +183,7 @@ def test_bad_input_is_refused_before_any_job(tmp_path, capsys, reference):
     assert "--workers must be an integer >= 1" in capsys.readouterr().err
     if not torch.cuda.is_available():
         assert main(["run", "paper", "--budget", "paper", "--store", str(fresh)]) == 2
-        assert "45 jobs run on a CUDA GPU" in capsys.readouterr().err
+        assert "61 jobs run on a CUDA GPU" in capsys.readouterr().err
     assert not fresh.exists()
 
 
@@ -213,5 +213,5 @@ def test_ray_cluster_gives_the_same_records_as_the_local_executor(tmp_path, refe
     assert done.returncode == 0, done.stderr
     assert "8 of 8 jobs done" in done.stdout
     assert_same_records(reference[1], store)
-    assert gpu.returncode == 2 and "45 jobs need a GPU" in gpu.stderr and "has none" in gpu.stderr, gpu.stderr
+    assert gpu.returncode == 2 and "61 jobs need a GPU" in gpu.stderr and "has none" in gpu.stderr, gpu.stderr
     assert not (tmp_path / "gpu").exists()

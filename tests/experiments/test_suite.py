@@ -53,11 +53,12 @@ def test_paper_expands_to_every_study_at_every_budget(paper, budget):
     assert len(empty) == 15 and all(j.config["spec"]["map"] == "empty" for j in empty)
 
 
-def test_paper_budget_puts_camera_and_dreamer_jobs_on_a_gpu(paper):
+def test_paper_budget_puts_camera_dreamer_and_td3_jobs_on_a_gpu(paper):
     jobs = [j for j in expand(paper, "paper") if j.kind == "train"]
     on_gpu = {j.name for j in jobs if j.gpus}
-    image = {j.name for j in jobs if j.config["env"]["modality"] == "camera" or j.config["algo"] == "dreamerv3"}
-    assert on_gpu == image
+    heavy = {j.name for j in jobs
+             if j.config["env"]["modality"] == "camera" or j.config["algo"] in ("dreamerv3", "td3")}  # fmt: skip
+    assert on_gpu == heavy and len(on_gpu) == 23
     assert all(j.config["params"]["device"] == ("cuda" if j.gpus else "cpu") for j in jobs)
     assert not any(j.gpus for j in expand(paper, "cpu"))
 
