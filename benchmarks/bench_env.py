@@ -1,7 +1,7 @@
 """Speed benchmark of the environments: env-steps per second on one core.
 
     python benchmarks/bench_env.py            # the full table (a few minutes)
-    python benchmarks/bench_env.py --quick    # fewer sizes and repeats (the README's main job)
+    python benchmarks/bench_env.py --quick    # fewer sizes and repeats
 
 For Lidar-only, camera 64x64 and camera 160x160, at num_envs 1, 16, 64 and 256, without and with denial
 zones (5 m zones, random placement, the reference effects), it steps the batched env with random actions
