@@ -120,7 +120,7 @@ def _grid_configs(grid: TrainGrid, budget: Budget, where: str) -> Iterator[tuple
         if goal is not None:
             env["goal"] = goal
         on_gpu = algo in budget.gpu_jobs or modality in budget.gpu_jobs
-        params = {**grid.params, "device": "cuda" if on_gpu else "cpu"}
+        params = {"device": "cuda" if on_gpu else "cpu", **grid.params}  # a grid may name its device
         if rate is not None:
             params["learning_rate"] = rate
         steps = budget.steps(grid.steps_for(zone))
