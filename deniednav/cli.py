@@ -282,7 +282,7 @@ def _run_command(ns: argparse.Namespace) -> int:
         try:
             html, _ = write_store_report(store, progress=not ns.no_progress)
             print(f"report: {html}")
-        except (FileNotFoundError, ValueError) as exc:  # the jobs' outcome decides the exit status, not the report
+        except (OSError, ValueError, TypeError, KeyError) as exc:  # the jobs decide the exit status, not the report
             print(f"no report: {exc}", file=sys.stderr)
     return 1 if result.failed else 0
 

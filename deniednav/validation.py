@@ -13,7 +13,7 @@ def check_fields(cls: type, keys: Iterable[str], what: str, error: type[Exceptio
     """Raise ``error`` naming the ``keys`` that are not fields of ``cls`` (``what``: how they are called, e.g.
     ``"environment argument(s)"``), with the allowed ones."""
     names = {f.name for f in dataclasses.fields(cls)}
-    unknown = sorted(set(keys) - names)
+    unknown = sorted(map(str, set(keys) - names))
     if unknown:
         raise error(f"unknown {what} {unknown}; allowed: {sorted(names)}")
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 import logging
 import multiprocessing as mp
 import os
+import signal
 import socket
 import threading
 import time
@@ -68,10 +69,11 @@ def make_executor(name: str, root: str, jobs: list[Job], workers: int | None = N
     return RayExecutor(root, address, jobs, workers)
 
 
-def _local_gpus(jobs: list[Job]) -> int:
+def _local_gpus(jobs: list[Job]) -> list[str]:
+    """The GPUs this process may use, as ``CUDA_VISIBLE_DEVICES`` names them (a scheduler's, MIG ids), or ``[]``."""
     needing = sum(1 for j in jobs if j.gpus)
     if not needing:
-        return 0
+        return []
     import torch
 
     count = torch.cuda.device_count()
@@ -79,7 +81,8 @@ def _local_gpus(jobs: list[Job]) -> int:
         raise ValueError(f"{needing} jobs run on a CUDA GPU (see the budget's gpu_jobs), but PyTorch "
                          "sees none here: run them on a GPU machine or a Ray cluster with GPUs, or use --budget "
                          "cpu")  # fmt: skip
-    return count
+    visible = [d.strip() for d in os.environ.get("CUDA_VISIBLE_DEVICES", "").split(",") if d.strip()]
+    return visible[:count] if visible else [str(i) for i in range(count)]
 
 
 # -------------------------------------------------------------------------------------------------- local
@@ -88,13 +91,14 @@ def _local_gpus(jobs: list[Job]) -> int:
 class LocalExecutor:
     """Up to ``workers`` jobs at once (and one per GPU), each in a fresh process forked from a fork server."""
 
-    def __init__(self, root: str, workers: int, gpus: int = 0) -> None:
+    def __init__(self, root: str, workers: int, gpus: list[str] | None = None) -> None:
         self.root, self.workers = root, workers
-        self.free_gpus = list(range(gpus))
-        """The indices of the GPUs no job holds; a GPU job gets one as its only visible device."""
+        self.free_gpus = list(gpus or [])
+        """The GPUs no job holds (``CUDA_VISIBLE_DEVICES`` names); a GPU job gets one as its only visible device,
+        a CPU job none."""
         self.context = mp.get_context("forkserver")
         self.context.set_forkserver_preload(PRELOAD)
-        self.jobs: dict[str, tuple[Job, BaseProcess, Connection, int | None]] = {}
+        self.jobs: dict[str, tuple[Job, BaseProcess, Connection, str | None]] = {}
 
     @property
     def running(self) -> int:
@@ -156,11 +160,12 @@ class LocalExecutor:
         self.jobs.clear()
 
 
-def _child(job: Job, root: str, send: Connection, suite_pid: int, gpu: int | None) -> None:
+def _child(job: Job, root: str, send: Connection, suite_pid: int, gpu: str | None) -> None:
     """A job's process: run it, send the outcome; exit at once if the suite's process dies."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the suite's to handle: it stops its jobs
     threading.Thread(target=_exit_with, args=(suite_pid,), daemon=True).start()
-    if gpu is not None:  # before anything initialises CUDA: the job sees its GPU as cuda:0
-        os.environ["CUDA_VISIBLE_DEVICES"] = str(gpu)
+    # before anything initialises CUDA: a GPU job sees its GPU as cuda:0, a CPU job sees none
+    os.environ["CUDA_VISIBLE_DEVICES"] = gpu if gpu is not None else ""
     from deniednav.experiments.worker import execute  # preloaded by the fork server
     send.send(execute(job, root))
     send.close()
@@ -251,7 +256,8 @@ class RayExecutor:
         for ref in self.refs:
             self.ray.cancel(ref, force=True)
         self.refs.clear()
-        self.ray.shutdown()
+        if self.ray.is_initialized():
+            self.ray.shutdown()
 
 
 def _check_reachable(address: str) -> None:

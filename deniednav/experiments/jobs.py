@@ -124,16 +124,24 @@ def _grid_configs(grid: TrainGrid, budget: Budget, where: str) -> Iterator[tuple
         if rate is not None:
             params["learning_rate"] = rate
         steps = budget.steps(grid.steps_for(zone))
+        run = {"checkpoint_every": max(1, steps // budget.checkpoints), "eval_episodes": budget.eval_episodes,
+               "eval_every": steps // budget.evaluations if budget.evaluations else 0}  # fmt: skip
         try:
-            config = make_train_config(
-                algo, modality, steps=steps, preset=budget.preset, seed=seed, env=env, params=params,
-                checkpoint_every=max(1, steps // budget.checkpoints),
-                eval_every=steps // budget.evaluations if budget.evaluations else 0,
-                eval_episodes=budget.eval_episodes,
-            )  # fmt: skip
-        except (TypeError, ValueError) as exc:
+            config = make_train_config(algo, modality, steps=steps, preset=budget.preset, seed=seed, env=env,
+                                       params=params, **run)  # fmt: skip
+            plain_env = {k: v for k, v in env.items() if k not in grid.env}
+            plain_params = {k: v for k, v in params.items() if k not in grid.params}
+            plain_params.setdefault("device", "cuda" if on_gpu else "cpu")
+            base = make_train_config(algo, modality, steps=steps, preset=budget.preset, seed=seed, env=plain_env,
+                                     params=plain_params, **run)  # fmt: skip
+        except (TypeError, ValueError, AttributeError) as exc:
             raise ValueError(f"{where} ({algo}, {modality}, zone {zone:g}): {exc}") from exc
-        yield config, train_name(config, rate, {"env": dict(grid.env), "params": dict(grid.params)})
+        yield config, train_name(config, rate, _difference(base.to_dict(), config.to_dict()))
+
+
+def _difference(base: dict[str, Any], config: dict[str, Any]) -> dict[str, Any]:
+    """The env and params values of ``config`` that differ from ``base`` (the run without the grid's overrides)."""
+    return {part: {k: v for k, v in config[part].items() if base[part].get(k) != v} for part in ("env", "params")}
 
 
 def _check_tasks(trains: dict[str, Job], wanted: list[tuple[str, str, Evaluation]]) -> None:
@@ -147,9 +155,13 @@ def _check_tasks(trains: dict[str, Job], wanted: list[tuple[str, str, Evaluation
     for train_id, _, evaluation in dict.fromkeys(wanted):
         job = trains[train_id]
         env = EnvConfig.from_kwargs(**job.config["env"])
+        what = f"evaluation {evaluation.name!r} of {job.name}"
         for zone in evaluation.spec.zones:
-            condition = evaluation.spec.condition(env, zone)
-            key = _build(condition, built, f"evaluation {evaluation.name!r} of {job.name}", job.studies)
+            try:
+                condition = evaluation.spec.condition(env, zone)
+            except (TypeError, ValueError) as exc:
+                raise ValueError(f"{what} (studies {list(job.studies)}): {exc}") from exc
+            key = _build(condition, built, what, job.studies)
             denied = evaluation.spec.denied_sensor(env.modality)
             first = owners.setdefault((train_id, f"{key}|{denied}"), evaluation.name)
             if first != evaluation.name:
@@ -183,9 +195,9 @@ def train_name(
 ) -> str:
     """``<algo>-<modality>-<goal>-z<zone>[-lr<rate>]-<steps>[-s<seed>][-o<hash>]``: the policy id of a suite's run.
 
-    ``lr`` only when the grid sets the rate; ``o`` and six hex digits of the grid's ``env`` and ``params``
-    overrides when it has any, so that runs differing only in those have different names, each a function of
-    the run alone (adding a run to a suite renames nothing)."""
+    ``lr`` only when the grid sets the rate; ``o`` and six hex digits of ``overrides`` (the values the grid's
+    ``env`` and ``params`` change from the preset's) when there are any, so that runs differing only in those have
+    different names, each a function of the run's config alone (adding or reordering runs renames nothing)."""
     env = config.env
     zone = env.lidar_zone if env.modality == "lidar" else env.camera_zone
     parts = [config.algo, env.modality, env.goal, f"z{zone:g}"]

@@ -56,7 +56,10 @@ def run_suite(
             states = index.sync(jobs, _complete(jobs, store.root))
             skipped = sum(s == "done" for s in states.values())
             scheduler = _Scheduler(jobs, states, index, runner)
-            scheduler.run(f"{suite.name} ({budget})", progress)
+            try:
+                scheduler.run(f"{suite.name} ({budget})", progress)
+            finally:
+                runner.close()  # every job stopped while the store is still locked
     finally:
         runner.close()
     failed = tuple((j.name, _last_line(str(index.rows[j.id]["error"]))) for j in jobs if j.id in scheduler.failed)

@@ -98,6 +98,8 @@ class ResultsStore:
             data = yaml.safe_load(self.identity.read_text())
             if not isinstance(data, dict) or not {"suite", "budget", "jobs"} <= set(data):
                 raise KeyError("suite, budget and jobs")
+            if not isinstance(data["jobs"], list):
+                raise KeyError("jobs must be a list of job ids")
         except (OSError, yaml.YAMLError, KeyError) as exc:
             raise StoreError(f"{self.identity} is not a valid store file ({exc!r}); pick another --store") from exc
         return data
@@ -109,8 +111,12 @@ class ResultsStore:
         ``store.yaml`` records the suite's definition and its ``job_ids``: the jobs of the suite as it is now (the
         index also keeps the rows of jobs that an earlier version of the suite had)."""
         self.check(suite, budget)
-        self.root.mkdir(parents=True, exist_ok=True)
-        with open(self.root / LOCK_FILE, "a+") as lock:
+        try:
+            self.root.mkdir(parents=True, exist_ok=True)
+            lock = open(self.root / LOCK_FILE, "a+")  # noqa: SIM115 (closed by the with below)
+        except OSError as exc:
+            raise StoreError(f"cannot create the store {self.root}: {exc}") from exc
+        with lock:
             try:
                 fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
             except BlockingIOError as exc:

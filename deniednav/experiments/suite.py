@@ -91,10 +91,13 @@ class Budget:
     """One line for the help text."""
 
     def __post_init__(self) -> None:
-        if self.preset not in PRESETS:
+        if not isinstance(self.preset, str) or self.preset not in PRESETS:
             raise ValueError(f"budget preset {self.preset!r} is unknown; choose one of {sorted(PRESETS)}")
-        if not isinstance(self.step_scale, (int, float)) or not math.isfinite(self.step_scale) or self.step_scale <= 0:
-            raise ValueError(f"step_scale must be a number > 0, got {self.step_scale!r}")
+        scale = self.step_scale
+        if isinstance(scale, bool) or not isinstance(scale, (int, float)) or not math.isfinite(scale) or scale <= 0:
+            raise ValueError(f"step_scale must be a number > 0, got {scale!r}")
+        if not isinstance(self.note, str):
+            raise ValueError(f"note must be a string, got {self.note!r}")
         for name in ("min_steps", "episodes", "repeats", "checkpoints", "eval_episodes"):
             check_integer(name, getattr(self, name), 1)
         check_integer("evaluations", self.evaluations, 0)
@@ -167,6 +170,9 @@ class TrainGrid:
                 raise ValueError(f"env may not set {name!r}: the grid's modalities, goals and zones do")
         if "learning_rate" in self.params:
             raise ValueError("params may not set 'learning_rate': use learning_rates")
+        if self.params.get("device", "cpu") not in ("cpu", "cuda"):
+            raise ValueError(f"params.device must be 'cpu' or 'cuda' (a job on a GPU gets one of its own), got "
+                             f"{self.params['device']!r}")  # fmt: skip
 
     def steps_for(self, zone: float) -> int:
         """The ``paper``-budget steps of the run trained on ``zone``."""
@@ -208,6 +214,8 @@ class Study:
         _name("study", self.name)
         if not self.train:
             raise ValueError(f"study {self.name!r} has no training runs (train = [])")
+        if self.evaluations is not None and not all(isinstance(e, str) for e in self.evaluations):
+            raise ValueError(f"evaluations must be a list of evaluation names, got {list(self.evaluations)!r}")
         if not isinstance(self.paths, bool):
             raise ValueError(f"paths must be true or false, got {self.paths!r}")
         if not isinstance(self.title, str):
@@ -268,6 +276,8 @@ class Suite:
         budgets = data.get("budgets") or {}
         if not isinstance(budgets, dict):
             raise ValueError(f"{source}: budgets must be a table of budgets, got {type(budgets).__name__}")
+        for key in budgets:
+            _name("budget", key)
         values["budgets"] = {**BUDGETS, **{str(k): _budget(v, f"{source}: budgets.{k}") for k, v in budgets.items()}}
         for key in ("name", "description"):
             if key in values and not isinstance(values[key], str):

@@ -32,10 +32,12 @@ def execute(job: Job, root: str) -> Outcome:
     log = store.log(job)
     try:
         with store.job_lock(), _output_to(log):
-            print(f"--- {job.kind} {job.name} ({job.id}), pid {os.getpid()}, {time.strftime('%Y-%m-%d %H:%M:%S')}")
+            gpus = os.environ.get("CUDA_VISIBLE_DEVICES")
+            print(f"--- {job.kind} {job.name} ({job.id}), pid {os.getpid()}, CUDA_VISIBLE_DEVICES={gpus!r}, "
+                  f"{time.strftime('%Y-%m-%d %H:%M:%S')}")  # fmt: skip
             _limit_threads(job.cpus)
             run_job(job, Path(root))
-    except Exception:
+    except (Exception, SystemExit):  # a library's sys.exit is a failure of the job, not of the suite
         error = traceback.format_exc()
         with contextlib.suppress(OSError), open(log, "a") as f:
             f.write(error)

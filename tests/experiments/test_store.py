@@ -52,3 +52,27 @@ def test_a_corrupt_index_is_a_clear_error(tmp_path):
     store.index_file.write_bytes(b"not parquet")
     with pytest.raises(StoreError, match=r"jobs\.parquet is not a readable index"):
         JobIndex(store)
+
+
+def test_local_executor_gives_each_gpu_job_one_gpu_and_cpu_jobs_none(tmp_path, paper):
+    """Two evaluation jobs whose runs do not exist: they fail at once, after the log says what they could see."""
+    import dataclasses
+
+    from deniednav.experiments.executors import LocalExecutor
+
+    evaluations = [j for j in expand(paper, "smoke") if j.kind == "evaluate"][:3]
+    jobs = [dataclasses.replace(evaluations[0], gpus=1), dataclasses.replace(evaluations[1], gpus=1), evaluations[2]]
+    executor = LocalExecutor(str(tmp_path), workers=3, gpus=["5", "7"])
+    try:
+        for job in jobs:
+            assert executor.has_room(job)
+            executor.start(job)
+        assert not executor.has_room(jobs[0]) and executor.free_gpus == []  # both GPUs held
+        outcomes = []
+        while executor.running:
+            outcomes += executor.wait(1.0)
+    finally:
+        executor.close()
+    assert {o.state for o in outcomes} == {"failed"} and sorted(executor.free_gpus) == ["5", "7"]
+    seen = [(tmp_path / "logs" / f"{j.id}.log").read_text().splitlines()[0].split(", ")[2] for j in jobs]
+    assert seen == ["CUDA_VISIBLE_DEVICES='5'", "CUDA_VISIBLE_DEVICES='7'", "CUDA_VISIBLE_DEVICES=''"]
