@@ -7,11 +7,14 @@ the rows inside a zone.
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
+from deniednav.denial.effect_params import Dropout, Spoof
 from deniednav.denial.pointcloud import VELODYNE, perturb_lidar_gaussian
 from deniednav.sensors.lidar import add_range_noise
 from deniednav.sim.geometry import Geometry
+from deniednav.sim.rng import uniform
 
 
 def gaussian(
@@ -32,6 +35,34 @@ def range_gaussian(
     """N(0, std) on each sector value, clipped to [0, max_range]."""
     out = readings.copy()
     add_range_noise(out, inside, stream, std, max_range)
+    return out
+
+
+def dropout(
+    readings: np.ndarray, inside: np.ndarray, stream: np.ndarray, params: Dropout, max_range: float
+) -> np.ndarray:
+    """Each sector of the rows inside reads ``max_range`` with probability ``params.probability`` (one uniform draw
+    per sector of those rows)."""
+    out = readings.copy()
+    _dropout(out, inside, stream, params.probability, max_range)
+    return out
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _dropout(readings: np.ndarray, inside: np.ndarray, stream: np.ndarray, p: float, max_range: float) -> None:
+    for i in range(readings.shape[0]):
+        if inside[i]:
+            for j in range(readings.shape[1]):
+                if uniform(stream, i, 0.0, 1.0) < p:
+                    readings[i, j] = max_range
+
+
+def spoof(readings: np.ndarray, inside: np.ndarray, params: Spoof) -> np.ndarray:
+    """The sectors ``first..last`` of the rows inside read ``min(reading, distance)``: a phantom obstacle."""
+    out = readings.copy()
+    rows = np.flatnonzero(inside)
+    block = out[rows, params.first : params.last + 1]
+    out[rows, params.first : params.last + 1] = np.minimum(block, params.distance)
     return out
 
 

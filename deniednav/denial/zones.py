@@ -50,3 +50,12 @@ def sample_centers(mask: np.ndarray, stream: np.ndarray, side: float, bounds: np
         if mask[i]:
             out[i, 0] = uniform(stream, i, bounds[0] + half, bounds[1] - half)
             out[i, 1] = uniform(stream, i, bounds[2] + half, bounds[3] - half)
+
+
+def severity(positions: np.ndarray, centers: np.ndarray, side: float) -> np.ndarray:
+    """How deep each position (N, 2) is in its square zone (centres (N, 2)): 1 at the centre, falling linearly to 0
+    at the edge (and 0 outside), by the larger of the two axis distances."""
+    if side <= 0:
+        return np.zeros(len(positions))
+    depth = np.max(np.abs(positions - centers), axis=1) / (0.5 * side)
+    return np.clip(1.0 - depth, 0.0, 1.0)

@@ -1,0 +1,236 @@
+"""The effect library: each effect changes only the rows inside, never its input, and has the statistics its
+parameters say; freeze and delay return the right earlier readings; bad parameters are named."""
+
+import re
+
+import numpy as np
+import pytest
+
+from deniednav.denial import camera_effects, goal_effects, lidar_effects
+from deniednav.denial.effect_params import (
+    EFFECTS,
+    PRESETS,
+    Blur,
+    BrightnessContrast,
+    CameraGaussian,
+    Dropout,
+    GoalNoise,
+    Jpeg,
+    RandomErase,
+    Spoof,
+    effect_params,
+    preset,
+)
+from deniednav.denial.history import History, delay, freeze
+from deniednav.denial.zones import severity
+from deniednav.sim.rng import seed_streams
+
+N = 8
+INSIDE = np.array([True, False, True, False, False, True, False, True])
+MAX_RANGE = 10.0
+
+
+def streams(n=N, seed=0):
+    return np.array([seed_streams(seed + i)["sensor"] for i in range(n)], dtype=np.uint64)
+
+
+@pytest.fixture
+def lidar():
+    return np.random.default_rng(0).uniform(0.3, MAX_RANGE, (N, 20))
+
+
+@pytest.fixture
+def images():
+    return np.random.default_rng(1).integers(0, 256, (N, 24, 32, 3), dtype=np.uint8)
+
+
+LIDAR = {
+    "dropout": lambda r, s: lidar_effects.dropout(r, INSIDE, s, Dropout(0.5), MAX_RANGE),
+    "spoof": lambda r, s: lidar_effects.spoof(r, INSIDE, Spoof(0.2, 3, 9)),
+    "range_gaussian": lambda r, s: lidar_effects.range_gaussian(r, INSIDE, s, 1.0, MAX_RANGE),
+}
+CAMERA = {
+    "blackout": lambda x, s: camera_effects.blackout(x, INSIDE),
+    "gaussian": lambda x, s: camera_effects.gaussian(x, INSIDE, s, CameraGaussian(40.0), np.ones(N)),
+    "random_erase": lambda x, s: camera_effects.random_erase(x, INSIDE, s, RandomErase(0.2, 7)),
+    "blur": lambda x, s: camera_effects.blur(x, INSIDE, Blur(1.5)),
+    "brightness_contrast": lambda x, s: camera_effects.brightness_contrast(x, INSIDE, BrightnessContrast(0.2, 0.5)),
+    "jpeg": lambda x, s: camera_effects.jpeg(x, INSIDE, Jpeg(5)),
+}
+
+
+@pytest.mark.parametrize("name", sorted(LIDAR))
+def test_lidar_effects_touch_only_the_rows_inside(name, lidar):
+    before, stream = lidar.copy(), streams()
+    out = LIDAR[name](lidar, stream)
+    np.testing.assert_array_equal(lidar, before)  # the input is not modified
+    np.testing.assert_array_equal(out[~INSIDE], before[~INSIDE])  # bit-identical outside
+    assert all(not np.array_equal(out[i], before[i]) for i in np.flatnonzero(INSIDE))
+    fresh = streams()
+    assert (stream[~INSIDE] == fresh[~INSIDE]).all()  # the streams of the rows outside did not move
+
+
+@pytest.mark.parametrize("name", sorted(CAMERA))
+def test_camera_effects_touch_only_the_rows_inside(name, images):
+    before, stream = images.copy(), streams()
+    out = CAMERA[name](images, stream)
+    assert out.dtype == np.uint8 and out.shape == images.shape
+    np.testing.assert_array_equal(images, before)
+    np.testing.assert_array_equal(out[~INSIDE], before[~INSIDE])
+    assert all(not np.array_equal(out[i], before[i]) for i in np.flatnonzero(INSIDE))
+    assert (stream[~INSIDE] == streams()[~INSIDE]).all()
+
+
+def test_stochastic_effects_repeat_with_the_same_streams(lidar, images):
+    for name, fn in LIDAR.items():
+        np.testing.assert_array_equal(fn(lidar, streams()), fn(lidar, streams()), err_msg=name)
+    for name, fn in CAMERA.items():
+        np.testing.assert_array_equal(fn(images, streams()), fn(images, streams()), err_msg=name)
+
+
+def test_dropout_drops_the_given_share_of_sectors():
+    readings = np.full((2000, 20), 1.0)
+    out = lidar_effects.dropout(readings, np.ones(2000, bool), streams(2000), Dropout(0.3), MAX_RANGE)
+    share = (out == MAX_RANGE).mean()
+    assert abs(share - 0.3) < 4 * np.sqrt(0.3 * 0.7 / out.size)
+    assert set(np.unique(out)) == {1.0, MAX_RANGE}
+
+
+def test_spoof_puts_a_phantom_in_its_sectors_only(lidar):
+    out = lidar_effects.spoof(lidar, INSIDE, Spoof(0.2, 3, 9))
+    np.testing.assert_array_equal(out[INSIDE][:, 3:10], np.minimum(lidar[INSIDE][:, 3:10], 0.2))
+    np.testing.assert_array_equal(out[INSIDE][:, :3], lidar[INSIDE][:, :3])
+    np.testing.assert_array_equal(out[INSIDE][:, 10:], lidar[INSIDE][:, 10:])
+
+
+def test_camera_gaussian_noise_has_its_std_scaled_by_severity():
+    grey = np.full((4, 64, 64, 3), 128, np.uint8)
+    sev = np.array([1.0, 0.5, 0.0, 0.25])
+    out = camera_effects.gaussian(grey, np.ones(4, bool), streams(4), CameraGaussian(20.0), sev)
+    stds = (out.astype(float) - 128).reshape(4, -1).std(axis=1)
+    np.testing.assert_allclose(stds, 20.0 * sev, atol=0.6)  # 12,288 draws per image; rounding adds 1/12
+    assert abs((out[0].astype(float) - 128).mean()) < 0.5
+
+
+def test_zone_severity_is_one_at_the_centre_and_zero_at_the_edge():
+    positions = np.array([[0.0, 0.0], [0.75, 0.0], [0.0, -1.5], [2.0, 2.0], [0.75, 0.75]])
+    np.testing.assert_allclose(severity(positions, np.zeros((5, 2)), 3.0), [1.0, 0.5, 0.0, 0.0, 0.5])
+
+
+def test_random_erase_covers_its_fraction_in_one_rectangle():
+    white = np.full((N, 40, 40, 3), 255, np.uint8)
+    out = camera_effects.random_erase(white, INSIDE, streams(), RandomErase(0.25, 0))
+    for i in np.flatnonzero(INSIDE):
+        rows, cols = np.nonzero(out[i, :, :, 0] == 0)
+        assert len(rows) == 400  # 20 x 20 of 40 x 40
+        assert rows.max() - rows.min() == 19 and cols.max() - cols.min() == 19
+    tops = {int(np.nonzero(out[i, :, :, 0] == 0)[0].min()) for i in np.flatnonzero(INSIDE)}
+    assert len(tops) > 1  # placed at random
+
+
+def test_brightness_contrast_follows_its_formula(images):
+    out = camera_effects.brightness_contrast(images, INSIDE, BrightnessContrast(0.1, 0.5))
+    x = images[INSIDE].astype(np.float64) / 255
+    expected = np.floor(np.clip((x - 0.5) * 0.5 + 0.6, 0, 1) * 255 + 0.5)
+    np.testing.assert_allclose(out[INSIDE], expected, atol=1)
+    flat = camera_effects.brightness_contrast(images, INSIDE, BrightnessContrast(0.0, 0.0))
+    assert (flat[INSIDE] == 128).all()
+
+
+def test_blur_keeps_a_flat_image_and_smooths_an_edge():
+    edge = np.zeros((1, 16, 16, 3), np.uint8)
+    edge[:, :, 8:] = 255
+    out = camera_effects.blur(edge, np.ones(1, bool), Blur(2.0))
+    assert out[0, 8, 0, 0] == 0 and out[0, 8, 15, 0] == 255  # far from the edge: unchanged
+    assert 0 < out[0, 8, 7, 0] < 128 < out[0, 8, 8, 0] < 255  # across it: a ramp
+    flat = np.full((1, 16, 16, 3), 77, np.uint8)
+    np.testing.assert_array_equal(camera_effects.blur(flat, np.ones(1, bool), Blur(3.0)), flat)
+
+
+def test_jpeg_artefacts_grow_as_quality_falls(images):
+    errors = [np.abs(camera_effects.jpeg(images, INSIDE, Jpeg(q))[INSIDE].astype(float) - images[INSIDE]).mean()
+              for q in (95, 50, 5)]  # fmt: skip
+    assert errors[0] < errors[1] < errors[2]
+
+
+def test_goal_noise_statistics_and_wrapping():
+    n = 4000
+    d, a = np.full(n, 5.0), np.full(n, 3.0)
+    nd, na = goal_effects.goal_noise(d, a, np.ones(n, bool), streams(n), GoalNoise(0.5, 0.4))
+    assert abs(nd.std() - 0.5) < 0.03 and abs(nd.mean() - 5.0) < 0.03
+    assert ((na >= -np.pi) & (na < np.pi)).all() and (na < 0).any()  # 3 rad + noise wraps past pi
+    wrapped = np.angle(np.exp(1j * (na - 3.0)))
+    assert abs(wrapped.std() - 0.4) < 0.03
+    np.testing.assert_array_equal(d, 5.0)  # input untouched
+    same, _ = goal_effects.goal_noise(d, a, np.zeros(n, bool), streams(n), GoalNoise(0.5, 0.4))
+    np.testing.assert_array_equal(same, d)
+
+
+def test_freeze_and_delay_return_the_readings_of_the_right_earlier_step():
+    n, steps = 3, 12
+    history = History(n, (20,), np.float64, keep=6)
+    inside_at = {0: range(4, 9), 1: range(0), 2: range(2, 12)}
+    for t in range(steps):
+        clean = np.full((n, 20), float(t)) + np.arange(n)[:, None] * 100
+        inside = np.array([t in inside_at[i] for i in range(n)])
+        history.push(clean, inside, reset=np.full(n, t == 0))
+        frozen, late = freeze(clean, inside, history), delay(clean, inside, history, 3)
+        for i in range(n):
+            base = i * 100
+            if inside[i]:
+                assert frozen[i, 0] == base + min(inside_at[i]) - 1  # the last step outside
+                assert late[i, 0] == base + max(t - 3, 0)
+            else:
+                assert frozen[i, 0] == late[i, 0] == base + t  # outside: the clean reading itself
+
+
+def test_history_resets_a_new_episode_to_its_first_reading():
+    history = History(2, (1,), np.float64, keep=5)
+    for t in range(6):
+        history.push(np.full((2, 1), float(t)), np.zeros(2, bool), reset=np.array([t == 0, t in (0, 4)]))
+    np.testing.assert_array_equal(history.delayed(3)[:, 0], [2.0, 4.0])  # env 1 started again at t = 4
+    with pytest.raises(ValueError, match="more than the 5 kept"):
+        history.delayed(6)
+
+
+def test_camera_freeze_works_on_images(images):
+    history = History(N, images.shape[1:], np.uint8, keep=4)
+    history.push(images, np.zeros(N, bool), reset=np.ones(N, bool))
+    later = 255 - images
+    history.push(later, INSIDE)
+    out = freeze(later, INSIDE, history)
+    np.testing.assert_array_equal(out[INSIDE], images[INSIDE])
+    np.testing.assert_array_equal(out[~INSIDE], later[~INSIDE])
+
+
+@pytest.mark.parametrize(
+    "sensor, name, values, message",
+    [
+        ("lidar", "dropout", {"probability": 1.5}, "probability must be a number in [0, 1], got 1.5"),
+        ("lidar", "delay", {"steps": 60}, "steps must be at most 50"),
+        ("lidar", "delay", {"steps": 0}, "steps must be an integer >= 1"),
+        ("lidar", "spoof", {"distance": 0}, "distance must be a number in (0, ∞)"),
+        ("lidar", "spoof", {"first": 5, "last": 2}, "last must be an integer >= 5"),
+        ("camera", "gaussian", {"std": -1}, "std must be a number in [0, ∞), got -1"),
+        ("camera", "jpeg", {"quality": 101}, "quality must be an integer in [1, 100]"),
+        ("camera", "random_erase", {"fraction": 0}, "fraction must be a number in (0, 1]"),
+        ("camera", "blur", {"radius": 2}, "unknown parameter(s) of the camera effect 'blur' ['radius']"),
+        ("goal", "goal_noise", {"angle_std": -0.1}, "angle_std must be a number in [0, ∞)"),
+        ("camera", "fog", {}, "unknown camera effect 'fog'; choose one of"),
+        ("sonar", "ping", {}, "unknown sensor 'sonar'"),
+    ],
+)
+def test_bad_parameters_are_named(sensor, name, values, message):
+    with pytest.raises(ValueError, match=re.escape(message)):
+        effect_params(sensor, name, values)
+
+
+def test_every_effect_has_defaults_and_the_presets_build():
+    for sensor, effects in EFFECTS.items():
+        for name in effects:
+            effect_params(sensor, name)
+    built = {name: preset(name).params() for name in PRESETS}
+    assert built["glass_walls"]["lidar"] == ("dropout", Dropout(0.7))
+    assert set(built["fog"]) == {"camera", "lidar"}
+    with pytest.raises(ValueError, match="unknown denial preset 'smog'"):
+        preset("smog")
