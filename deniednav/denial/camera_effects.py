@@ -9,12 +9,16 @@ environments' sensor-noise ``stream`` (:mod:`deniednav.sim.rng`), only for the r
 from __future__ import annotations
 
 import io
+from functools import lru_cache
 
 import numba
 import numpy as np
 
 from deniednav.denial.effect_params import Blur, BrightnessContrast, CameraGaussian, Jpeg, RandomErase
-from deniednav.sim.rng import normal, uniform
+from deniednav.sim.rng import uniform
+
+NOISE_TABLE = 1 << 20
+"""Length of the camera noise texture; an image of up to this many values (about 340 x 340 RGB) draws from it."""
 
 
 def blackout(images: np.ndarray, inside: np.ndarray) -> np.ndarray:
@@ -37,18 +41,29 @@ def gaussian(
     ``severity`` (N,) is 1 at a zone's centre and 0 at its edge (:func:`deniednav.denial.zones.severity`), so the
     noise grows towards the centre as in the reference's alternative camera effect."""
     out = images.copy()
-    _gaussian(out.reshape(len(out), -1), inside, stream, params.std, severity)
+    _gaussian(out.reshape(len(out), -1), inside, stream, params.std, severity, _noise_table())
     return out
 
 
+@lru_cache(maxsize=1)
+def _noise_table() -> np.ndarray:
+    """2^20 standard normal numbers, fixed: each image's noise is a window of it at a random offset (a noise
+    texture), which costs a read per pixel instead of a normal draw."""
+    return np.random.default_rng(20240101).standard_normal(NOISE_TABLE).astype(np.float32)
+
+
 @numba.njit(cache=True, error_model="numpy")
-def _gaussian(flat: np.ndarray, inside: np.ndarray, stream: np.ndarray, std: float, severity: np.ndarray) -> None:
+def _gaussian(
+    flat: np.ndarray, inside: np.ndarray, stream: np.ndarray, std: float, severity: np.ndarray, table: np.ndarray
+) -> None:
+    size = flat.shape[1]
     for i in range(flat.shape[0]):
         if inside[i]:
-            s = std * severity[i]
-            for j in range(flat.shape[1]):
-                v = np.float64(flat[i, j]) + s * normal(stream, i)
-                flat[i, j] = np.uint8(min(max(np.floor(v + 0.5), 0.0), 255.0))
+            s = np.float32(std * severity[i])
+            start = int(uniform(stream, i, 0.0, table.shape[0] - size))
+            for j in range(size):
+                v = np.float32(flat[i, j]) + s * table[start + j] + np.float32(0.5)
+                flat[i, j] = np.uint8(min(max(v, np.float32(0.0)), np.float32(255.0)))
 
 
 def random_erase(images: np.ndarray, inside: np.ndarray, stream: np.ndarray, params: RandomErase) -> np.ndarray:
@@ -73,13 +88,22 @@ def _erase(images: np.ndarray, inside: np.ndarray, stream: np.ndarray, eh: int, 
 
 
 def brightness_contrast(images: np.ndarray, inside: np.ndarray, params: BrightnessContrast) -> np.ndarray:
-    """``(x / 255 - 0.5) * contrast + 0.5 + brightness``, clipped to [0, 1] and back to 0..255, for the rows inside."""
+    """``(x / 255 - 0.5) * contrast + 0.5 + brightness``, clipped to [0, 1] and back to 0..255 (rounded), for the
+    rows inside; applied as a 256-entry lookup table."""
     out = images.copy()
     if inside.any():
-        x = images[inside].astype(np.float32) / 255.0
-        y = np.clip((x - 0.5) * params.contrast + 0.5 + params.brightness, 0.0, 1.0)
-        out[inside] = np.floor(y * 255.0 + 0.5).astype(np.uint8)
+        x = np.arange(256, dtype=np.float64) / 255.0
+        lut = np.floor(np.clip((x - 0.5) * params.contrast + 0.5 + params.brightness, 0.0, 1.0) * 255.0 + 0.5)
+        _lookup(out.reshape(len(out), -1), inside, lut.astype(np.uint8))
     return out
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _lookup(flat: np.ndarray, inside: np.ndarray, lut: np.ndarray) -> None:
+    for i in range(flat.shape[0]):
+        if inside[i]:
+            for j in range(flat.shape[1]):
+                flat[i, j] = lut[flat[i, j]]
 
 
 def blur(images: np.ndarray, inside: np.ndarray, params: Blur) -> np.ndarray:

@@ -39,24 +39,26 @@ class History:
             outside = outside | reset
         self.last_clean[outside] = readings[outside]
 
-    def delayed(self, steps: int) -> np.ndarray:
-        """Every environment's reading ``steps`` steps ago (its episode's first while younger)."""
+    def delayed(self, steps: int, rows: np.ndarray | None = None) -> np.ndarray:
+        """The reading ``steps`` steps ago (the episode's first while it is younger) of every environment, or of
+        the ``rows`` (a mask)."""
         if not 1 <= steps <= self.keep:
             raise ValueError(f"a delay of {steps} steps is more than the {self.keep} kept")
-        k = np.minimum(self.age, steps)
-        rows = np.arange(self.ring.shape[1])
-        return self.ring[(self.head - k) % (self.keep + 1), rows]
+        index = np.arange(self.ring.shape[1]) if rows is None else np.flatnonzero(rows)
+        k = np.minimum(self.age[index], steps)
+        return self.ring[(self.head - k) % (self.keep + 1), index]
 
 
 def freeze(readings: np.ndarray, inside: np.ndarray, history: History) -> np.ndarray:
     """The rows inside repeat their last reading from outside the zone (``history`` has this step pushed)."""
-    return np.where(_rows(inside, readings), history.last_clean, readings)
+    out = readings.copy()
+    out[inside] = history.last_clean[inside]
+    return out
 
 
 def delay(readings: np.ndarray, inside: np.ndarray, history: History, steps: int) -> np.ndarray:
     """The rows inside return their reading of ``steps`` steps ago (``history`` has this step pushed)."""
-    return np.where(_rows(inside, readings), history.delayed(steps), readings)
-
-
-def _rows(inside: np.ndarray, readings: np.ndarray) -> np.ndarray:
-    return inside.reshape(-1, *([1] * (readings.ndim - 1)))
+    out = readings.copy()
+    if inside.any():
+        out[inside] = history.delayed(steps, inside)
+    return out
