@@ -71,9 +71,11 @@ def effects(env_lidar: DeniedNavVectorEnv, env_camera: DeniedNavVectorEnv, share
     camera_history = History(n, images.shape[1:], images.dtype, keep=3)
     max_range = sensors.lidar.max_range
 
+    rows, fresh = np.arange(n), np.zeros(n, dtype=np.bool_)
+
     def with_history(history: History, values: np.ndarray, apply: Callable[[], object]) -> Callable[[], object]:
         def run() -> object:
-            history.push(values, inside)
+            history.push(rows, values, inside, fresh)
             return apply()
 
         return run
@@ -87,16 +89,16 @@ def effects(env_lidar: DeniedNavVectorEnv, env_camera: DeniedNavVectorEnv, share
             "range_gaussian": lambda: lidar_effects.range_gaussian(readings, inside, stream, 3.0, max_range),
             "dropout": lambda: lidar_effects.dropout(readings, inside, stream, Dropout(0.5), max_range),
             "spoof": lambda: lidar_effects.spoof(readings, inside, Spoof()),
-            "freeze": with_history(lidar_history, readings, lambda: freeze(readings, inside, lidar_history)),
-            "delay": with_history(lidar_history, readings, lambda: delay(readings, inside, lidar_history, 3)),
+            "freeze": with_history(lidar_history, readings, lambda: freeze(readings, inside, lidar_history, rows)),
+            "delay": with_history(lidar_history, readings, lambda: delay(readings, inside, lidar_history, rows, 3)),
         },
         "camera": {
             "blackout (reference)": lambda: camera_effects.blackout(images, inside),
             "gaussian": lambda: camera_effects.gaussian(images, inside, stream, CameraGaussian(), np.ones(n)),
             "random_erase": lambda: camera_effects.random_erase(images, inside, stream, RandomErase()),
             "brightness_contrast": lambda: camera_effects.brightness_contrast(images, inside, BrightnessContrast(0.3)),
-            "freeze": with_history(camera_history, images, lambda: freeze(images, inside, camera_history)),
-            "delay": with_history(camera_history, images, lambda: delay(images, inside, camera_history, 3)),
+            "freeze": with_history(camera_history, images, lambda: freeze(images, inside, camera_history, rows)),
+            "delay": with_history(camera_history, images, lambda: delay(images, inside, camera_history, rows, 3)),
             "blur": lambda: camera_effects.blur(images, inside, Blur(2.0)),
             "jpeg": lambda: camera_effects.jpeg(images, inside, Jpeg(10)),
         },

@@ -10,11 +10,13 @@ from __future__ import annotations
 
 import io
 from functools import lru_cache
+from typing import Any
 
 import numba
 import numpy as np
 
 from deniednav.denial.effect_params import Blur, BrightnessContrast, CameraGaussian, Jpeg, RandomErase
+from deniednav.denial.history import History, delay, freeze
 from deniednav.sim.rng import uniform
 
 NOISE_TABLE = 1 << 20
@@ -144,8 +146,27 @@ def jpeg(images: np.ndarray, inside: np.ndarray, params: Jpeg) -> np.ndarray:
     return out
 
 
-def perturb_camera(effect: str, images: np.ndarray, inside: np.ndarray) -> np.ndarray:
-    """Apply the named camera effect to the images of environments inside their camera zone."""
-    if effect == "blackout":
+def perturb_camera(
+    name: str, params: Any, images: np.ndarray, inside: np.ndarray, stream: np.ndarray, severity: np.ndarray,
+    history: History | None, index: np.ndarray,
+) -> np.ndarray:  # fmt: skip
+    """Apply the camera effect ``name`` with its ``params`` to the images of the rows inside a zone."""
+    if name == "blackout":
         return blackout(images, inside)
-    raise ValueError(f"camera_effect={effect!r} is not allowed; choose one of ['blackout']")
+    if name == "gaussian":
+        return gaussian(images, inside, stream, params, severity)
+    if name == "random_erase":
+        return random_erase(images, inside, stream, params)
+    if name == "blur":
+        return blur(images, inside, params)
+    if name == "brightness_contrast":
+        return brightness_contrast(images, inside, params)
+    if name == "jpeg":
+        return jpeg(images, inside, params)
+    if name in ("freeze", "delay") and history is None:
+        return images  # a one-off picture (the viewer) has no history: it shows the clean reading
+    if name == "freeze" and history is not None:
+        return freeze(images, inside, history, index)
+    if name == "delay" and history is not None:
+        return delay(images, inside, history, index, params.steps)
+    raise ValueError(f"no camera effect {name!r}")

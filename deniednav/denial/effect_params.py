@@ -10,6 +10,7 @@ and :mod:`~deniednav.denial.goal_effects`.
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -216,6 +217,40 @@ def effect_params(sensor: str, name: str, values: Mapping[str, Any] | None = Non
         return cls(**(values or {}))
     except ValueError as exc:
         raise ValueError(f"{sensor} effect {name!r}: {exc}") from exc
+
+
+_SPEC = re.compile(r"^\s*([a-z_]+)\s*(?:\((.*)\))?\s*$")
+_ARGUMENT = re.compile(r"^\s*([a-z_]+)\s*=\s*([^=]+?)\s*$")
+
+
+def parse_effect(sensor: str, text: object) -> tuple[str, Any, frozenset[str]]:
+    """``name`` or ``name(key=value, ...)`` (numbers, ``true``, ``false``) -> ``(name, parameters, keys given)``.
+
+    Nothing is evaluated: the text is matched against that grammar, and each value must be a number or a bool.
+    """
+    match = _SPEC.match(text) if isinstance(text, str) else None
+    if match is None:
+        raise ValueError(f"a {sensor} effect is NAME or NAME(key=value, ...), got {text!r}")
+    name, body = match.group(1), match.group(2)
+    values: dict[str, Any] = {}
+    for part in (body.split(",") if body and body.strip() else []):
+        argument = _ARGUMENT.match(part)
+        if argument is None:
+            raise ValueError(f"{sensor} effect {text!r}: {part.strip()!r} is not key=value")
+        key, raw = argument.groups()
+        values[key] = _value(raw, f"{sensor} effect {text!r}: {key}")
+    return name, effect_params(sensor, name, values), frozenset(values)
+
+
+def _value(raw: str, where: str) -> Any:
+    if raw in ("true", "false"):
+        return raw == "true"
+    for kind in (int, float):
+        try:
+            return kind(raw)
+        except ValueError:
+            continue
+    raise ValueError(f"{where}={raw!r} must be a number, true or false")
 
 
 @dataclass(frozen=True)

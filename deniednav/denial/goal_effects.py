@@ -7,11 +7,13 @@ never modified. ``goal_freeze`` is :func:`deniednav.denial.history.freeze` on th
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numba
 import numpy as np
 
 from deniednav.denial.effect_params import GoalNoise
+from deniednav.denial.history import History, freeze
 from deniednav.sim.rng import normal
 
 
@@ -34,3 +36,17 @@ def _goal_noise(
             d[i] = max(d[i] + d_std * normal(stream, i), 0.0)
             x = a[i] + a_std * normal(stream, i) + math.pi
             a[i] = x - 2.0 * math.pi * math.floor(x / (2.0 * math.pi)) - math.pi
+
+
+def perturb_goal(
+    name: str, params: Any, distance: np.ndarray, angle: np.ndarray, inside: np.ndarray, stream: np.ndarray,
+    history: History | None, index: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    """Apply the goal-vector effect ``name`` to the rows inside a zone; ``goal_freeze`` reads ``history``, which
+    holds the stacked ``(distance, angle)``."""
+    if name == "goal_noise":
+        return goal_noise(distance, angle, inside, stream, params)
+    if history is not None and name == "goal_freeze":
+        frozen = freeze(np.stack([distance, angle], axis=1), inside, history, index)
+        return frozen[:, 0], frozen[:, 1]
+    raise ValueError(f"no goal effect {name!r} (or no history for it)")

@@ -7,10 +7,13 @@ the rows inside a zone.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numba
 import numpy as np
 
 from deniednav.denial.effect_params import Dropout, Spoof
+from deniednav.denial.history import History, delay, freeze
 from deniednav.denial.pointcloud import VELODYNE, perturb_lidar_gaussian
 from deniednav.sensors.lidar import add_range_noise
 from deniednav.sim.geometry import Geometry
@@ -67,12 +70,23 @@ def spoof(readings: np.ndarray, inside: np.ndarray, params: Spoof) -> np.ndarray
 
 
 def perturb_lidar(
-    effect: str, readings: np.ndarray, poses: np.ndarray, inside: np.ndarray, stream: np.ndarray, std: float,
-    geometry: Geometry, max_range: float,
+    name: str, params: Any, readings: np.ndarray, poses: np.ndarray, inside: np.ndarray, stream: np.ndarray,
+    geometry: Geometry, max_range: float, history: History | None, index: np.ndarray,
 ) -> np.ndarray:  # fmt: skip
-    """Apply the named effect to the rows inside a Lidar zone."""
-    if effect == "gaussian":
-        return gaussian(readings, poses, inside, stream, std, geometry)
-    if effect == "range_gaussian":
-        return range_gaussian(readings, inside, stream, std, max_range)
-    raise ValueError(f"lidar_effect={effect!r} is not allowed; choose one of ['gaussian', 'range_gaussian']")
+    """Apply the Lidar effect ``name`` with its ``params`` to the rows inside a zone (``history`` and ``index``: the
+    environments' recent readings and which environments the rows are, for ``freeze`` and ``delay``)."""
+    if name == "gaussian":
+        return gaussian(readings, poses, inside, stream, params.std, geometry)
+    if name == "range_gaussian":
+        return range_gaussian(readings, inside, stream, params.std, max_range)
+    if name == "dropout":
+        return dropout(readings, inside, stream, params, max_range)
+    if name == "spoof":
+        return spoof(readings, inside, params)
+    if name in ("freeze", "delay") and history is None:
+        return readings  # a one-off picture (the viewer) has no history: it shows the clean reading
+    if name == "freeze" and history is not None:
+        return freeze(readings, inside, history, index)
+    if name == "delay" and history is not None:
+        return delay(readings, inside, history, index, params.steps)
+    raise ValueError(f"no Lidar effect {name!r}")

@@ -2,17 +2,17 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Any
 
+from deniednav.denial.effect_params import parse_effect
 from deniednav.validation import check_fields
 
 MODALITIES = ("lidar", "camera", "fusion")
 GOAL_MODES = ("random", "static")
 ZONE_PLACEMENTS = ("random", "static")
-LIDAR_EFFECTS = ("gaussian", "range_gaussian")
-CAMERA_EFFECTS = ("blackout",)
 MIN_IMAGE_SIZE = 8
 
 
@@ -38,16 +38,22 @@ class EnvConfig:
     """Side of the square Lidar denial zone [m]; 0 = none."""
     camera_zone: float = 0.0
     """Side of the square camera denial zone [m]; 0 = none."""
+    goal_zone: float = 0.0
+    """Side of the square goal-vector (GNSS) denial zone [m]; 0 = none. Lidar and fusion modalities only."""
     zone_placement: str = "random"
     """``random``: zone centres drawn every episode; ``static``: at ``zone_center``."""
     zone_center: tuple[float, float] = (0.0, 0.0)
     """Centre of static zones [m]."""
     lidar_effect: str = "gaussian"
-    """What a Lidar zone does: ``gaussian`` (reference point-cloud noise) or ``range_gaussian``."""
+    """What a Lidar zone does: ``gaussian`` (the reference point-cloud noise), ``range_gaussian``, ``dropout``,
+    ``spoof``, ``freeze``, ``delay``, optionally with parameters: ``dropout(probability=0.3)`` (docs/denial.md)."""
     lidar_effect_std: float = 3.0
-    """Standard deviation of the Lidar zone noise [m]."""
+    """Standard deviation of the ``gaussian`` and ``range_gaussian`` Lidar noise, unless the effect sets std [m]."""
     camera_effect: str = "blackout"
-    """What a camera zone does: ``blackout`` (every pixel 0)."""
+    """What a camera zone does: ``blackout`` (every pixel 0), ``gaussian``, ``random_erase``, ``blur``,
+    ``brightness_contrast``, ``jpeg``, ``freeze``, ``delay``, optionally with parameters: ``jpeg(quality=5)``."""
+    goal_effect: str = "goal_noise"
+    """What a goal zone does to the goal distance and angle: ``goal_noise`` or ``goal_freeze``, with parameters."""
     lidar_noise_std: float = 0.0
     """Everyday range noise on every sector, outside zones too [m]; the reference option is 0.008."""
     image_size: int | tuple[int, int] = 160
@@ -65,15 +71,18 @@ class EnvConfig:
         _choice("modality", self.modality, MODALITIES)
         _choice("goal", self.goal, GOAL_MODES)
         _choice("zone_placement", self.zone_placement, ZONE_PLACEMENTS)
-        _choice("lidar_effect", self.lidar_effect, LIDAR_EFFECTS)
-        _choice("camera_effect", self.camera_effect, CAMERA_EFFECTS)
+        for sensor in ("lidar", "camera", "goal"):
+            self.effect(sensor)
+        if self.goal_zone and self.modality == "camera":
+            raise ValueError("goal_zone must be 0 for the camera modality: its observations carry no goal vector")
         if not isinstance(self.map, str) or not self.map:
             raise ValueError(f"map must be a map name or a file path, got {self.map!r}")
         _point("goal_position", self.goal_position, 2)
         _point("zone_center", self.zone_center, 2)
         if self.spawn_pose is not None:
             _point("spawn_pose", self.spawn_pose, 3)
-        for name in ("lidar_zone", "camera_zone", "lidar_effect_std", "lidar_noise_std", "goal_min_distance"):
+        for name in ("lidar_zone", "camera_zone", "goal_zone", "lidar_effect_std", "lidar_noise_std",
+                     "goal_min_distance"):  # fmt: skip
             _non_negative(name, getattr(self, name))
         _positive("goal_radius", self.goal_radius)
         _positive("dt", self.dt)
@@ -87,6 +96,18 @@ class EnvConfig:
             raise ValueError(
                 f"image_size must be at least {MIN_IMAGE_SIZE} pixels on each side, got {self.image_size!r}"
             )
+
+    def effect(self, sensor: str) -> tuple[str, Any]:
+        """``(name, parameters)`` of ``sensor``'s zone effect (``lidar``, ``camera`` or ``goal``), parsed and
+        checked; the Lidar's ``gaussian`` and ``range_gaussian`` take ``lidar_effect_std`` unless they set std."""
+        text = getattr(self, f"{sensor}_effect")
+        try:
+            name, params, given = parse_effect(sensor, text)
+        except ValueError as exc:
+            raise ValueError(f"{sensor}_effect={text!r} is not allowed: {exc}") from exc
+        if sensor == "lidar" and name in ("gaussian", "range_gaussian") and "std" not in given:
+            params = dataclasses.replace(params, std=self.lidar_effect_std)
+        return name, params
 
     @property
     def image_shape(self) -> tuple[int, int]:

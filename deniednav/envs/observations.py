@@ -9,6 +9,8 @@ import numpy as np
 from gymnasium import spaces
 
 from deniednav.denial.camera_effects import perturb_camera
+from deniednav.denial.goal_effects import perturb_goal
+from deniednav.denial.history import History
 from deniednav.denial.lidar_effects import perturb_lidar
 from deniednav.envs.config import EnvConfig
 from deniednav.sensors.camera import CameraConfig, render_camera
@@ -43,6 +45,49 @@ def observation_space(config: EnvConfig) -> spaces.Space:
     return spaces.Dict({IMAGE_KEY: image, VECTOR_KEY: vector_space()})
 
 
+REMEMBERING = ("freeze", "delay", "goal_freeze")
+"""The effects that read a sensor's recent clean readings."""
+
+
+@dataclass(frozen=True)
+class Denied:
+    """Where each row of a batch is denied, and which environments the rows are (the batch may be a subset)."""
+
+    index: np.ndarray
+    """The environments of the rows."""
+    lidar: np.ndarray
+    """Inside the Lidar zone."""
+    camera: np.ndarray
+    """Inside the camera zone."""
+    goal: np.ndarray
+    """Inside the goal (GNSS) zone."""
+    camera_severity: np.ndarray
+    """How deep inside the camera zone: 1 at its centre, 0 at its edge."""
+    record: np.ndarray
+    """Rows whose clean readings go into the memory (a step, or a reset's new episodes; not re-observations)."""
+    fresh: np.ndarray
+    """Rows whose episode starts with this observation."""
+
+
+class Memory:
+    """The recent clean readings of the sensors whose effect needs them (``freeze``, ``delay``), per environment."""
+
+    def __init__(self, config: EnvConfig, n: int, shapes: dict[str, tuple[tuple[int, ...], type]]) -> None:
+        self.histories: dict[str, History] = {}
+        for sensor, (shape, dtype) in shapes.items():
+            name, params = config.effect(sensor)
+            if name in REMEMBERING:
+                self.histories[sensor] = History(n, shape, dtype, keep=getattr(params, "steps", 1))
+
+    def record(self, sensor: str, readings: np.ndarray, inside: np.ndarray, denied: Denied) -> History | None:
+        """Push the rows' clean readings (those ``denied.record`` marks) and return the sensor's history."""
+        history = self.histories.get(sensor)
+        if history is not None and denied.record.any():
+            keep = denied.record
+            history.push(denied.index[keep], readings[keep], inside[keep], denied.fresh[keep])
+        return history
+
+
 @dataclass(frozen=True, eq=False)
 class Sensors:
     """The robot's sensors on one map, with the task's denial effects."""
@@ -61,36 +106,70 @@ class Sensors:
         h, w = config.image_shape
         return cls(config, geometry, lidar, geometry.at_height(lidar.height), CameraConfig(height=h, width=w))
 
-    def lidar_readings(self, poses: np.ndarray, in_zone: np.ndarray, stream: np.ndarray) -> np.ndarray:
+    def memory(self, n: int) -> Memory:
+        """The memory ``n`` environments need for these sensors' effects."""
+        h, w = self.camera.height, self.camera.width
+        shapes: dict[str, tuple[tuple[int, ...], type]] = {
+            "lidar": ((self.lidar.n_sectors,), np.float64), "camera": ((h, w, 3), np.uint8), "goal": ((2,), np.float64)
+        }  # fmt: skip
+        return Memory(self.config, n, shapes)
+
+    def lidar_readings(
+        self, poses: np.ndarray, in_zone: np.ndarray, stream: np.ndarray, memory: Memory | None = None,
+        denied: Denied | None = None,
+    ) -> np.ndarray:  # fmt: skip
         """Sector ranges [m], (N, 20): the clean cast, everyday noise, then the zone effect where inside."""
         readings = cast_lidar(self.lidar_geometry, poses, self.lidar)
         if self.config.lidar_noise_std > 0:
             add_range_noise(readings, np.ones(len(poses), np.bool_), stream, self.config.lidar_noise_std,
                             self.lidar.max_range)  # fmt: skip
+        history = memory.record("lidar", readings, in_zone, denied) if memory and denied else None
         if in_zone.any():
-            readings = perturb_lidar(
-                self.config.lidar_effect, readings, poses, in_zone, stream, self.config.lidar_effect_std,
-                self.geometry, self.lidar.max_range,
-            )  # fmt: skip
+            name, params = self.config.effect("lidar")
+            index = denied.index if denied else np.arange(len(poses))
+            readings = perturb_lidar(name, params, readings, poses, in_zone, stream, self.geometry,
+                                     self.lidar.max_range, history, index)  # fmt: skip
         return readings
 
-    def images(self, poses: np.ndarray, goals: np.ndarray, in_zone: np.ndarray) -> np.ndarray:
+    def images(
+        self, poses: np.ndarray, goals: np.ndarray, in_zone: np.ndarray, stream: np.ndarray | None = None,
+        memory: Memory | None = None, denied: Denied | None = None,
+    ) -> np.ndarray:  # fmt: skip
         """RGB images (N, H, W, 3) uint8, with the camera effect applied where inside a zone."""
         images = render_camera(self.geometry, poses, goals, self.camera)
-        return perturb_camera(self.config.camera_effect, images, in_zone)
+        history = memory.record("camera", images, in_zone, denied) if memory and denied else None
+        if not in_zone.any():
+            return images
+        name, params = self.config.effect("camera")
+        index = denied.index if denied else np.arange(len(poses))
+        severity = denied.camera_severity if denied else np.ones(len(poses))
+        stream = np.zeros(len(poses), np.uint64) if stream is None else stream
+        return perturb_camera(name, params, images, in_zone, stream, severity, history, index)
+
+    def goal_vector(
+        self, dist: np.ndarray, angle: np.ndarray, stream: np.ndarray, memory: Memory, denied: Denied
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The goal distance and angle the robot is given: the true ones, or the goal effect's inside a zone."""
+        clean = np.stack([dist, angle], axis=1)
+        history = memory.record("goal", clean, denied.goal, denied)
+        if not denied.goal.any():
+            return dist, angle
+        name, params = self.config.effect("goal")
+        return perturb_goal(name, params, dist, angle, denied.goal, stream, history, denied.index)
 
     def observe(
         self, poses: np.ndarray, goals: np.ndarray, prev_actions: np.ndarray, dist: np.ndarray, angle: np.ndarray,
-        in_lidar_zone: np.ndarray, in_camera_zone: np.ndarray, stream: np.ndarray,
+        denied: Denied, stream: np.ndarray, memory: Memory,
     ) -> np.ndarray | dict[str, np.ndarray]:  # fmt: skip
         """The batch of observations in the modality's layout."""
         if self.config.modality == "camera":
-            return self.images(poses, goals, in_camera_zone)
+            return self.images(poses, goals, denied.camera, stream, memory, denied)
+        dist, angle = self.goal_vector(dist, angle, stream, memory, denied)
         vector = np.empty((len(poses), VECTOR_SIZE), dtype=np.float32)
         vector[:, 0] = np.minimum(dist / GOAL_SCALE, 1.0)
         vector[:, 1] = (angle + math.pi) / (2.0 * math.pi)
         vector[:, 2:4] = prev_actions
-        vector[:, 4:] = self.lidar_readings(poses, in_lidar_zone, stream) / self.lidar.max_range
+        vector[:, 4:] = self.lidar_readings(poses, denied.lidar, stream, memory, denied) / self.lidar.max_range
         if self.config.modality == "lidar":
             return vector
-        return {IMAGE_KEY: self.images(poses, goals, in_camera_zone), VECTOR_KEY: vector}
+        return {IMAGE_KEY: self.images(poses, goals, denied.camera, stream, memory, denied), VECTOR_KEY: vector}

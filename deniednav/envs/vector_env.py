@@ -13,7 +13,7 @@ from deniednav.denial import zones
 from deniednav.denial.zones import ZoneSpec
 from deniednav.envs.config import EnvConfig
 from deniednav.envs.docs import ENV_DOC
-from deniednav.envs.observations import Sensors, observation_space
+from deniednav.envs.observations import Denied, Sensors, observation_space
 from deniednav.envs.task import goal_vector, judge_step, sample_episodes
 from deniednav.sim.geometry import compile_map
 from deniednav.sim.maps import load_map
@@ -25,7 +25,7 @@ ACTION_LOW = np.array([0.0, -1.0], dtype=np.float32)
 ACTION_HIGH = np.array([1.0, 1.0], dtype=np.float32)
 
 INFO_KEYS = ("outcome", "position", "yaw", "goal", "dist_to_goal", "angle_to_goal", "in_lidar_zone",
-             "in_camera_zone", "steps")  # fmt: skip
+             "in_camera_zone", "in_goal_zone", "steps")  # fmt: skip
 
 
 class DeniedNavVectorEnv(VectorEnv):
@@ -58,8 +58,9 @@ class DeniedNavVectorEnv(VectorEnv):
         self.region = SamplingRegion.from_map(self.map)
         self.lidar_zone = ZoneSpec(self.config.lidar_zone, self.config.zone_placement, self.config.zone_center)
         self.camera_zone = ZoneSpec(self.config.camera_zone, self.config.zone_placement, self.config.zone_center)
-        self.lidar_zone.validate(self.region.bounds, "lidar")
-        self.camera_zone.validate(self.region.bounds, "camera")
+        self.goal_zone = ZoneSpec(self.config.goal_zone, self.config.zone_placement, self.config.zone_center)
+        for sensor, spec in (("lidar", self.lidar_zone), ("camera", self.camera_zone), ("goal", self.goal_zone)):
+            spec.validate(self.region.bounds, sensor)
         self._check_inside_map("goal_position", self.config.goal_position)
         self._check_inside_map("zone_center", self.config.zone_center)
         if self.config.spawn_pose is not None:
@@ -78,6 +79,9 @@ class DeniedNavVectorEnv(VectorEnv):
         self.steps = np.zeros(n, dtype=np.int64)
         self.lidar_centers = np.tile(np.asarray(self.config.zone_center, dtype=np.float64), (n, 1))
         self.camera_centers = self.lidar_centers.copy()
+        self.goal_centers = self.lidar_centers.copy()
+        self.memory = self.sensors.memory(n)
+        """The sensors' recent clean readings, for the ``freeze`` and ``delay`` effects."""
         self.episode_stream = np.zeros(n, dtype=np.uint64)
         self.sensor_stream = np.zeros(n, dtype=np.uint64)
         self._seeded = False
@@ -117,7 +121,7 @@ class DeniedNavVectorEnv(VectorEnv):
         goal_vector(self.poses, self.goals, self._dist, self._angle)
         flags = self.zone_flags()
         kept = self.sensor_stream[~mask]
-        obs = self._observe(flags)
+        obs = self._observe(flags, record=mask, fresh=mask)
         self.sensor_stream[~mask] = kept
         return obs, self._info(flags)
 
@@ -153,7 +157,9 @@ class DeniedNavVectorEnv(VectorEnv):
                 f"no free spawn or goal point found on map {self.map.name!r} (goal_min_distance="
                 f"{c.goal_min_distance} m); the map's free space is too small for these settings"
             )
-        for spec, centers in ((self.lidar_zone, self.lidar_centers), (self.camera_zone, self.camera_centers)):
+        placed = ((self.lidar_zone, self.lidar_centers), (self.camera_zone, self.camera_centers),
+                  (self.goal_zone, self.goal_centers))  # fmt: skip
+        for spec, centers in placed:
             if spec.active and spec.placement == "random":
                 zones.sample_centers(mask, self.episode_stream, spec.side, r.bounds, centers)
 
@@ -164,8 +170,9 @@ class DeniedNavVectorEnv(VectorEnv):
         if not self._seeded:
             raise RuntimeError("call reset() before step()")
         a = self._check_actions(actions)
+        fresh = self._none
         if self.autoreset_mode == AutoresetMode.NEXT_STEP and self._needs_reset.any():
-            active = ~self._needs_reset
+            active, fresh = ~self._needs_reset, self._needs_reset.copy()
             self._start_episodes(self._needs_reset)
         else:
             active = self._all
@@ -180,7 +187,7 @@ class DeniedNavVectorEnv(VectorEnv):
         )  # fmt: skip
         done = terminated | truncated
         flags = self.zone_flags()
-        obs = self._observe(flags)
+        obs = self._observe(flags, record=self._all, fresh=fresh)
         info = self._info(flags)
         if self.autoreset_mode == AutoresetMode.SAME_STEP and done.any():
             obs, info = self._autoreset_same_step(obs, info, done)
@@ -205,7 +212,7 @@ class DeniedNavVectorEnv(VectorEnv):
         self._start_episodes(done)
         goal_vector(self.poses, self.goals, self._dist, self._angle)
         flags = self.zone_flags()
-        fresh = self._observe(flags, rows)
+        fresh = self._observe(flags, done, record=done, fresh=done)
         if isinstance(obs, dict):
             for key in obs:
                 obs[key][rows] = fresh[key]
@@ -226,20 +233,29 @@ class DeniedNavVectorEnv(VectorEnv):
             zones.inside(xy, self.camera_centers, self.camera_zone.side) if self.camera_zone.active else self._none,
         )
 
-    def _observe(self, flags: tuple[np.ndarray, np.ndarray], rows: np.ndarray | None = None) -> Any:
-        """Observations of all environments, or of the given rows only (goal vector and flags up to date)."""
+    def goal_flags(self) -> np.ndarray:
+        """Whether each robot's reference point is inside its goal (GNSS) zone."""
+        if not self.goal_zone.active:
+            return self._none
+        return zones.inside(self.poses[:, :2], self.goal_centers, self.goal_zone.side)
+
+    def _observe(
+        self, flags: tuple[np.ndarray, np.ndarray], rows: np.ndarray | None = None, *, record: np.ndarray,
+        fresh: np.ndarray,
+    ) -> Any:  # fmt: skip
+        """Observations of all environments, or of the ``rows`` (a mask) only; ``record`` marks the environments
+        whose clean readings the memory keeps (a step, or the new episodes of a reset), ``fresh`` those starting
+        an episode."""
+        index = np.arange(self.num_envs) if rows is None else np.flatnonzero(rows)
         in_lidar, in_camera = flags
-        if rows is None:
-            return self.sensors.observe(
-                self.poses, self.goals, self.prev_actions, self._dist, self._angle, in_lidar, in_camera,
-                self.sensor_stream,
-            )  # fmt: skip
-        stream = self.sensor_stream[rows]
-        obs = self.sensors.observe(
-            self.poses[rows], self.goals[rows], self.prev_actions[rows], self._dist[rows], self._angle[rows],
-            in_lidar[rows], in_camera[rows], stream,
-        )  # fmt: skip
-        self.sensor_stream[rows] = stream  # the kernels advanced the copy
+        severity = (zones.severity(self.poses[:, :2], self.camera_centers, self.camera_zone.side)
+                    if self.camera_zone.active else np.zeros(self.num_envs))  # fmt: skip
+        denied = Denied(index, in_lidar[index], in_camera[index], self.goal_flags()[index], severity[index],
+                        record[index], fresh[index])  # fmt: skip
+        stream = self.sensor_stream[index]
+        obs = self.sensors.observe(self.poses[index], self.goals[index], self.prev_actions[index], self._dist[index],
+                                   self._angle[index], denied, stream, self.memory)  # fmt: skip
+        self.sensor_stream[index] = stream  # the kernels advanced the copy
         return obs
 
     def _info(self, flags: tuple[np.ndarray, np.ndarray]) -> dict[str, Any]:
@@ -252,6 +268,7 @@ class DeniedNavVectorEnv(VectorEnv):
             "angle_to_goal": self._angle.copy(),
             "in_lidar_zone": flags[0],
             "in_camera_zone": flags[1],
+            "in_goal_zone": self.goal_flags().copy(),
             "steps": self.steps.copy(),
         }
         for key in INFO_KEYS:

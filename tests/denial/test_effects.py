@@ -173,8 +173,8 @@ def test_freeze_and_delay_return_the_readings_of_the_right_earlier_step():
     for t in range(steps):
         clean = np.full((n, 20), float(t)) + np.arange(n)[:, None] * 100
         inside = np.array([t in inside_at[i] for i in range(n)])
-        history.push(clean, inside, reset=np.full(n, t == 0))
-        frozen, late = freeze(clean, inside, history), delay(clean, inside, history, 3)
+        history.push(np.arange(n), clean, inside, np.full(n, t == 0))
+        frozen, late = freeze(clean, inside, history, np.arange(n)), delay(clean, inside, history, np.arange(n), 3)
         for i in range(n):
             base = i * 100
             if inside[i]:
@@ -187,18 +187,28 @@ def test_freeze_and_delay_return_the_readings_of_the_right_earlier_step():
 def test_history_resets_a_new_episode_to_its_first_reading():
     history = History(2, (1,), np.float64, keep=5)
     for t in range(6):
-        history.push(np.full((2, 1), float(t)), np.zeros(2, bool), reset=np.array([t == 0, t in (0, 4)]))
-    np.testing.assert_array_equal(history.delayed(3)[:, 0], [2.0, 4.0])  # env 1 started again at t = 4
+        history.push(np.arange(2), np.full((2, 1), float(t)), np.zeros(2, bool), np.array([t == 0, t in (0, 4)]))
+    np.testing.assert_array_equal(history.delayed(3, np.arange(2))[:, 0], [2.0, 4.0])  # env 1 restarted at t = 4
     with pytest.raises(ValueError, match="more than the 5 kept"):
-        history.delayed(6)
+        history.delayed(6, np.arange(2))
+
+
+def test_history_of_a_subset_of_rows_leaves_the_others_alone():
+    history = History(3, (1,), np.float64, keep=4)
+    history.push(np.arange(3), np.zeros((3, 1)), np.zeros(3, bool), np.ones(3, bool))
+    history.push(np.array([2]), np.full((1, 1), 5.0), np.zeros(1, bool), np.zeros(1, bool))
+    np.testing.assert_array_equal(history.delayed(1, np.arange(3))[:, 0], [0.0, 0.0, 0.0])
+    np.testing.assert_array_equal(history.last_clean[:, 0], [0.0, 0.0, 5.0])
+    np.testing.assert_array_equal(history.age, [0, 0, 1])
 
 
 def test_camera_freeze_works_on_images(images):
     history = History(N, images.shape[1:], np.uint8, keep=4)
-    history.push(images, np.zeros(N, bool), reset=np.ones(N, bool))
+    rows = np.arange(N)
+    history.push(rows, images, np.zeros(N, bool), np.ones(N, bool))
     later = 255 - images
-    history.push(later, INSIDE)
-    out = freeze(later, INSIDE, history)
+    history.push(rows, later, INSIDE, np.zeros(N, bool))
+    out = freeze(later, INSIDE, history, rows)
     np.testing.assert_array_equal(out[INSIDE], images[INSIDE])
     np.testing.assert_array_equal(out[~INSIDE], later[~INSIDE])
 
