@@ -50,15 +50,21 @@ Terminated with ``info["outcome"] == Outcome.SUCCESS`` when the reference point 
 (0.5 m) of the goal (checked first), with ``Outcome.COLLISION`` when the body disk (radius 0.25 m, 0.045 m
 behind the reference point) touches an obstacle anywhere along the step's motion. Truncated with
 ``Outcome.TIMEOUT`` after ``max_steps`` (50) steps. ``info`` also carries ``position``, ``yaw``, ``goal``,
-``dist_to_goal``, ``angle_to_goal``, ``in_lidar_zone``, ``in_camera_zone`` and ``steps``.
+``dist_to_goal``, ``angle_to_goal``, ``in_lidar_zone``, ``in_camera_zone``, ``in_goal_zone``, ``steps``, and
+the ground truth of denial: ``lidar_denied_by``, ``camera_denied_by`` and ``goal_denied_by``, the name of the
+effect acting on each environment's sensor this step (``""`` when none).
 
 ## Arguments
 
 Every field of :class:`deniednav.envs.config.EnvConfig` is a keyword argument: ``map`` (``"td3"``,
 ``"empty"`` or a TOML / YAML file), ``goal`` (``"random"`` / ``"static"``), ``goal_position``,
-``lidar_zone`` and ``camera_zone`` (zone side in metres, 0 = none), ``zone_placement``
-(``"random"`` / ``"static"``), ``zone_center``, ``lidar_effect`` (``"gaussian"``, ``"range_gaussian"``),
-``camera_effect`` (``"blackout"``), ``image_size``, ``max_steps``, ``dt``, and more. The vector env also
+``lidar_zone``, ``camera_zone`` and ``goal_zone`` (zone side in metres, 0 = none; the goal zone perturbs the
+goal distance and angle, GNSS-denied), ``zone_placement`` (``"random"`` / ``"static"``), ``zone_center``,
+``lidar_effect`` (``"gaussian"``, the reference, ``"range_gaussian"``, ``"dropout"``, ``"spoof"``, ``"freeze"``,
+``"delay"``), ``camera_effect`` (``"blackout"``, the reference, ``"gaussian"``, ``"random_erase"``, ``"blur"``,
+``"brightness_contrast"``, ``"jpeg"``, ``"freeze"``, ``"delay"``), ``goal_effect`` (``"goal_noise"``,
+``"goal_freeze"``), each optionally with parameters, ``"dropout(probability=0.3)"`` (see docs/denial.md),
+``image_size``, ``max_steps``, ``dt``, and more. The vector env also
 takes ``num_envs`` and ``autoreset_mode`` (gymnasium's ``NEXT_STEP`` by default, or ``SAME_STEP``);
 both take ``render_mode="rgb_array"`` for a top-down view.
 

@@ -25,7 +25,8 @@ ACTION_LOW = np.array([0.0, -1.0], dtype=np.float32)
 ACTION_HIGH = np.array([1.0, 1.0], dtype=np.float32)
 
 INFO_KEYS = ("outcome", "position", "yaw", "goal", "dist_to_goal", "angle_to_goal", "in_lidar_zone",
-             "in_camera_zone", "in_goal_zone", "steps")  # fmt: skip
+             "in_camera_zone", "in_goal_zone", "steps", "lidar_denied_by", "camera_denied_by",
+             "goal_denied_by")  # fmt: skip
 
 
 class DeniedNavVectorEnv(VectorEnv):
@@ -81,6 +82,7 @@ class DeniedNavVectorEnv(VectorEnv):
         self.camera_centers = self.lidar_centers.copy()
         self.goal_centers = self.lidar_centers.copy()
         self.memory = self.sensors.memory(n)
+        self._effect_names = {sensor: self.config.effect(sensor)[0] for sensor in ("lidar", "camera", "goal")}
         """The sensors' recent clean readings, for the ``freeze`` and ``delay`` effects."""
         self.episode_stream = np.zeros(n, dtype=np.uint64)
         self.sensor_stream = np.zeros(n, dtype=np.uint64)
@@ -271,6 +273,8 @@ class DeniedNavVectorEnv(VectorEnv):
             "in_goal_zone": self.goal_flags().copy(),
             "steps": self.steps.copy(),
         }
+        for sensor, inside in (("lidar", flags[0]), ("camera", flags[1]), ("goal", info["in_goal_zone"])):
+            info[f"{sensor}_denied_by"] = np.where(inside, self._effect_names[sensor], "")
         for key in INFO_KEYS:
             info["_" + key] = self._all
         return info

@@ -98,3 +98,12 @@ def test_goal_zone_is_refused_for_the_camera_and_bad_effects_are_named():
         DeniedNavVectorEnv(lidar_effect="dropout(probability=2)")
     with pytest.raises(ValueError, match=r"goal_zone=12\.0 m is not allowed"):
         DeniedNavVectorEnv(goal_zone=12.0)
+
+
+def test_info_says_which_effect_denies_each_sensor():
+    _, infos = run(modality="fusion", lidar_zone=5.0, camera_zone=3.0, goal_zone=7.0, camera_effect="jpeg")
+    for info in infos:
+        for sensor, effect in (("lidar", "gaussian"), ("camera", "jpeg"), ("goal", "goal_noise")):
+            np.testing.assert_array_equal(info[f"{sensor}_denied_by"],
+                                          np.where(info[f"in_{sensor}_zone"], effect, ""))  # fmt: skip
+    assert any(info["camera_denied_by"].any() for info in infos)
