@@ -19,6 +19,7 @@ from deniednav.analysis.curves import lr_curves, training_curves
 from deniednav.analysis.page import Page, Table
 from deniednav.analysis.paths import CONDITION, path_panels
 from deniednav.analysis.results import Results, load_results
+from deniednav.analysis.robustness import RECOVERY_M, format_robustness, relative_success_curves, robustness_table
 from deniednav.analysis.studies import DENIED_NAMES, lr_studies, lr_title, study_groups
 from deniednav.analysis.tables import lr_table, overview_table, success_table
 from deniednav.evaluation.records import write_text_atomic
@@ -62,6 +63,7 @@ def write_report(
         page.table(jobs[1])
     _overview(page, results, Path(results_dir))
     _success_sections(page, results)
+    _robustness_section(page, results)
     _training_section(page, results, window)
     _lr_section(page, results, window)
     _paths_section(page, results, progress, path_policies)
@@ -90,6 +92,30 @@ def _success_sections(page: Page, results: Results) -> None:
                   "(the training zone of the sensor the evaluation denies).")  # fmt: skip
         page.figure(f"success_{group.title}", success_bars(s, title=group.title), f"Success rate: {group.title}")
         page.table(success_table(s))
+
+
+def _robustness_section(page: Page, results: Results) -> None:
+    """Only when some condition was evaluated both clean (eval zone 0) and under denial (eval zone > 0)."""
+    frame = robustness_table(results.episodes, results.steps)
+    if frame.empty:
+        return
+    page.heading(2, "Robustness under denial")
+    page.text("Each episode under denial is paired with the clean episode (eval zone 0) of the same condition, "
+              "repeat and index: same spawn and goal. Relative success is the success rate under denial over the "
+              "paired clean success rate; clean successes kept is the share of paired clean successes that also "
+              "succeed under denial (new successes cannot make up for lost ones). Success AUC is the area under "
+              "success against zone side, 0 included, over the largest side (1 = always succeeds). Crashes are "
+              "split by where they ended, inside or outside a zone, and failures into crashes (risky) and timeouts "
+              "(safe). These are means ± standard error across repeats.")  # fmt: skip
+    page.text("Blind distance is the mean distance an episode drives inside the denied sensor's zone [m]. After "
+              f"leaving a zone, steps to recover counts the steps until the distance to the goal is {RECOVERY_M:g} m "
+              "below its value at the exit, over the exits that recovered before the episode ended; exits recovered "
+              "is their share. These are pooled over all episodes.")  # fmt: skip
+    for group in study_groups(frame):
+        page.heading(3, f"Robustness: {group.title}")
+        fig = relative_success_curves(group.summary, title=group.title)
+        page.figure(f"robustness_{group.title}", fig, f"Relative success: {group.title}")
+        page.table(format_robustness(group.summary))
 
 
 def _span(values: pd.Series) -> str:
