@@ -109,9 +109,17 @@ class DeniedNavSB3VecEnv(VecEnv):
     def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
         raise AttributeError(f"{type(self).__name__} does not set attributes of its batched environment")
 
+    BATCH_METHODS = ("set_zone_scale",)
+    """Methods of the batched environment that act on every environment at once."""
+
     def env_method(self, method_name: str, *method_args: Any, indices: VecEnvIndices = None,
                    **method_kwargs: Any) -> list[Any]:  # fmt: skip
-        raise AttributeError(f"{type(self).__name__} has no per-environment method {method_name!r}")
+        """Only the batch methods (``set_zone_scale``), on every environment at once (``indices`` must be None)."""
+        if method_name not in self.BATCH_METHODS or indices is not None:
+            raise AttributeError(f"{type(self).__name__} has no per-environment method {method_name!r}; it calls "
+                                 f"{list(self.BATCH_METHODS)} on all its environments at once")  # fmt: skip
+        result = getattr(self.env, method_name)(*method_args, **method_kwargs)
+        return [result] * self.num_envs
 
     def env_is_wrapped(self, wrapper_class: type[gym.Wrapper], indices: VecEnvIndices = None) -> list[bool]:
         return [False for _ in self._get_indices(indices)]

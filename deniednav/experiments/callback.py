@@ -45,12 +45,18 @@ class RunCallback(BaseCallback):
         self._next_eval = (state.steps // every + 1) * every if every else None
         self.last_eval_step: int | None = None
         """The step of this session's last evaluation (the log keeps none after the checkpoint resumed from)."""
+        self._zone_scale = 1.0
 
     def _on_training_start(self) -> None:
+        if self.config.curriculum_steps:
+            self._zone_scale = -1.0
+            self._grow_zones()  # before the first rollout (and at the right size on a resume)
         self._bar = tqdm(total=self.config.steps, initial=self.num_timesteps, unit="step", disable=not self.progress,
                          dynamic_ncols=True, desc=f"{self.config.algo} {self.config.env.modality}")  # fmt: skip
 
     def _on_step(self) -> bool:
+        if self.config.curriculum_steps:
+            self._grow_zones()
         for i, info in enumerate(self.locals["infos"]):
             episode = info.get("episode")
             if episode is None:
@@ -66,6 +72,13 @@ class RunCallback(BaseCallback):
         if time.perf_counter() - self._flushed > FLUSH_EVERY_S:
             self.flush()
         return True
+
+    def _grow_zones(self) -> None:
+        """The curriculum: zones at ``steps / curriculum_steps`` of their side, updated in 1 % increments."""
+        scale = round(min(1.0, self.num_timesteps / self.config.curriculum_steps), 2)
+        if scale != self._zone_scale:
+            self.training_env.env_method("set_zone_scale", scale)
+            self._zone_scale = scale
 
     def _on_rollout_end(self) -> None:
         if self._next_eval is not None and self.num_timesteps >= self._next_eval:

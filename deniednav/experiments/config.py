@@ -40,6 +40,9 @@ class TrainConfig:
     """Evaluate deterministically about every this many steps, keeping the best model; 0 = never."""
     eval_episodes: int = 50
     """Episodes of each periodic evaluation (a fixed seeded set, the same every time)."""
+    curriculum_steps: int = 0
+    """Grow the training zones linearly from nothing to their full side over the first this many steps; 0 = full
+    size from the start (SB3 algorithms)."""
     out: str = ""
     """The run directory; empty = ``runs/<algo>-<modality>-<preset>-seed<seed>``."""
 
@@ -51,6 +54,9 @@ class TrainConfig:
         for name in ("steps", "checkpoint_every", "eval_episodes"):
             check_integer(name, getattr(self, name), 1)
         check_integer("eval_every", self.eval_every, 0)
+        check_integer("curriculum_steps", self.curriculum_steps, 0)
+        if self.curriculum_steps and self.algo == "dreamerv3":
+            raise ValueError("curriculum_steps is for the SB3 algorithms (td3, ppo, recurrent_ppo), not dreamerv3")
         check_integer("seed", self.seed, 0)
 
     @property

@@ -125,7 +125,8 @@ def _grid_configs(grid: TrainGrid, budget: Budget, where: str) -> Iterator[tuple
             params["learning_rate"] = rate
         steps = budget.steps(grid.steps_for(zone))
         run = {"checkpoint_every": max(1, steps // budget.checkpoints), "eval_episodes": budget.eval_episodes,
-               "eval_every": steps // budget.evaluations if budget.evaluations else 0}  # fmt: skip
+               "eval_every": steps // budget.evaluations if budget.evaluations else 0,
+               "curriculum_steps": round(grid.curriculum * steps) if zone else 0}  # fmt: skip
         try:
             config = make_train_config(algo, modality, steps=steps, preset=budget.preset, seed=seed, env=env,
                                        params=params, **run)  # fmt: skip
@@ -193,7 +194,8 @@ def _train_job(config: TrainConfig, name: str, study: str) -> Job:
 def train_name(
     config: TrainConfig, learning_rate: float | None = None, overrides: Mapping[str, Mapping[str, Any]] | None = None
 ) -> str:
-    """``<algo>-<modality>-<goal>-z<zone>[-lr<rate>]-<steps>[-s<seed>][-o<hash>]``: the policy id of a suite's run.
+    """``<algo>-<modality>-<goal>-z<zone>[-lr<rate>]-<steps>[-s<seed>][-cur<share>][-o<hash>]``: the policy id of a
+    suite's run (``cur``: trained with a curriculum over that share of its steps).
 
     ``lr`` only when the grid sets the rate; ``o`` and six hex digits of ``overrides`` (the values the grid's
     ``env`` and ``params`` change from the preset's) when there are any, so that runs differing only in those have
@@ -207,6 +209,8 @@ def train_name(
     parts.append(f"{steps // 1000}k" if steps % 1000 == 0 else str(steps))
     if config.seed:
         parts.append(f"s{config.seed}")
+    if config.curriculum_steps:
+        parts.append(f"cur{config.curriculum_steps / config.steps:g}")
     if overrides and any(overrides.values()):
         parts.append(f"o{job_id('overrides', overrides)[:6]}")
     return "-".join(parts)

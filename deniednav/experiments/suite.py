@@ -144,6 +144,8 @@ class TrainGrid:
     """Environment steps of each run at the ``paper`` budget; other budgets scale it."""
     zone_steps: int | None = None
     """Steps of the runs trained with a zone > 0 at the ``paper`` budget; None = ``steps``."""
+    curriculum: float = 0.0
+    """Share of each zone-trained run's steps over which its zones grow from nothing to full size; 0 = none."""
     env: Mapping[str, Any] = field(default_factory=dict)
     """Further EnvConfig fields of every run (``map``, ``lidar_effect``, ...)."""
     params: Mapping[str, Any] = field(default_factory=dict)
@@ -165,6 +167,9 @@ class TrainGrid:
         check_integer("steps", self.steps, 1)
         if self.zone_steps is not None:
             check_integer("zone_steps", self.zone_steps, 1)
+        share = self.curriculum
+        if isinstance(share, bool) or not isinstance(share, (int, float)) or not 0.0 <= share <= 1.0:
+            raise ValueError(f"curriculum must be a share of the steps in [0, 1], got {share!r}")
         for name in ("modality", "goal", "lidar_zone", "camera_zone"):
             if name in self.env:
                 raise ValueError(f"env may not set {name!r}: the grid's modalities, goals and zones do")

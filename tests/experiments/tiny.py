@@ -11,12 +11,12 @@ TINY_PARAMS = {
 TINY_ENV = {"image_size": 32}
 
 
-def tiny_config(algo="ppo", modality="lidar", steps=256, out="", **run):
+def tiny_config(algo="ppo", modality="lidar", steps=256, out="", env=None, **run):
     run.setdefault("checkpoint_every", 128)
     run.setdefault("eval_every", 0)
     run.setdefault("eval_episodes", 4)
-    return make_train_config(algo, modality, steps=steps, preset="cpu", env=dict(TINY_ENV), params=TINY_PARAMS[algo],
-                             out=str(out), **run)  # fmt: skip
+    return make_train_config(algo, modality, steps=steps, preset="cpu", env={**TINY_ENV, **(env or {})},
+                             params=TINY_PARAMS[algo], out=str(out), **run)  # fmt: skip
 
 
 TINY_SUITE = """
