@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 import numpy as np
@@ -106,6 +107,16 @@ class DeniedNavVectorEnv(VectorEnv):
                 f"{name}={tuple(point)} lies outside map {self.map.name!r}: x must be in [{x0:g}, {x1:g}] and "
                 f"y in [{y0:g}, {y1:g}] m"
             )
+
+    def set_zone_scale(self, scale: float) -> None:
+        """Shrink every denial zone to ``scale`` (0 to 1) of its configured side, for a curriculum that grows
+        them during training; episodes after the call draw their random zones at that size."""
+        if isinstance(scale, bool) or not isinstance(scale, (int, float)) or not 0.0 <= scale <= 1.0:
+            raise ValueError(f"scale must be a number in [0, 1], got {scale!r}")
+        c = self.config
+        self.lidar_zone = dataclasses.replace(self.lidar_zone, side=c.lidar_zone * scale)
+        self.camera_zone = dataclasses.replace(self.camera_zone, side=c.camera_zone * scale)
+        self.goal_zone = dataclasses.replace(self.goal_zone, side=c.goal_zone * scale)
 
     # ------------------------------------------------------------------ reset
 
