@@ -166,3 +166,16 @@ def test_a_suite_file_can_add_a_budget(tmp_path):
     jobs = expand(load_suite_file(path), "mini")
     assert [j.config.get("steps") for j in jobs] == [150] * 4 + [None] * 4
     assert {j.config["spec"]["episodes"] for j in jobs[4:]} == {3}
+
+
+def test_the_denial_suite_compares_clean_and_curriculum_runs_under_three_new_effects():
+    jobs = expand(load_suite("denial"), "smoke")
+    trains = {j.name: j for j in jobs if j.kind == "train"}
+    assert len(trains) == 4 and len(jobs) == 10
+    clean = next(j for j in trains.values() if j.config["curriculum_steps"] == 0)
+    assert clean.studies == ("dropout", "spoof", "freeze") and clean.config["env"]["lidar_zone"] == 0.0
+    curricula = [j for j in trains.values() if j.config["curriculum_steps"]]
+    assert sorted(j.config["env"]["lidar_effect"].split("(")[0] for j in curricula) == ["dropout", "freeze", "spoof"]
+    assert all(j.config["curriculum_steps"] == j.config["steps"] // 2 and "-cur0.5-" in j.name for j in curricula)
+    effects = sorted(j.config["spec"]["lidar_effect"].split("(")[0] for j in jobs if j.kind == "evaluate")
+    assert effects == ["dropout", "dropout", "freeze", "freeze", "spoof", "spoof"]
