@@ -18,6 +18,7 @@ import numpy as np
 from deniednav.agents.dreamer.requirement import SheeprlMissing
 from deniednav.cli_flags import add_dataclass_arguments, dataclass_from_args, given_fields, parse_assignments
 from deniednav.envs.config import EnvConfig
+from deniednav.viz.play import PlayUnavailable
 
 
 def _set_threads(threads: int | None) -> None:
@@ -248,6 +249,28 @@ def _add_report_parser(sub: Any) -> None:
     p.set_defaults(func=_report_command)
 
 
+# --------------------------------------------------------------------------------------------------- play
+
+
+def _play_command(ns: argparse.Namespace) -> None:
+    from deniednav.viz.play import play
+
+    episodes = play(dataclass_from_args(EnvConfig, ns), seed=ns.seed, speed=ns.speed)
+    print(f"drove {episodes} episode(s)")
+
+
+def _add_play_parser(sub: Any) -> None:
+    from deniednav.viz.play import KEYS
+
+    p = sub.add_parser("play", help="drive the robot with the keyboard in a window, seeing what the agent sees",
+                       description=f"Drive one robot yourself ({KEYS}). Every environment argument is a flag: "
+                                   "drive into any zone and effect. Needs a display, and pygame.")  # fmt: skip
+    p.add_argument("--seed", type=int, default=0, help="seed of the first episode (default: 0)")
+    p.add_argument("--speed", type=float, default=1.0, help="simulated time per real time (default: 1)")
+    add_dataclass_arguments(p, EnvConfig)
+    p.set_defaults(func=_play_command)
+
+
 # ---------------------------------------------------------------------------------------------------- run
 
 
@@ -327,6 +350,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_record_parser(sub)
     _add_report_parser(sub)
     _add_run_parser(sub)
+    _add_play_parser(sub)
     return parser
 
 
@@ -335,7 +359,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     ns = parser.parse_args(argv)
     try:
         code = ns.func(ns)
-    except (ValueError, TypeError, FileNotFoundError, FileExistsError, SheeprlMissing) as exc:
+    except (ValueError, TypeError, FileNotFoundError, FileExistsError, SheeprlMissing, PlayUnavailable) as exc:
         print(f"deniednav {ns.command}: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
