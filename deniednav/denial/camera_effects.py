@@ -16,7 +16,7 @@ import numba
 import numpy as np
 
 from deniednav.denial.effect_params import Blur, BrightnessContrast, CameraGaussian, Jpeg, RandomErase
-from deniednav.denial.history import History, delay, freeze
+from deniednav.denial.history import History, remembered
 from deniednav.sim.rng import uniform
 
 NOISE_TABLE = 1 << 20
@@ -163,10 +163,6 @@ def perturb_camera(
         return brightness_contrast(images, inside, params)
     if name == "jpeg":
         return jpeg(images, inside, params)
-    if name in ("freeze", "delay") and history is None:
-        return images  # a one-off picture (the viewer) has no history: it shows the clean reading
-    if name == "freeze" and history is not None:
-        return freeze(images, inside, history, index)
-    if name == "delay" and history is not None:
-        return delay(images, inside, history, index, params.steps)
+    if name in ("freeze", "delay"):
+        return remembered(name, params, images, inside, history, index)
     raise ValueError(f"no camera effect {name!r}")

@@ -8,6 +8,8 @@ while the episode is younger than ``k`` steps.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from deniednav.denial.effect_params import MAX_DELAY
@@ -62,3 +64,14 @@ def delay(readings: np.ndarray, inside: np.ndarray, history: History, index: np.
     if inside.any():
         out[inside] = history.delayed(steps, index[inside])
     return out
+
+
+def remembered(name: str, params: Any, readings: np.ndarray, inside: np.ndarray, history: History | None,
+               index: np.ndarray) -> np.ndarray:  # fmt: skip
+    """``freeze`` or ``delay`` (``name``) of any sensor. Without a history (a one-off picture, the viewer's) the
+    clean readings are returned."""
+    if history is None:
+        return readings
+    if name == "freeze":
+        return freeze(readings, inside, history, index)
+    return delay(readings, inside, history, index, params.steps)

@@ -13,7 +13,7 @@ import numba
 import numpy as np
 
 from deniednav.denial.effect_params import Dropout, Spoof
-from deniednav.denial.history import History, delay, freeze
+from deniednav.denial.history import History, remembered
 from deniednav.denial.pointcloud import VELODYNE, perturb_lidar_gaussian
 from deniednav.sensors.lidar import add_range_noise
 from deniednav.sim.geometry import Geometry
@@ -83,10 +83,6 @@ def perturb_lidar(
         return dropout(readings, inside, stream, params, max_range)
     if name == "spoof":
         return spoof(readings, inside, params)
-    if name in ("freeze", "delay") and history is None:
-        return readings  # a one-off picture (the viewer) has no history: it shows the clean reading
-    if name == "freeze" and history is not None:
-        return freeze(readings, inside, history, index)
-    if name == "delay" and history is not None:
-        return delay(readings, inside, history, index, params.steps)
+    if name in ("freeze", "delay"):
+        return remembered(name, params, readings, inside, history, index)
     raise ValueError(f"no Lidar effect {name!r}")
