@@ -54,6 +54,9 @@ class EnvConfig:
     ``brightness_contrast``, ``jpeg``, ``freeze``, ``delay``, optionally with parameters: ``jpeg(quality=5)``."""
     goal_effect: str = "goal_noise"
     """What a goal zone does to the goal distance and angle: ``goal_noise`` or ``goal_freeze``, with parameters."""
+    health_flags: bool = False
+    """Append to the vector one flag per sensor it carries, 1 while that sensor is denied: Lidar and goal for
+    ``lidar``, Lidar, camera and goal for ``fusion`` (for agents that may know their sensors are failing)."""
     lidar_noise_std: float = 0.0
     """Everyday range noise on every sector, outside zones too [m]; the reference option is 0.008."""
     image_size: int | tuple[int, int] = 160
@@ -73,6 +76,11 @@ class EnvConfig:
         _choice("zone_placement", self.zone_placement, ZONE_PLACEMENTS)
         for sensor in ("lidar", "camera", "goal"):
             self.effect(sensor)
+        if not isinstance(self.health_flags, bool):
+            raise ValueError(f"health_flags must be true or false, got {self.health_flags!r}")
+        if self.health_flags and self.modality == "camera":
+            raise ValueError("health_flags needs a vector to carry them: the camera modality is an image alone; "
+                             "use fusion")  # fmt: skip
         if self.goal_zone and self.modality == "camera":
             raise ValueError("goal_zone must be 0 for the camera modality: its observations carry no goal vector")
         if not isinstance(self.map, str) or not self.map:
@@ -108,6 +116,13 @@ class EnvConfig:
         if sensor == "lidar" and name in ("gaussian", "range_gaussian") and "std" not in given:
             params = dataclasses.replace(params, std=self.lidar_effect_std)
         return name, params
+
+    @property
+    def flagged_sensors(self) -> tuple[str, ...]:
+        """The sensors whose health flags end the vector, in order (none unless ``health_flags``)."""
+        if not self.health_flags:
+            return ()
+        return ("lidar", "goal") if self.modality == "lidar" else ("lidar", "camera", "goal")
 
     @property
     def image_shape(self) -> tuple[int, int]:

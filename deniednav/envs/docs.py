@@ -64,6 +64,7 @@ goal distance and angle, GNSS-denied), ``zone_placement`` (``"random"`` / ``"sta
 ``"delay"``), ``camera_effect`` (``"blackout"``, the reference, ``"gaussian"``, ``"random_erase"``, ``"blur"``,
 ``"brightness_contrast"``, ``"jpeg"``, ``"freeze"``, ``"delay"``), ``goal_effect`` (``"goal_noise"``,
 ``"goal_freeze"``), each optionally with parameters, ``"dropout(probability=0.3)"`` (see docs/denial.md),
+``health_flags`` (append a 0/1 flag per sensor to the vector, 1 while it is denied),
 ``image_size``, ``max_steps``, ``dt``, and more. The vector env also
 takes ``num_envs`` and ``autoreset_mode`` (gymnasium's ``NEXT_STEP`` by default, or ``SAME_STEP``);
 both take ``render_mode="rgb_array"`` for a top-down view.

@@ -26,10 +26,11 @@ GOAL_SCALE = 10.0
 """Distances in the vector are divided by this [m] (and the goal distance capped at 1)."""
 
 
-def vector_space(n_sectors: int = 20) -> spaces.Box:
-    """``[min(d/10, 1), (theta + pi) / (2 pi), v_prev, w_prev, l_0/10 ... l_19/10]`` with its true bounds."""
-    low = np.zeros(4 + n_sectors, dtype=np.float32)
-    high = np.ones(4 + n_sectors, dtype=np.float32)
+def vector_space(n_sectors: int = 20, flags: int = 0) -> spaces.Box:
+    """``[min(d/10, 1), (theta + pi) / (2 pi), v_prev, w_prev, l_0/10 ... l_19/10]`` with its true bounds, then
+    ``flags`` health flags (0 or 1)."""
+    low = np.zeros(4 + n_sectors + flags, dtype=np.float32)
+    high = np.ones(4 + n_sectors + flags, dtype=np.float32)
     low[3] = -1.0
     return spaces.Box(low, high, dtype=np.float32)
 
@@ -39,10 +40,10 @@ def observation_space(config: EnvConfig) -> spaces.Space:
     h, w = config.image_shape
     image = spaces.Box(0, 255, (h, w, 3), dtype=np.uint8)
     if config.modality == "lidar":
-        return vector_space()
+        return vector_space(flags=len(config.flagged_sensors))
     if config.modality == "camera":
         return image
-    return spaces.Dict({IMAGE_KEY: image, VECTOR_KEY: vector_space()})
+    return spaces.Dict({IMAGE_KEY: image, VECTOR_KEY: vector_space(flags=len(config.flagged_sensors))})
 
 
 REMEMBERING = ("freeze", "delay", "goal_freeze")
@@ -165,11 +166,15 @@ class Sensors:
         if self.config.modality == "camera":
             return self.images(poses, goals, denied.camera, stream, memory, denied)
         dist, angle = self.goal_vector(dist, angle, stream, memory, denied)
-        vector = np.empty((len(poses), VECTOR_SIZE), dtype=np.float32)
+        flagged = self.config.flagged_sensors
+        vector = np.empty((len(poses), VECTOR_SIZE + len(flagged)), dtype=np.float32)
         vector[:, 0] = np.minimum(dist / GOAL_SCALE, 1.0)
         vector[:, 1] = (angle + math.pi) / (2.0 * math.pi)
         vector[:, 2:4] = prev_actions
-        vector[:, 4:] = self.lidar_readings(poses, denied.lidar, stream, memory, denied) / self.lidar.max_range
+        readings = self.lidar_readings(poses, denied.lidar, stream, memory, denied)
+        vector[:, 4:VECTOR_SIZE] = readings / self.lidar.max_range
+        for k, sensor in enumerate(flagged):
+            vector[:, VECTOR_SIZE + k] = getattr(denied, sensor)
         if self.config.modality == "lidar":
             return vector
         return {IMAGE_KEY: self.images(poses, goals, denied.camera, stream, memory, denied), VECTOR_KEY: vector}

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.figure import Figure
 
-from deniednav.envs.observations import GOAL_SCALE
+from deniednav.envs.observations import GOAL_SCALE, VECTOR_SIZE
 from deniednav.envs.task import Outcome
 from deniednav.envs.vector_env import DeniedNavVectorEnv
 from deniednav.viz.topdown import camera_view, draw_env, figure_to_array, lidar_view
@@ -40,7 +40,7 @@ def _sectors(env: DeniedNavVectorEnv, obs: object) -> np.ndarray:
     if env.config.modality == "camera":
         return lidar_view(env, 0)
     vector = obs["vector"] if isinstance(obs, dict) else obs
-    return np.asarray(vector)[0, 4:] * GOAL_SCALE
+    return np.asarray(vector)[0, 4:VECTOR_SIZE] * GOAL_SCALE
 
 
 def _image(env: DeniedNavVectorEnv, obs: object) -> np.ndarray:

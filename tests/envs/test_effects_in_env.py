@@ -107,3 +107,27 @@ def test_info_says_which_effect_denies_each_sensor():
             np.testing.assert_array_equal(info[f"{sensor}_denied_by"],
                                           np.where(info[f"in_{sensor}_zone"], effect, ""))  # fmt: skip
     assert any(info["camera_denied_by"].any() for info in infos)
+
+
+@pytest.mark.parametrize("modality, sensors", [("lidar", ("lidar", "goal")), ("fusion", ("lidar", "camera", "goal"))])
+def test_health_flags_end_the_vector_and_say_which_sensor_is_denied(modality, sensors):
+    from gymnasium.utils.env_checker import check_env
+
+    from deniednav.envs.env import DeniedNavEnv
+
+    frames, infos = run(modality=modality, lidar_zone=5.0, camera_zone=3.0, goal_zone=7.0, health_flags=True)
+    plain, _ = run(modality=modality, lidar_zone=5.0, camera_zone=3.0, goal_zone=7.0)
+    for obs, info, clean in zip(frames, infos, plain, strict=True):
+        vector = obs["vector"] if modality == "fusion" else obs
+        base = clean["vector"] if modality == "fusion" else clean
+        assert vector.shape[1] == 24 + len(sensors)
+        np.testing.assert_array_equal(vector[:, :24], base)  # the flags add, they change nothing
+        for k, sensor in enumerate(sensors):
+            np.testing.assert_array_equal(vector[:, 24 + k], info[f"in_{sensor}_zone"].astype(np.float32))
+    assert sum(f[:, 24:].sum() for f in (o["vector"] if modality == "fusion" else o for o in frames)) > 0
+    check_env(DeniedNavEnv(modality=modality, image_size=16, health_flags=True, lidar_zone=3.0), skip_render_check=True)
+
+
+def test_health_flags_need_a_vector():
+    with pytest.raises(ValueError, match="health_flags needs a vector"):
+        DeniedNavVectorEnv(modality="camera", health_flags=True)
