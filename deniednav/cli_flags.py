@@ -11,6 +11,7 @@ import itertools
 import types
 import typing
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
 
@@ -45,7 +46,10 @@ def add_dataclass_arguments(parser: argparse.ArgumentParser, cls: type, skip: Se
         if isinstance(hint, types.UnionType) and type(None) in args and len(args) == 2:
             hint = next(a for a in args if a is not type(None))  # optional: unset means None
             args = typing.get_args(hint)
-        if hint is bool:
+        if dataclasses.is_dataclass(next(iter(args), None)):  # a tuple of tables: read from a file
+            parser.add_argument(f"{flag}-file", dest=f"{f.name}_file", metavar="FILE", default=None,
+                                help=f"a TOML or YAML file of [[{f.name}]] tables: {docs.get(f.name, '')}")  # fmt: skip
+        elif hint is bool:
             parser.add_argument(flag, action=argparse.BooleanOptionalAction, default=None, help=help_text)
         elif typing.get_origin(hint) is tuple or (isinstance(hint, types.UnionType) and any(
                 typing.get_origin(a) is tuple for a in args)):  # fmt: skip
@@ -67,6 +71,9 @@ def given_fields(cls: type, ns: argparse.Namespace) -> dict[str, Any]:
     """The dataclass fields that were given as flags, with list values as the field expects them."""
     kwargs: dict[str, Any] = {}
     for f in dataclasses.fields(cls):
+        if getattr(ns, f"{f.name}_file", None):
+            kwargs[f.name] = read_tables(getattr(ns, f"{f.name}_file"), f.name)
+            continue
         value = getattr(ns, f.name, None)
         if value is None:
             continue
@@ -90,3 +97,22 @@ def parse_assignments(items: Sequence[str]) -> dict[str, Any]:
         except yaml.YAMLError as exc:
             raise ValueError(f"--hp {item!r}: the value is not valid YAML ({exc})") from exc
     return values
+
+
+def read_tables(path: str, key: str) -> list[dict[str, Any]]:
+    """The ``[[key]]`` tables of a TOML or YAML file (a YAML file may also be the list itself)."""
+    import tomllib
+
+    import yaml
+
+    file = Path(path)
+    if not file.is_file():
+        raise FileNotFoundError(f"no {key} file at {file}")
+    try:
+        data = tomllib.loads(file.read_text()) if file.suffix == ".toml" else yaml.safe_load(file.read_text())
+    except (tomllib.TOMLDecodeError, yaml.YAMLError, UnicodeDecodeError) as exc:
+        raise ValueError(f"{file} is not a valid TOML or YAML file: {exc}") from exc
+    tables = data.get(key) if isinstance(data, dict) else data
+    if not isinstance(tables, list):
+        raise ValueError(f"{file} must hold a list of {key} ([[{key}]] tables in TOML)")
+    return tables

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from deniednav.denial.effect_params import parse_effect
+from deniednav.denial.shapes import Zone
 from deniednav.validation import check_fields
 
 MODALITIES = ("lidar", "camera", "fusion")
@@ -54,6 +55,9 @@ class EnvConfig:
     ``brightness_contrast``, ``jpeg``, ``freeze``, ``delay``, optionally with parameters: ``jpeg(quality=5)``."""
     goal_effect: str = "goal_noise"
     """What a goal zone does to the goal distance and angle: ``goal_noise`` or ``goal_freeze``, with parameters."""
+    zones: tuple[Zone, ...] = ()
+    """Further denial zones beyond the square ones: rectangles and circles, random, static or from a list,
+    intermittent or moving (:class:`deniednav.denial.shapes.Zone`; docs/denial.md)."""
     health_flags: bool = False
     """Append to the vector one flag per sensor it carries, 1 while that sensor is denied: Lidar and goal for
     ``lidar``, Lidar, camera and goal for ``fusion`` (for agents that may know their sensors are failing)."""
@@ -76,6 +80,10 @@ class EnvConfig:
         _choice("zone_placement", self.zone_placement, ZONE_PLACEMENTS)
         for sensor in ("lidar", "camera", "goal"):
             self.effect(sensor)
+        if not isinstance(self.zones, tuple) or not all(isinstance(z, Zone) for z in self.zones):
+            raise ValueError(f"zones must be a tuple of Zone, got {self.zones!r}")
+        if self.modality == "camera" and any(z.sensor == "goal" for z in self.zones):
+            raise ValueError("a goal zone needs a goal vector: the camera modality's observations carry none")
         if not isinstance(self.health_flags, bool):
             raise ValueError(f"health_flags must be true or false, got {self.health_flags!r}")
         if self.health_flags and self.modality == "camera":
@@ -146,6 +154,8 @@ class EnvConfig:
         for key in ("goal_position", "zone_center", "spawn_pose", "image_size"):
             if isinstance(kwargs.get(key), list):
                 kwargs[key] = tuple(kwargs[key])
+        if isinstance(kwargs.get("zones"), (list, tuple)):
+            kwargs["zones"] = tuple(Zone.from_dict(z) for z in kwargs["zones"])
         return cls(**kwargs)
 
 

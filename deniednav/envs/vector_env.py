@@ -10,7 +10,7 @@ from gymnasium import spaces
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from deniednav.denial import zones
+from deniednav.denial import shapes, zones
 from deniednav.denial.zones import ZoneSpec
 from deniednav.envs.config import EnvConfig
 from deniednav.envs.docs import ENV_DOC
@@ -63,6 +63,8 @@ class DeniedNavVectorEnv(VectorEnv):
         self.goal_zone = ZoneSpec(self.config.goal_zone, self.config.zone_placement, self.config.zone_center)
         for sensor, spec in (("lidar", self.lidar_zone), ("camera", self.camera_zone), ("goal", self.goal_zone)):
             spec.validate(self.region.bounds, sensor)
+        for zone in self.config.zones:
+            zone.validate(self.region.bounds)
         self._check_inside_map("goal_position", self.config.goal_position)
         self._check_inside_map("zone_center", self.config.zone_center)
         if self.config.spawn_pose is not None:
@@ -82,6 +84,8 @@ class DeniedNavVectorEnv(VectorEnv):
         self.lidar_centers = np.tile(np.asarray(self.config.zone_center, dtype=np.float64), (n, 1))
         self.camera_centers = self.lidar_centers.copy()
         self.goal_centers = self.lidar_centers.copy()
+        self.zone_starts = np.zeros((len(self.config.zones), n, 2))
+        """Where each of ``config.zones`` is at each environment's episode start [m]."""
         self.memory = self.sensors.memory(n)
         self._effect_names = {sensor: self.config.effect(sensor)[0] for sensor in ("lidar", "camera", "goal")}
         """The sensors' recent clean readings, for the ``freeze`` and ``delay`` effects."""
@@ -175,6 +179,8 @@ class DeniedNavVectorEnv(VectorEnv):
         for spec, centers in placed:
             if spec.active and spec.placement == "random":
                 zones.sample_centers(mask, self.episode_stream, spec.side, r.bounds, centers)
+        for zone, starts in zip(self.config.zones, self.zone_starts, strict=True):
+            shapes.draw_centers(zone, mask, self.episode_stream, r.bounds, starts)
 
     # ------------------------------------------------------------------- step
 
@@ -239,18 +245,31 @@ class DeniedNavVectorEnv(VectorEnv):
     # ------------------------------------------------------ observation, info
 
     def zone_flags(self) -> tuple[np.ndarray, np.ndarray]:
-        """Whether each robot's reference point is inside its Lidar zone and its camera zone."""
+        """Whether each robot's reference point is inside a Lidar zone and inside a camera zone."""
         xy = self.poses[:, :2]
         return (
-            zones.inside(xy, self.lidar_centers, self.lidar_zone.side) if self.lidar_zone.active else self._none,
-            zones.inside(xy, self.camera_centers, self.camera_zone.side) if self.camera_zone.active else self._none,
-        )
+            self._with_extra("lidar", zones.inside(xy, self.lidar_centers, self.lidar_zone.side)
+                             if self.lidar_zone.active else self._none)[0],
+            self._with_extra("camera", zones.inside(xy, self.camera_centers, self.camera_zone.side)
+                             if self.camera_zone.active else self._none)[0],
+        )  # fmt: skip
+
+    def _with_extra(self, sensor: str, inside: np.ndarray, severity: np.ndarray | None = None) -> tuple[Any, Any]:
+        """``inside`` (and ``severity``) of the square zone combined with the sensor's further zones (any of them
+        covers; the deepest sets the severity)."""
+        for zone, starts in zip(self.config.zones, self.zone_starts, strict=True):
+            if zone.sensor == sensor:
+                _, covered, depth = shapes.zone_state(zone, starts, self.steps * self.config.dt, self.poses[:, :2],
+                                                      self.region.bounds)  # fmt: skip
+                inside = inside | covered
+                severity = None if severity is None else np.maximum(severity, depth)
+        return inside, severity
 
     def goal_flags(self) -> np.ndarray:
         """Whether each robot's reference point is inside its goal (GNSS) zone."""
-        if not self.goal_zone.active:
-            return self._none
-        return zones.inside(self.poses[:, :2], self.goal_centers, self.goal_zone.side)
+        square = zones.inside(self.poses[:, :2], self.goal_centers, self.goal_zone.side) if self.goal_zone.active \
+            else self._none  # fmt: skip
+        return self._with_extra("goal", square)[0]
 
     def _observe(
         self, flags: tuple[np.ndarray, np.ndarray], rows: np.ndarray | None = None, *, record: np.ndarray,
@@ -263,6 +282,7 @@ class DeniedNavVectorEnv(VectorEnv):
         in_lidar, in_camera = flags
         severity = (zones.severity(self.poses[:, :2], self.camera_centers, self.camera_zone.side)
                     if self.camera_zone.active else np.zeros(self.num_envs))  # fmt: skip
+        severity = self._with_extra("camera", self._none, severity)[1]
         denied = Denied(index, in_lidar[index], in_camera[index], self.goal_flags()[index], severity[index],
                         record[index], fresh[index])  # fmt: skip
         stream = self.sensor_stream[index]

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import matplotlib
 
@@ -19,6 +19,7 @@ from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from deniednav.denial import shapes
 from deniednav.sensors.camera import MATERIAL_COLOURS
 from deniednav.sim.maps import MATERIALS, Map
 
@@ -26,6 +27,7 @@ if TYPE_CHECKING:
     from deniednav.envs.vector_env import DeniedNavVectorEnv
 
 LIDAR_ZONE_COLOUR = "#d62728"  # translucent red
+GOAL_ZONE_COLOUR = "#CC79A7"
 CAMERA_ZONE_COLOUR = "#1f77b4"  # translucent blue
 GOAL_COLOUR = "#ff00ff"
 RAY_COLOUR = "#2ca02c"
@@ -94,11 +96,28 @@ def draw_env(ax: Axes, env: DeniedNavVectorEnv, i: int = 0, sectors: np.ndarray 
     draw_map(ax, env.map)
     draw_zone(ax, env.lidar_centers[i], env.lidar_zone.side, LIDAR_ZONE_COLOUR, "Lidar zone")
     draw_zone(ax, env.camera_centers[i], env.camera_zone.side, CAMERA_ZONE_COLOUR, "camera zone")
+    draw_goal_and_further_zones(ax, env, i)
     goal = env.goals[i]
     ax.add_patch(mpatches.Circle(goal, env.config.goal_radius, fc=GOAL_COLOUR, alpha=0.25, ec=GOAL_COLOUR, zorder=4))
     ax.plot(*goal, marker="*", color=GOAL_COLOUR, ms=12, mec="black", mew=0.5, zorder=7, ls="none", label="goal")
     draw_lidar(ax, env.poses[i], lidar_view(env, i) if sectors is None else sectors)
     draw_robot(ax, env.poses[i])
+
+
+def draw_goal_and_further_zones(ax: Axes, env: DeniedNavVectorEnv, i: int) -> None:
+    """The goal (GNSS) square zone and every zone of ``config.zones`` where it is now (solid while it is on)."""
+    colours = {"lidar": LIDAR_ZONE_COLOUR, "camera": CAMERA_ZONE_COLOUR, "goal": GOAL_ZONE_COLOUR}
+    draw_zone(ax, env.goal_centers[i], env.goal_zone.side, GOAL_ZONE_COLOUR, "goal zone")
+    time_s = np.array([env.steps[i] * env.config.dt])
+    for zone, starts in zip(env.config.zones, env.zone_starts, strict=True):
+        centers, _, _ = shapes.zone_state(zone, starts[i : i + 1], time_s, env.poses[i : i + 1, :2], env.region.bounds)
+        (cx, cy), (hx, hy) = centers[0], zone.half
+        on_now = bool(shapes.is_on(zone, time_s)[0])
+        style: dict[str, Any] = {"fc": colours[zone.sensor], "ec": colours[zone.sensor], "lw": 1.2, "zorder": 2,
+                                 "alpha": 0.18 if on_now else 0.05, "ls": "-" if on_now else "--"}  # fmt: skip
+        patch = mpatches.Circle((cx, cy), hx, **style) if zone.shape == "circle" else \
+            mpatches.Rectangle((cx - hx, cy - hy), 2 * hx, 2 * hy, **style)  # fmt: skip
+        ax.add_patch(patch)
 
 
 def lidar_view(env: DeniedNavVectorEnv, i: int) -> np.ndarray:
