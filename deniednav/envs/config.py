@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass
 from typing import Any
 
-from deniednav.denial.effect_params import parse_effect
+from deniednav.denial.effect_params import parse_effect, preset
 from deniednav.denial.shapes import Zone
 from deniednav.validation import check_fields
 
@@ -55,6 +56,9 @@ class EnvConfig:
     ``brightness_contrast``, ``jpeg``, ``freeze``, ``delay``, optionally with parameters: ``jpeg(quality=5)``."""
     goal_effect: str = "goal_noise"
     """What a goal zone does to the goal distance and angle: ``goal_noise`` or ``goal_freeze``, with parameters."""
+    denial_preset: str = ""
+    """A named failure, ``fog``, ``sun_glare``, ``glass_walls`` or ``gnss_jamming``: it sets the effect of each sensor
+    it touches, in place of ``*_effect`` (the zones still come from ``*_zone`` and ``zones``); empty = none."""
     zones: tuple[Zone, ...] = ()
     """Further denial zones beyond the square ones: rectangles and circles, random, static or from a list,
     intermittent or moving (:class:`deniednav.denial.shapes.Zone`; docs/denial.md)."""
@@ -78,8 +82,12 @@ class EnvConfig:
         _choice("modality", self.modality, MODALITIES)
         _choice("goal", self.goal, GOAL_MODES)
         _choice("zone_placement", self.zone_placement, ZONE_PLACEMENTS)
-        for sensor in ("lidar", "camera", "goal"):
-            self.effect(sensor)
+        if self.denial_preset:
+            try:
+                preset(self.denial_preset).params()
+            except ValueError as exc:
+                raise ValueError(f"denial_preset={self.denial_preset!r} is not allowed: {exc}") from exc
+        self.effects  # noqa: B018 (parses and checks every effect)
         if not isinstance(self.zones, tuple) or not all(isinstance(z, Zone) for z in self.zones):
             raise ValueError(f"zones must be a tuple of Zone, got {self.zones!r}")
         if self.modality == "camera" and any(z.sensor == "goal" for z in self.zones):
@@ -114,8 +122,20 @@ class EnvConfig:
             )
 
     def effect(self, sensor: str) -> tuple[str, Any]:
+        """``(name, parameters)`` of ``sensor``'s zone effect (see :attr:`effects`)."""
+        return self.effects[sensor]
+
+    @functools.cached_property
+    def effects(self) -> dict[str, tuple[str, Any]]:
+        """``{sensor: (name, parameters)}`` for ``lidar``, ``camera`` and ``goal``, parsed once."""
+        return {sensor: self._parse_effect(sensor) for sensor in ("lidar", "camera", "goal")}
+
+    def _parse_effect(self, sensor: str) -> tuple[str, Any]:
         """``(name, parameters)`` of ``sensor``'s zone effect (``lidar``, ``camera`` or ``goal``), parsed and
-        checked; the Lidar's ``gaussian`` and ``range_gaussian`` take ``lidar_effect_std`` unless they set std."""
+        checked (the ``denial_preset``'s, for the sensors it touches); the Lidar's ``gaussian`` and ``range_gaussian``
+        take ``lidar_effect_std`` unless they set std."""
+        if self.denial_preset and sensor in (chosen := preset(self.denial_preset).params()):
+            return chosen[sensor]
         text = getattr(self, f"{sensor}_effect")
         try:
             name, params, given = parse_effect(sensor, text)

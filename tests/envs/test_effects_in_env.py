@@ -131,3 +131,15 @@ def test_health_flags_end_the_vector_and_say_which_sensor_is_denied(modality, se
 def test_health_flags_need_a_vector():
     with pytest.raises(ValueError, match="health_flags needs a vector"):
         DeniedNavVectorEnv(modality="camera", health_flags=True)
+
+
+def test_a_denial_preset_sets_the_effects_it_names():
+    from deniednav.envs.config import EnvConfig
+
+    fog = EnvConfig(modality="fusion", denial_preset="fog", lidar_zone=5.0, camera_zone=5.0)
+    assert fog.effect("camera")[0] == "brightness_contrast" and fog.effect("lidar")[0] == "range_gaussian"
+    assert fog.effect("goal") == EnvConfig().effect("goal")  # fog does not touch the goal vector
+    _, infos = run(modality="fusion", denial_preset="glass_walls", lidar_zone=5.0)
+    assert {str(v) for info in infos for v in info["lidar_denied_by"]} == {"", "dropout"}
+    with pytest.raises(ValueError, match="denial_preset='smog' is not allowed: unknown denial preset 'smog'"):
+        EnvConfig(denial_preset="smog")
