@@ -52,7 +52,7 @@ class DeniedNavSB3VecEnv(VecEnv):
 
     def __init__(self, config: EnvConfig, num_envs: int = 1) -> None:
         self.config = config
-        self.env = DeniedNavVectorEnv(num_envs, autoreset_mode="SameStep", **config.__dict__)
+        self.env = DeniedNavVectorEnv(num_envs, autoreset_mode="SameStep", **config.kwargs())
         super().__init__(num_envs, channels_first(self.env.single_observation_space), self.env.single_action_space)
         self._actions: np.ndarray | None = None
         self._returns = np.zeros(num_envs)

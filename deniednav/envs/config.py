@@ -167,6 +167,10 @@ class EnvConfig:
         """Reward of a step that ends nothing: ``-1 / max_steps``, so a timeout returns exactly -1."""
         return -1.0 / self.max_steps
 
+    def kwargs(self) -> dict[str, Any]:
+        """The fields as keyword arguments of the environments (shallow: zones stay :class:`Zone` objects)."""
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+
     @classmethod
     def from_kwargs(cls, **kwargs: Any) -> EnvConfig:
         """Build from keyword arguments, naming any that is not a field."""

@@ -107,7 +107,7 @@ def rollout(
     if episodes < 1:
         raise ValueError("rollout needs at least one episode seed")
     n = max(1, min(int(num_envs), episodes))
-    env = DeniedNavVectorEnv(n, autoreset_mode="Disabled", **config.__dict__)
+    env = DeniedNavVectorEnv(n, autoreset_mode="Disabled", **config.kwargs())
     acc = _Accumulator(episodes, record_steps)
     current = np.arange(n)  # the episode each environment runs; >= episodes once its share is done
     obs, _ = env.reset(seed=[int(seed_array[j]) for j in current])

@@ -33,7 +33,7 @@ class DictObservation(gym.ObservationWrapper):
 
 def make_env(config: EnvConfig) -> gym.Env:
     """One robot of ``config`` with a ``Dict`` observation (images stay ``(H, W, 3)``; sheeprl transposes them)."""
-    return DictObservation(DeniedNavEnv(**config.__dict__), config.modality)
+    return DictObservation(DeniedNavEnv(**config.kwargs()), config.modality)
 
 
 def sheeprl_observation_space(config: EnvConfig) -> spaces.Dict:
