@@ -20,7 +20,7 @@ from deniednav.denial.history import History, remembered
 from deniednav.sim.rng import uniform
 
 NOISE_TABLE = 1 << 20
-"""Length of the camera noise texture; an image of up to this many values (about 340 x 340 RGB) draws from it."""
+"""Length of the camera noise texture (longer for images of more than half as many values)."""
 
 
 def blackout(images: np.ndarray, inside: np.ndarray) -> np.ndarray:
@@ -43,15 +43,16 @@ def gaussian(
     ``severity`` (N,) is 1 at a zone's centre and 0 at its edge (:func:`deniednav.denial.zones.severity`), so the
     noise grows towards the centre as in the reference's alternative camera effect."""
     out = images.copy()
-    _gaussian(out.reshape(len(out), -1), inside, stream, params.std, severity, _noise_table())
+    flat = out.reshape(len(out), -1)
+    _gaussian(flat, inside, stream, params.std, severity, _noise_table(max(NOISE_TABLE, 2 * flat.shape[1])))
     return out
 
 
-@lru_cache(maxsize=1)
-def _noise_table() -> np.ndarray:
-    """2^20 standard normal numbers, fixed: each image's noise is a window of it at a random offset (a noise
-    texture), which costs a read per pixel instead of a normal draw."""
-    return np.random.default_rng(20240101).standard_normal(NOISE_TABLE).astype(np.float32)
+@lru_cache(maxsize=4)
+def _noise_table(size: int) -> np.ndarray:
+    """``size`` standard normal numbers, fixed: each image's noise is a window of it at a random offset (a noise
+    texture), which costs a read per pixel instead of a normal draw; at least twice an image, so windows vary."""
+    return np.random.default_rng(20240101).standard_normal(size).astype(np.float32)
 
 
 @numba.njit(cache=True, error_model="numpy")

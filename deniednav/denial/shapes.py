@@ -91,7 +91,8 @@ class Zone:
             _pair("centers", c)
         _positive("on_s", self.on_s)
         _positive("off_s", self.off_s)
-        if isinstance(self.phase_s, bool) or not isinstance(self.phase_s, (int, float)) or self.phase_s < 0:
+        phase = self.phase_s
+        if isinstance(phase, bool) or not isinstance(phase, (int, float)) or not math.isfinite(phase) or phase < 0:
             raise ValueError(f"phase_s must be a number >= 0, got {self.phase_s!r}")
         if not isinstance(self.falloff, bool):
             raise ValueError(f"falloff must be true or false, got {self.falloff!r}")
@@ -121,6 +122,10 @@ class Zone:
         if not isinstance(data, Mapping):
             raise ValueError(f"a zone must be a table of its fields, got {data!r}")
         check_fields(cls, data, "zone field(s)")
+        if "sensor" not in data:
+            raise ValueError(f"a zone needs its sensor: one of {list(SENSORS)}")
+        if not isinstance(data.get("centers", []), (list, tuple)):
+            raise ValueError(f"centers must be a list of [x, y] pairs, got {data['centers']!r}")
         values = dict(data)
         for key in ("center", "velocity"):
             if isinstance(values.get(key), list):

@@ -82,12 +82,6 @@ class EnvConfig:
         _choice("modality", self.modality, MODALITIES)
         _choice("goal", self.goal, GOAL_MODES)
         _choice("zone_placement", self.zone_placement, ZONE_PLACEMENTS)
-        if self.denial_preset:
-            try:
-                preset(self.denial_preset).params()
-            except ValueError as exc:
-                raise ValueError(f"denial_preset={self.denial_preset!r} is not allowed: {exc}") from exc
-        self.effects  # noqa: B018 (parses and checks every effect)
         if not isinstance(self.zones, tuple) or not all(isinstance(z, Zone) for z in self.zones):
             raise ValueError(f"zones must be a tuple of Zone, got {self.zones!r}")
         if self.modality == "camera" and any(z.sensor == "goal" for z in self.zones):
@@ -109,6 +103,14 @@ class EnvConfig:
                      "goal_min_distance"):  # fmt: skip
             _non_negative(name, getattr(self, name))
         _positive("goal_radius", self.goal_radius)
+        if not isinstance(self.denial_preset, str):
+            raise ValueError(f"denial_preset must be a preset name, got {self.denial_preset!r}")
+        if self.denial_preset:
+            try:
+                preset(self.denial_preset).params()
+            except ValueError as exc:
+                raise ValueError(f"denial_preset={self.denial_preset!r} is not allowed: {exc}") from exc
+        self.effects  # noqa: B018 (parses and checks every effect)
         _positive("dt", self.dt)
         if isinstance(self.max_steps, bool) or not isinstance(self.max_steps, int) or self.max_steps < 1:
             raise ValueError(f"max_steps must be an integer >= 1, got {self.max_steps!r}")
@@ -179,8 +181,15 @@ class EnvConfig:
             if isinstance(kwargs.get(key), list):
                 kwargs[key] = tuple(kwargs[key])
         if isinstance(kwargs.get("zones"), (list, tuple)):
-            kwargs["zones"] = tuple(Zone.from_dict(z) for z in kwargs["zones"])
+            kwargs["zones"] = tuple(_zone(k, z) for k, z in enumerate(kwargs["zones"]))
         return cls(**kwargs)
+
+
+def _zone(k: int, data: Any) -> Zone:
+    try:
+        return Zone.from_dict(data)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"zones[{k}]: {exc}") from exc
 
 
 def _choice(name: str, value: object, allowed: tuple[str, ...]) -> None:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from gymnasium import spaces
@@ -50,12 +51,11 @@ REMEMBERING = ("freeze", "delay", "goal_freeze")
 """The effects that read a sensor's recent clean readings."""
 
 
-@dataclass(frozen=True)
-class Denied:
+class Denied(NamedTuple):
     """Where each row of a batch is denied, and which environments the rows are (the batch may be a subset)."""
 
-    index: np.ndarray
-    """The environments of the rows."""
+    envs: np.ndarray
+    """The environments the rows are (indices)."""
     lidar: np.ndarray
     """Inside the Lidar zone."""
     camera: np.ndarray
@@ -85,7 +85,7 @@ class Memory:
         history = self.histories.get(sensor)
         if history is not None and denied.record.any():
             keep = denied.record
-            history.push(denied.index[keep], readings[keep], inside[keep], denied.fresh[keep])
+            history.push(denied.envs[keep], readings[keep], inside[keep], denied.fresh[keep])
         return history
 
 
@@ -127,7 +127,7 @@ class Sensors:
         history = memory.record("lidar", readings, in_zone, denied) if memory and denied else None
         if in_zone.any():
             name, params = self.config.effect("lidar")
-            index = denied.index if denied else np.arange(len(poses))
+            index = denied.envs if denied else np.arange(len(poses))
             readings = perturb_lidar(name, params, readings, poses, in_zone, stream, self.geometry,
                                      self.lidar.max_range, history, index)  # fmt: skip
         return readings
@@ -142,7 +142,7 @@ class Sensors:
         if not in_zone.any():
             return images
         name, params = self.config.effect("camera")
-        index = denied.index if denied else np.arange(len(poses))
+        index = denied.envs if denied else np.arange(len(poses))
         severity = denied.camera_severity if denied else np.ones(len(poses))
         stream = np.zeros(len(poses), np.uint64) if stream is None else stream
         return perturb_camera(name, params, images, in_zone, stream, severity, history, index)
@@ -151,12 +151,13 @@ class Sensors:
         self, dist: np.ndarray, angle: np.ndarray, stream: np.ndarray, memory: Memory, denied: Denied
     ) -> tuple[np.ndarray, np.ndarray]:
         """The goal distance and angle the robot is given: the true ones, or the goal effect's inside a zone."""
-        clean = np.stack([dist, angle], axis=1)
-        history = memory.record("goal", clean, denied.goal, denied)
+        history = None
+        if "goal" in memory.histories:
+            history = memory.record("goal", np.stack([dist, angle], axis=1), denied.goal, denied)
         if not denied.goal.any():
             return dist, angle
         name, params = self.config.effect("goal")
-        return perturb_goal(name, params, dist, angle, denied.goal, stream, history, denied.index)
+        return perturb_goal(name, params, dist, angle, denied.goal, stream, history, denied.envs)
 
     def observe(
         self, poses: np.ndarray, goals: np.ndarray, prev_actions: np.ndarray, dist: np.ndarray, angle: np.ndarray,

@@ -87,7 +87,12 @@ class DeniedNavVectorEnv(VectorEnv):
         self.zone_starts = np.zeros((len(self.config.zones), n, 2))
         """Where each of ``config.zones`` is at each environment's episode start [m]."""
         self.memory = self.sensors.memory(n)
-        self._effect_names = {sensor: self.config.effect(sensor)[0] for sensor in ("lidar", "camera", "goal")}
+        self._denied_names = {sensor: np.array(["", self.config.effect(sensor)[0]])
+                              for sensor in ("lidar", "camera", "goal")}  # fmt: skip
+        self._further = {sensor: any(z.sensor == sensor for z in self.config.zones) for sensor in ("lidar", "camera",
+                                                                                                   "goal")}  # fmt: skip
+        self._index = np.arange(n)
+        self._ones = np.ones(n)
         """The sensors' recent clean readings, for the ``freeze`` and ``delay`` effects."""
         self.episode_stream = np.zeros(n, dtype=np.uint64)
         self.sensor_stream = np.zeros(n, dtype=np.uint64)
@@ -98,6 +103,7 @@ class DeniedNavVectorEnv(VectorEnv):
         self._outcome = np.zeros(n, dtype=np.int8)
         self._all = np.ones(n, dtype=np.bool_)
         self._all.flags.writeable = False
+        self._info_masks = {"_" + key: self._all for key in INFO_KEYS}
         self._none = np.zeros(n, dtype=np.bool_)
         self._none.flags.writeable = False
         spawn = self.config.spawn_pose
@@ -113,8 +119,9 @@ class DeniedNavVectorEnv(VectorEnv):
             )
 
     def set_zone_scale(self, scale: float) -> None:
-        """Shrink every denial zone to ``scale`` (0 to 1) of its configured side, for a curriculum that grows
-        them during training; episodes after the call draw their random zones at that size."""
+        """Shrink the square denial zones (``*_zone``; not ``config.zones``) to ``scale`` (0 to 1) of their side,
+        for a curriculum that grows them during training. It takes effect at once; random zones drawn at a new
+        episode start take the size of that moment."""
         if isinstance(scale, bool) or not isinstance(scale, (int, float)) or not 0.0 <= scale <= 1.0:
             raise ValueError(f"scale must be a number in [0, 1], got {scale!r}")
         c = self.config
@@ -136,7 +143,7 @@ class DeniedNavVectorEnv(VectorEnv):
         self._start_episodes(mask)
         self._needs_reset[mask] = False
         goal_vector(self.poses, self.goals, self._dist, self._angle)
-        flags = self.zone_flags()
+        flags = self._flags()
         kept = self.sensor_stream[~mask]
         obs = self._observe(flags, record=mask, fresh=mask)
         self.sensor_stream[~mask] = kept
@@ -205,7 +212,7 @@ class DeniedNavVectorEnv(VectorEnv):
             terminated, truncated,
         )  # fmt: skip
         done = terminated | truncated
-        flags = self.zone_flags()
+        flags = self._flags()
         obs = self._observe(flags, record=self._all, fresh=fresh)
         info = self._info(flags)
         if self.autoreset_mode == AutoresetMode.SAME_STEP and done.any():
@@ -230,7 +237,7 @@ class DeniedNavVectorEnv(VectorEnv):
             final_obs[i] = {k: v[i].copy() for k, v in obs.items()} if isinstance(obs, dict) else obs[i].copy()
         self._start_episodes(done)
         goal_vector(self.poses, self.goals, self._dist, self._angle)
-        flags = self.zone_flags()
+        flags = self._flags()
         fresh = self._observe(flags, done, record=done, fresh=done)
         if isinstance(obs, dict):
             for key in obs:
@@ -254,9 +261,15 @@ class DeniedNavVectorEnv(VectorEnv):
                              if self.camera_zone.active else self._none)[0],
         )  # fmt: skip
 
+    def _flags(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Inside a Lidar, a camera and a goal zone, once per step."""
+        return (*self.zone_flags(), self.goal_flags())
+
     def _with_extra(self, sensor: str, inside: np.ndarray, severity: np.ndarray | None = None) -> tuple[Any, Any]:
         """``inside`` (and ``severity``) of the square zone combined with the sensor's further zones (any of them
         covers; the deepest sets the severity)."""
+        if not self._further[sensor]:
+            return inside, severity
         for zone, starts in zip(self.config.zones, self.zone_starts, strict=True):
             if zone.sensor == sensor:
                 _, covered, depth = shapes.zone_state(zone, starts, self.steps * self.config.dt, self.poses[:, :2],
@@ -272,26 +285,32 @@ class DeniedNavVectorEnv(VectorEnv):
         return self._with_extra("goal", square)[0]
 
     def _observe(
-        self, flags: tuple[np.ndarray, np.ndarray], rows: np.ndarray | None = None, *, record: np.ndarray,
-        fresh: np.ndarray,
+        self, flags: tuple[np.ndarray, np.ndarray, np.ndarray], rows: np.ndarray | None = None, *,
+        record: np.ndarray, fresh: np.ndarray,
     ) -> Any:  # fmt: skip
         """Observations of all environments, or of the ``rows`` (a mask) only; ``record`` marks the environments
         whose clean readings the memory keeps (a step, or the new episodes of a reset), ``fresh`` those starting
         an episode."""
-        index = np.arange(self.num_envs) if rows is None else np.flatnonzero(rows)
-        in_lidar, in_camera = flags
-        severity = (zones.severity(self.poses[:, :2], self.camera_centers, self.camera_zone.side)
-                    if self.camera_zone.active else np.zeros(self.num_envs))  # fmt: skip
-        severity = self._with_extra("camera", self._none, severity)[1]
-        denied = Denied(index, in_lidar[index], in_camera[index], self.goal_flags()[index], severity[index],
-                        record[index], fresh[index])  # fmt: skip
+        in_lidar, in_camera, in_goal = flags
+        severity = self._ones
+        if self.config.effect("camera")[0] == "gaussian":  # the one effect that grows towards a zone's centre
+            square = (zones.severity(self.poses[:, :2], self.camera_centers, self.camera_zone.side)
+                      if self.camera_zone.active else np.zeros(self.num_envs))  # fmt: skip
+            severity = self._with_extra("camera", self._none, square)[1]
+        if rows is None:  # the whole batch: the kernels advance the streams in place
+            denied = Denied(self._index, in_lidar, in_camera, in_goal, severity, record, fresh)
+            return self.sensors.observe(self.poses, self.goals, self.prev_actions, self._dist, self._angle, denied,
+                                        self.sensor_stream, self.memory)  # fmt: skip
+        index = np.flatnonzero(rows)
+        denied = Denied(index, in_lidar[index], in_camera[index], in_goal[index], severity[index], record[index],
+                        fresh[index])  # fmt: skip
         stream = self.sensor_stream[index]
         obs = self.sensors.observe(self.poses[index], self.goals[index], self.prev_actions[index], self._dist[index],
                                    self._angle[index], denied, stream, self.memory)  # fmt: skip
         self.sensor_stream[index] = stream  # the kernels advanced the copy
         return obs
 
-    def _info(self, flags: tuple[np.ndarray, np.ndarray]) -> dict[str, Any]:
+    def _info(self, flags: tuple[np.ndarray, np.ndarray, np.ndarray]) -> dict[str, Any]:
         info: dict[str, Any] = {
             "outcome": self._outcome.copy(),
             "position": self.poses[:, :2].copy(),
@@ -301,13 +320,12 @@ class DeniedNavVectorEnv(VectorEnv):
             "angle_to_goal": self._angle.copy(),
             "in_lidar_zone": flags[0],
             "in_camera_zone": flags[1],
-            "in_goal_zone": self.goal_flags().copy(),
+            "in_goal_zone": flags[2],
             "steps": self.steps.copy(),
         }
-        for sensor, inside in (("lidar", flags[0]), ("camera", flags[1]), ("goal", info["in_goal_zone"])):
-            info[f"{sensor}_denied_by"] = np.where(inside, self._effect_names[sensor], "")
-        for key in INFO_KEYS:
-            info["_" + key] = self._all
+        for sensor, inside in zip(("lidar", "camera", "goal"), flags, strict=True):
+            info[f"{sensor}_denied_by"] = self._denied_names[sensor][inside.view(np.uint8)]
+        info.update(self._info_masks)
         return info
 
     # ----------------------------------------------------------------- render

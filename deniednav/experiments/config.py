@@ -55,6 +55,9 @@ class TrainConfig:
             check_integer(name, getattr(self, name), 1)
         check_integer("eval_every", self.eval_every, 0)
         check_integer("curriculum_steps", self.curriculum_steps, 0)
+        if self.curriculum_steps and self.env.zones:
+            raise ValueError("curriculum_steps grows the square zones (lidar_zone, camera_zone, goal_zone); it does "
+                             "not scale further zones (env.zones): drop one of them")  # fmt: skip
         if self.curriculum_steps and self.algo == "dreamerv3":
             raise ValueError("curriculum_steps is for the SB3 algorithms (td3, ppo, recurrent_ppo), not dreamerv3")
         check_integer("seed", self.seed, 0)

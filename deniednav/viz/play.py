@@ -52,6 +52,8 @@ def _pygame() -> Any:
 
 def play(config: EnvConfig, seed: int = 0, speed: float = 1.0, frames: int | None = None) -> int:
     """Open the window and drive until the user quits (or for ``frames`` frames); return the episodes driven."""
+    if isinstance(speed, bool) or not isinstance(speed, (int, float)) or not 0 < speed < float("inf"):
+        raise ValueError(f"speed must be a number > 0 (simulated time per real time), got {speed!r}")
     from deniednav.envs.vector_env import DeniedNavVectorEnv  # the command line imports this module to parse
 
     check_display()
