@@ -105,12 +105,7 @@ class EnvConfig:
         _positive("goal_radius", self.goal_radius)
         if not isinstance(self.denial_preset, str):
             raise ValueError(f"denial_preset must be a preset name, got {self.denial_preset!r}")
-        if self.denial_preset:
-            try:
-                preset(self.denial_preset).params()
-            except ValueError as exc:
-                raise ValueError(f"denial_preset={self.denial_preset!r} is not allowed: {exc}") from exc
-        self.effects  # noqa: B018 (parses and checks every effect)
+        self.effects  # noqa: B018 (parses and checks the preset and every effect)
         _positive("dt", self.dt)
         if isinstance(self.max_steps, bool) or not isinstance(self.max_steps, int) or self.max_steps < 1:
             raise ValueError(f"max_steps must be an integer >= 1, got {self.max_steps!r}")
@@ -129,15 +124,19 @@ class EnvConfig:
 
     @functools.cached_property
     def effects(self) -> dict[str, tuple[str, Any]]:
-        """``{sensor: (name, parameters)}`` for ``lidar``, ``camera`` and ``goal``, parsed once."""
-        return {sensor: self._parse_effect(sensor) for sensor in ("lidar", "camera", "goal")}
+        """``{sensor: (name, parameters)}`` for ``lidar``, ``camera`` and ``goal``, parsed once: the
+        ``denial_preset``'s for the sensors it touches, else the sensor's ``*_effect``."""
+        chosen: dict[str, tuple[str, Any]] = {}
+        if self.denial_preset:
+            try:
+                chosen = preset(self.denial_preset).params()
+            except ValueError as exc:
+                raise ValueError(f"denial_preset={self.denial_preset!r} is not allowed: {exc}") from exc
+        return {sensor: chosen.get(sensor) or self._parse_effect(sensor) for sensor in ("lidar", "camera", "goal")}
 
     def _parse_effect(self, sensor: str) -> tuple[str, Any]:
-        """``(name, parameters)`` of ``sensor``'s zone effect (``lidar``, ``camera`` or ``goal``), parsed and
-        checked (the ``denial_preset``'s, for the sensors it touches); the Lidar's ``gaussian`` and ``range_gaussian``
-        take ``lidar_effect_std`` unless they set std."""
-        if self.denial_preset and sensor in (chosen := preset(self.denial_preset).params()):
-            return chosen[sensor]
+        """``(name, parameters)`` of ``sensor``'s own ``*_effect`` (``lidar``, ``camera`` or ``goal``), parsed and
+        checked; the Lidar's ``gaussian`` and ``range_gaussian`` take ``lidar_effect_std`` unless they set std."""
         text = getattr(self, f"{sensor}_effect")
         try:
             name, params, given = parse_effect(sensor, text)

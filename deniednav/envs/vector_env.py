@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 from typing import Any
 
 import numpy as np
@@ -25,6 +24,8 @@ from deniednav.sim.sampling import SamplingRegion
 ACTION_LOW = np.array([0.0, -1.0], dtype=np.float32)
 ACTION_HIGH = np.array([1.0, 1.0], dtype=np.float32)
 
+SENSORS = ("lidar", "camera", "goal")
+"""The sensors a zone can deny: the Lidar, the camera and the goal vector (GNSS)."""
 INFO_KEYS = ("outcome", "position", "yaw", "goal", "dist_to_goal", "angle_to_goal", "in_lidar_zone",
              "in_camera_zone", "in_goal_zone", "steps", "lidar_denied_by", "camera_denied_by",
              "goal_denied_by")  # fmt: skip
@@ -58,11 +59,9 @@ class DeniedNavVectorEnv(VectorEnv):
         self.body = geometry.at_height(self.robot.body_height)
         self.sensors = Sensors.build(self.config, geometry)
         self.region = SamplingRegion.from_map(self.map)
-        self.lidar_zone = ZoneSpec(self.config.lidar_zone, self.config.zone_placement, self.config.zone_center)
-        self.camera_zone = ZoneSpec(self.config.camera_zone, self.config.zone_placement, self.config.zone_center)
-        self.goal_zone = ZoneSpec(self.config.goal_zone, self.config.zone_placement, self.config.zone_center)
-        for sensor, spec in (("lidar", self.lidar_zone), ("camera", self.camera_zone), ("goal", self.goal_zone)):
-            spec.validate(self.region.bounds, sensor)
+        self.lidar_zone, self.camera_zone, self.goal_zone = self._square_zones(1.0)
+        for sensor in SENSORS:
+            getattr(self, f"{sensor}_zone").validate(self.region.bounds, sensor)
         for zone in self.config.zones:
             zone.validate(self.region.bounds)
         self._check_inside_map("goal_position", self.config.goal_position)
@@ -87,13 +86,12 @@ class DeniedNavVectorEnv(VectorEnv):
         self.zone_starts = np.zeros((len(self.config.zones), n, 2))
         """Where each of ``config.zones`` is at each environment's episode start [m]."""
         self.memory = self.sensors.memory(n)
-        self._denied_names = {sensor: np.array(["", self.config.effect(sensor)[0]])
-                              for sensor in ("lidar", "camera", "goal")}  # fmt: skip
-        self._further = {sensor: any(z.sensor == sensor for z in self.config.zones) for sensor in ("lidar", "camera",
-                                                                                                   "goal")}  # fmt: skip
+        """The sensors' recent clean readings, for the ``freeze`` and ``delay`` effects."""
+        self._denied_names = {sensor: np.array(["", self.config.effect(sensor)[0]]) for sensor in SENSORS}
+        self._further = {sensor: any(z.sensor == sensor for z in self.config.zones) for sensor in SENSORS}
+        self._graded = self.config.effect("camera")[0] == "gaussian"  # the one effect that grows towards a centre
         self._index = np.arange(n)
         self._ones = np.ones(n)
-        """The sensors' recent clean readings, for the ``freeze`` and ``delay`` effects."""
         self.episode_stream = np.zeros(n, dtype=np.uint64)
         self.sensor_stream = np.zeros(n, dtype=np.uint64)
         self._seeded = False
@@ -124,10 +122,16 @@ class DeniedNavVectorEnv(VectorEnv):
         episode start take the size of that moment."""
         if isinstance(scale, bool) or not isinstance(scale, (int, float)) or not 0.0 <= scale <= 1.0:
             raise ValueError(f"scale must be a number in [0, 1], got {scale!r}")
+        self.lidar_zone, self.camera_zone, self.goal_zone = self._square_zones(scale)
+
+    def _square_zones(self, scale: float) -> tuple[ZoneSpec, ZoneSpec, ZoneSpec]:
+        """The Lidar, camera and goal square zones at ``scale`` of their configured sides."""
         c = self.config
-        self.lidar_zone = dataclasses.replace(self.lidar_zone, side=c.lidar_zone * scale)
-        self.camera_zone = dataclasses.replace(self.camera_zone, side=c.camera_zone * scale)
-        self.goal_zone = dataclasses.replace(self.goal_zone, side=c.goal_zone * scale)
+
+        def square(side: float) -> ZoneSpec:
+            return ZoneSpec(side * scale, c.zone_placement, c.zone_center)
+
+        return square(c.lidar_zone), square(c.camera_zone), square(c.goal_zone)
 
     # ------------------------------------------------------------------ reset
 
@@ -253,17 +257,22 @@ class DeniedNavVectorEnv(VectorEnv):
 
     def zone_flags(self) -> tuple[np.ndarray, np.ndarray]:
         """Whether each robot's reference point is inside a Lidar zone and inside a camera zone."""
-        xy = self.poses[:, :2]
-        return (
-            self._with_extra("lidar", zones.inside(xy, self.lidar_centers, self.lidar_zone.side)
-                             if self.lidar_zone.active else self._none)[0],
-            self._with_extra("camera", zones.inside(xy, self.camera_centers, self.camera_zone.side)
-                             if self.camera_zone.active else self._none)[0],
-        )  # fmt: skip
+        return self._inside("lidar"), self._inside("camera")
+
+    def goal_flags(self) -> np.ndarray:
+        """Whether each robot's reference point is inside a goal (GNSS) zone."""
+        return self._inside("goal")
 
     def _flags(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Inside a Lidar, a camera and a goal zone, once per step."""
-        return (*self.zone_flags(), self.goal_flags())
+        return self._inside("lidar"), self._inside("camera"), self._inside("goal")
+
+    def _inside(self, sensor: str) -> np.ndarray:
+        """Inside the sensor's square zone or any of its further zones."""
+        spec = getattr(self, f"{sensor}_zone")
+        square = (zones.inside(self.poses[:, :2], getattr(self, f"{sensor}_centers"), spec.side) if spec.active
+                  else self._none)  # fmt: skip
+        return self._with_extra(sensor, square)[0]
 
     def _with_extra(self, sensor: str, inside: np.ndarray, severity: np.ndarray | None = None) -> tuple[Any, Any]:
         """``inside`` (and ``severity``) of the square zone combined with the sensor's further zones (any of them
@@ -278,12 +287,6 @@ class DeniedNavVectorEnv(VectorEnv):
                 severity = None if severity is None else np.maximum(severity, depth)
         return inside, severity
 
-    def goal_flags(self) -> np.ndarray:
-        """Whether each robot's reference point is inside its goal (GNSS) zone."""
-        square = zones.inside(self.poses[:, :2], self.goal_centers, self.goal_zone.side) if self.goal_zone.active \
-            else self._none  # fmt: skip
-        return self._with_extra("goal", square)[0]
-
     def _observe(
         self, flags: tuple[np.ndarray, np.ndarray, np.ndarray], rows: np.ndarray | None = None, *,
         record: np.ndarray, fresh: np.ndarray,
@@ -293,7 +296,7 @@ class DeniedNavVectorEnv(VectorEnv):
         an episode."""
         in_lidar, in_camera, in_goal = flags
         severity = self._ones
-        if self.config.effect("camera")[0] == "gaussian":  # the one effect that grows towards a zone's centre
+        if self._graded:
             square = (zones.severity(self.poses[:, :2], self.camera_centers, self.camera_zone.side)
                       if self.camera_zone.active else np.zeros(self.num_envs))  # fmt: skip
             severity = self._with_extra("camera", self._none, square)[1]
@@ -323,7 +326,7 @@ class DeniedNavVectorEnv(VectorEnv):
             "in_goal_zone": flags[2],
             "steps": self.steps.copy(),
         }
-        for sensor, inside in zip(("lidar", "camera", "goal"), flags, strict=True):
+        for sensor, inside in zip(SENSORS, flags, strict=True):
             info[f"{sensor}_denied_by"] = self._denied_names[sensor][inside.view(np.uint8)]
         info.update(self._info_masks)
         return info
