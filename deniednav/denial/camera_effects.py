@@ -4,6 +4,11 @@
 images of environments outside their zone are bit-identical to the clean ones. Stochastic effects draw from the
 environments' sensor-noise ``stream`` (:mod:`deniednav.sim.rng`), only for the rows inside. ``freeze`` and
 ``delay`` are :func:`deniednav.denial.history.freeze` and :func:`~deniednav.denial.history.delay`.
+
+The graded effects (:data:`~deniednav.denial.effect_params.GRADED`) take a ``severity`` per row, 0 to 1 (None: 1
+everywhere), that scales their strength: how deep the robot is in a zone that falls off from its centre.
+Each effect is also an ``*_into`` function that changes the rows inside in place; the environment, which owns the
+images it has just rendered, uses those (:func:`apply_camera`) and so pays only for the rows inside.
 """
 
 from __future__ import annotations
@@ -16,11 +21,22 @@ import numba
 import numpy as np
 
 from deniednav.denial.effect_params import Blur, BrightnessContrast, CameraGaussian, Jpeg, RandomErase
-from deniednav.denial.history import History, remembered
+from deniednav.denial.history import History, remembered_into
 from deniednav.sim.rng import uniform
 
 NOISE_TABLE = 1 << 20
 """Length of the camera noise texture (longer for images of more than half as many values)."""
+
+
+def _full(severity: np.ndarray | None, n: int) -> np.ndarray:
+    return np.ones(n) if severity is None else np.asarray(severity, dtype=np.float64)
+
+
+def _rows(images: np.ndarray) -> np.ndarray:
+    """The images as (N, H * W * 3), a view: writing to it writes to ``images``."""
+    if not images.flags.c_contiguous:
+        raise ValueError(f"images must be a C-contiguous array, got one of strides {images.strides}")
+    return images.reshape(len(images), -1)
 
 
 def blackout(images: np.ndarray, inside: np.ndarray) -> np.ndarray:
@@ -31,8 +47,12 @@ def blackout(images: np.ndarray, inside: np.ndarray) -> np.ndarray:
     if not inside.any():
         return images
     out = images.copy()
-    out[inside] = 0
+    blackout_into(out, inside)
     return out
+
+
+def blackout_into(images: np.ndarray, inside: np.ndarray) -> None:
+    images[inside] = 0
 
 
 def gaussian(
@@ -43,9 +63,15 @@ def gaussian(
     ``severity`` (N,) is 1 at a zone's centre and 0 at its edge (:func:`deniednav.denial.zones.severity`), so the
     noise grows towards the centre as in the reference's alternative camera effect."""
     out = images.copy()
-    flat = out.reshape(len(out), -1)
-    _gaussian(flat, inside, stream, params.std, severity, _noise_table(max(NOISE_TABLE, 2 * flat.shape[1])))
+    gaussian_into(out, inside, stream, params, severity)
     return out
+
+
+def gaussian_into(
+    images: np.ndarray, inside: np.ndarray, stream: np.ndarray, params: CameraGaussian, severity: np.ndarray
+) -> None:
+    flat = _rows(images)
+    _gaussian(flat, inside, stream, params.std, severity, _noise_table(max(NOISE_TABLE, 2 * flat.shape[1])))
 
 
 @lru_cache(maxsize=4)
@@ -55,7 +81,7 @@ def _noise_table(size: int) -> np.ndarray:
     return np.random.default_rng(20240101).standard_normal(size).astype(np.float32)
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", fastmath=True)
 def _gaussian(
     flat: np.ndarray, inside: np.ndarray, stream: np.ndarray, std: float, severity: np.ndarray, table: np.ndarray
 ) -> None:
@@ -64,63 +90,98 @@ def _gaussian(
         if inside[i]:
             s = np.float32(std * severity[i])
             start = int(uniform(stream, i, 0.0, table.shape[0] - size))
-            for j in range(size):
-                v = np.float32(flat[i, j]) + s * table[start + j] + np.float32(0.5)
-                flat[i, j] = np.uint8(min(max(v, np.float32(0.0)), np.float32(255.0)))
+            row, noise = flat[i], table[start : start + size]
+            for j in range(size):  # fastmath lets this loop run in SIMD lanes (5x): the clamps keep it in range
+                v = np.float32(row[j]) + s * noise[j] + np.float32(0.5)
+                row[j] = np.uint8(min(max(v, np.float32(0.0)), np.float32(255.0)))
 
 
-def random_erase(images: np.ndarray, inside: np.ndarray, stream: np.ndarray, params: RandomErase) -> np.ndarray:
-    """One rectangle of ``fraction`` of the area (the image's aspect ratio), placed uniformly in each image inside,
-    is set to ``value``: two uniform draws per row inside."""
+def random_erase(
+    images: np.ndarray, inside: np.ndarray, stream: np.ndarray, params: RandomErase,
+    severity: np.ndarray | None = None,
+) -> np.ndarray:  # fmt: skip
+    """One rectangle of ``fraction`` (x severity) of the area, with the image's aspect ratio, placed uniformly in
+    each image inside, is set to ``value``: two uniform draws per row inside."""
     out = images.copy()
-    _, h, w, _ = images.shape
-    eh = min(h, max(1, round(h * params.fraction**0.5)))
-    ew = min(w, max(1, round(w * params.fraction**0.5)))
-    _erase(out, inside, stream, eh, ew, params.value)
+    random_erase_into(out, inside, stream, params, severity)
     return out
 
 
+def random_erase_into(
+    images: np.ndarray, inside: np.ndarray, stream: np.ndarray, params: RandomErase,
+    severity: np.ndarray | None = None,
+) -> None:  # fmt: skip
+    _, h, w, _ = images.shape
+    side = np.sqrt(params.fraction * _full(severity, len(images)))
+    sizes = [np.where(side > 0, np.clip(np.round(k * side), 1, k), 0).astype(np.int64) for k in (h, w)]
+    _erase(images, inside, stream, sizes[0], sizes[1], params.value)
+
+
 @numba.njit(cache=True, error_model="numpy")
-def _erase(images: np.ndarray, inside: np.ndarray, stream: np.ndarray, eh: int, ew: int, value: int) -> None:
+def _erase(images: np.ndarray, inside: np.ndarray, stream: np.ndarray, ehs: np.ndarray, ews: np.ndarray,
+           value: int) -> None:  # fmt: skip
     h, w = images.shape[1], images.shape[2]
     for i in range(images.shape[0]):
         if inside[i]:
+            eh, ew = ehs[i], ews[i]
             top = min(int(uniform(stream, i, 0.0, h - eh + 1.0)), h - eh)
             left = min(int(uniform(stream, i, 0.0, w - ew + 1.0)), w - ew)
             images[i, top : top + eh, left : left + ew, :] = value
 
 
-def brightness_contrast(images: np.ndarray, inside: np.ndarray, params: BrightnessContrast) -> np.ndarray:
+def brightness_contrast(
+    images: np.ndarray, inside: np.ndarray, params: BrightnessContrast, severity: np.ndarray | None = None
+) -> np.ndarray:
     """``(x / 255 - 0.5) * contrast + 0.5 + brightness``, clipped to [0, 1] and back to 0..255 (rounded), for the
-    rows inside; applied as a 256-entry lookup table."""
+    rows inside; with a severity s, brightness x s and contrast 1 + (contrast - 1) x s."""
     out = images.copy()
-    if inside.any():
-        x = np.arange(256, dtype=np.float64) / 255.0
-        lut = np.floor(np.clip((x - 0.5) * params.contrast + 0.5 + params.brightness, 0.0, 1.0) * 255.0 + 0.5)
-        _lookup(out.reshape(len(out), -1), inside, lut.astype(np.uint8))
+    brightness_contrast_into(out, inside, params, severity)
     return out
 
 
-@numba.njit(cache=True, error_model="numpy")
-def _lookup(flat: np.ndarray, inside: np.ndarray, lut: np.ndarray) -> None:
+def brightness_contrast_into(
+    images: np.ndarray, inside: np.ndarray, params: BrightnessContrast, severity: np.ndarray | None = None
+) -> None:
+    s = _full(severity, len(images))
+    contrast = 1.0 + (params.contrast - 1.0) * s
+    offset = 255.0 * (0.5 - 0.5 * contrast + params.brightness * s) + 0.5  # + 0.5: rounding, by truncation
+    _affine(_rows(images), inside, contrast.astype(np.float32), offset.astype(np.float32))
+
+
+@numba.njit(cache=True, error_model="numpy", fastmath=True)
+def _affine(flat: np.ndarray, inside: np.ndarray, scale: np.ndarray, offset: np.ndarray) -> None:
     for i in range(flat.shape[0]):
         if inside[i]:
-            for j in range(flat.shape[1]):
-                flat[i, j] = lut[flat[i, j]]
+            row, a, b = flat[i], scale[i], offset[i]
+            for j in range(flat.shape[1]):  # arithmetic, not a lookup table, so that it runs in SIMD lanes
+                v = np.float32(row[j]) * a + b
+                row[j] = np.uint8(min(max(v, np.float32(0.0)), np.float32(255.0)))
 
 
-def blur(images: np.ndarray, inside: np.ndarray, params: Blur) -> np.ndarray:
-    """A separable Gaussian blur of ``sigma`` pixels (kernel radius 3 sigma, edges repeated) on the rows inside."""
+def blur(images: np.ndarray, inside: np.ndarray, params: Blur, severity: np.ndarray | None = None) -> np.ndarray:
+    """A separable Gaussian blur of ``sigma`` (x severity) pixels (kernel radius 3 sigma, edges repeated) on the
+    rows inside."""
     out = images.copy()
-    if inside.any():
-        radius = max(1, int(np.ceil(3.0 * params.sigma)))
-        taps = np.exp(-0.5 * (np.arange(-radius, radius + 1) / params.sigma) ** 2)
-        taps /= taps.sum()
-        x = images[inside].astype(np.float32)
-        for axis in (1, 2):
-            x = _convolve(x, taps.astype(np.float32), axis, radius)
-        out[inside] = np.clip(np.floor(x + 0.5), 0, 255).astype(np.uint8)
+    blur_into(out, inside, params, severity)
     return out
+
+
+def blur_into(images: np.ndarray, inside: np.ndarray, params: Blur, severity: np.ndarray | None = None) -> None:
+    sigmas = params.sigma * _full(severity, len(images))
+    for sigma in np.unique(sigmas[inside]):  # one batch per sigma: a single one without a fall-off
+        rows = inside & (sigmas == sigma)
+        if sigma > 0:
+            images[rows] = _blurred(images[rows], float(sigma))
+
+
+def _blurred(images: np.ndarray, sigma: float) -> np.ndarray:
+    radius = max(1, int(np.ceil(3.0 * sigma)))
+    taps = np.exp(-0.5 * (np.arange(-radius, radius + 1) / sigma) ** 2)
+    taps /= taps.sum()
+    x = images.astype(np.float32)
+    for axis in (1, 2):
+        x = _convolve(x, taps.astype(np.float32), axis, radius)
+    return np.clip(np.floor(x + 0.5), 0, 255).astype(np.uint8)
 
 
 def _convolve(x: np.ndarray, taps: np.ndarray, axis: int, radius: int) -> np.ndarray:
@@ -134,36 +195,55 @@ def _convolve(x: np.ndarray, taps: np.ndarray, axis: int, radius: int) -> np.nda
     return acc
 
 
-def jpeg(images: np.ndarray, inside: np.ndarray, params: Jpeg) -> np.ndarray:
-    """Each image inside, encoded as JPEG at ``quality`` by Pillow and decoded again: real compression artefacts."""
+def jpeg(images: np.ndarray, inside: np.ndarray, params: Jpeg, severity: np.ndarray | None = None) -> np.ndarray:
+    """Each image inside, encoded as JPEG by Pillow and decoded again: real compression artefacts. The quality
+    is ``quality``, or with a severity s, 100 - (100 - quality) x s, rounded (rows at s = 0 are left alone)."""
+    out = images.copy()
+    jpeg_into(out, inside, params, severity)
+    return out
+
+
+def jpeg_into(images: np.ndarray, inside: np.ndarray, params: Jpeg, severity: np.ndarray | None = None) -> None:
     from PIL import Image
 
-    out = images.copy()
-    for i in np.flatnonzero(inside):
+    s = _full(severity, len(images))
+    qualities = np.maximum(1, np.round(100.0 - (100.0 - params.quality) * s)).astype(int)
+    for i in np.flatnonzero(inside & (s > 0)):
         buffer = io.BytesIO()
-        Image.fromarray(images[i]).save(buffer, format="JPEG", quality=params.quality)
+        Image.fromarray(images[i]).save(buffer, format="JPEG", quality=int(qualities[i]))
         buffer.seek(0)
-        out[i] = np.asarray(Image.open(buffer).convert("RGB"))
-    return out
+        images[i] = np.asarray(Image.open(buffer).convert("RGB"))
+
+
+def apply_camera(
+    name: str, params: Any, images: np.ndarray, inside: np.ndarray, stream: np.ndarray, severity: np.ndarray,
+    history: History | None, index: np.ndarray,
+) -> None:  # fmt: skip
+    """In place: the camera effect ``name`` with its ``params`` on the rows inside a zone (``severity``: per row;
+    ``history``, ``index``: the environments' recent images and which environments the rows are)."""
+    if name == "blackout":
+        blackout_into(images, inside)
+    elif name == "gaussian":
+        gaussian_into(images, inside, stream, params, severity)
+    elif name == "random_erase":
+        random_erase_into(images, inside, stream, params, severity)
+    elif name == "blur":
+        blur_into(images, inside, params, severity)
+    elif name == "brightness_contrast":
+        brightness_contrast_into(images, inside, params, severity)
+    elif name == "jpeg":
+        jpeg_into(images, inside, params, severity)
+    elif name in ("freeze", "delay"):
+        remembered_into(name, params, images, inside, history, index)
+    else:
+        raise ValueError(f"no camera effect {name!r}")
 
 
 def perturb_camera(
     name: str, params: Any, images: np.ndarray, inside: np.ndarray, stream: np.ndarray, severity: np.ndarray,
     history: History | None, index: np.ndarray,
 ) -> np.ndarray:  # fmt: skip
-    """Apply the camera effect ``name`` with its ``params`` to the images of the rows inside a zone."""
-    if name == "blackout":
-        return blackout(images, inside)
-    if name == "gaussian":
-        return gaussian(images, inside, stream, params, severity)
-    if name == "random_erase":
-        return random_erase(images, inside, stream, params)
-    if name == "blur":
-        return blur(images, inside, params)
-    if name == "brightness_contrast":
-        return brightness_contrast(images, inside, params)
-    if name == "jpeg":
-        return jpeg(images, inside, params)
-    if name in ("freeze", "delay"):
-        return remembered(name, params, images, inside, history, index)
-    raise ValueError(f"no camera effect {name!r}")
+    """The camera effect ``name`` on the rows inside a zone, as a new array (:func:`apply_camera` on a copy)."""
+    out = images.copy()
+    apply_camera(name, params, out, inside, stream, severity, history, index)
+    return out

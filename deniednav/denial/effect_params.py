@@ -204,6 +204,14 @@ EFFECTS: dict[str, dict[str, type]] = {
 }  # fmt: skip
 """Every effect, by sensor and name: its parameter class."""
 
+GRADED: dict[str, frozenset[str]] = {
+    "lidar": frozenset({"gaussian", "range_gaussian", "dropout"}),
+    "camera": frozenset({"gaussian", "random_erase", "brightness_contrast", "blur", "jpeg"}),
+    "goal": frozenset({"goal_noise"}),
+}
+"""The effects whose strength scales with a zone's severity (how deep inside a zone that falls off the robot is);
+the others (``blackout``, ``spoof``, ``freeze``, ``delay``, ``goal_freeze``) act fully anywhere inside."""
+
 
 def effect_params(sensor: str, name: str, values: Mapping[str, Any] | None = None) -> Any:
     """The parameters of ``sensor``'s effect ``name`` from ``values``, or a ``ValueError`` naming what is wrong."""

@@ -18,34 +18,36 @@ from deniednav.sim.rng import normal
 
 
 def goal_noise(
-    distance: np.ndarray, angle: np.ndarray, inside: np.ndarray, stream: np.ndarray, params: GoalNoise
-) -> tuple[np.ndarray, np.ndarray]:
+    distance: np.ndarray, angle: np.ndarray, inside: np.ndarray, stream: np.ndarray, params: GoalNoise,
+    severity: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
     """N(0, distance_std) on the distance (kept >= 0) and N(0, angle_std) on the angle (wrapped into [-pi, pi)),
-    two normal draws per row inside."""
+    both stds times ``severity`` (per row, 0 to 1; None: 1), two normal draws per row inside."""
     d, a = distance.astype(np.float64), angle.astype(np.float64)
-    _goal_noise(d, a, inside, stream, params.distance_std, params.angle_std)
+    s = np.ones(len(d)) if severity is None else np.asarray(severity, dtype=np.float64)
+    _goal_noise(d, a, inside, stream, params.distance_std * s, params.angle_std * s)
     return d, a
 
 
 @numba.njit(cache=True, error_model="numpy")
 def _goal_noise(
-    d: np.ndarray, a: np.ndarray, inside: np.ndarray, stream: np.ndarray, d_std: float, a_std: float
+    d: np.ndarray, a: np.ndarray, inside: np.ndarray, stream: np.ndarray, d_std: np.ndarray, a_std: np.ndarray
 ) -> None:
     for i in range(d.shape[0]):
         if inside[i]:
-            d[i] = max(d[i] + d_std * normal(stream, i), 0.0)
-            x = a[i] + a_std * normal(stream, i) + math.pi
+            d[i] = max(d[i] + d_std[i] * normal(stream, i), 0.0)
+            x = a[i] + a_std[i] * normal(stream, i) + math.pi
             a[i] = x - 2.0 * math.pi * math.floor(x / (2.0 * math.pi)) - math.pi
 
 
 def perturb_goal(
     name: str, params: Any, distance: np.ndarray, angle: np.ndarray, inside: np.ndarray, stream: np.ndarray,
-    history: History | None, index: np.ndarray,
+    history: History | None, index: np.ndarray, severity: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
     """Apply the goal-vector effect ``name`` to the rows inside a zone; ``goal_freeze`` reads ``history``, which
-    holds the stacked ``(distance, angle)``."""
+    holds the stacked ``(distance, angle)``; ``severity`` scales ``goal_noise``."""
     if name == "goal_noise":
-        return goal_noise(distance, angle, inside, stream, params)
+        return goal_noise(distance, angle, inside, stream, params, severity)
     if history is not None and name == "goal_freeze":
         frozen = freeze(np.stack([distance, angle], axis=1), inside, history, index)
         return frozen[:, 0], frozen[:, 1]

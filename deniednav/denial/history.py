@@ -4,43 +4,48 @@ A :class:`History` is part of the environment's state, like its poses: the envir
 reading (and resets the rows of new episodes), and the effects read from it. ``freeze`` repeats the reading of
 the last step its zone was inactive; ``delay`` returns the reading ``k`` steps old, or the episode's first reading
 while the episode is younger than ``k`` steps.
+
+Each keeps only what it needs, so that the cost of a step grows with the rows that change: ``freeze`` the last
+clean reading (copied for the rows outside a zone), ``delay`` a ring of the last ``k`` readings. The row copies
+are numba loops over the flattened readings, one pass each.
 """
 
 from __future__ import annotations
 
 from typing import Any
 
+import numba
 import numpy as np
 
 from deniednav.denial.effect_params import MAX_DELAY
 
 
 class History:
-    """The last ``keep`` clean readings of ``n`` environments (readings of any shape), and the last one taken
-    outside the zone."""
+    """The last ``keep`` clean readings of ``n`` environments (readings of any shape; ``keep=0``: none), and, with
+    ``clean``, the last one taken outside the zone."""
 
-    def __init__(self, n: int, shape: tuple[int, ...], dtype: np.dtype | type, keep: int = MAX_DELAY) -> None:
+    def __init__(
+        self, n: int, shape: tuple[int, ...], dtype: np.dtype | type, keep: int = MAX_DELAY, *, clean: bool = True
+    ) -> None:
         self.keep = keep
-        self.ring = np.zeros((keep + 1, n, *shape), dtype=dtype)
+        self.ring = np.zeros((keep + 1 if keep else 0, n, *shape), dtype=dtype)
         """``ring[(head[i] - k) % (keep + 1), i]`` is environment ``i``'s reading ``k`` steps ago."""
         self.head = np.zeros(n, dtype=np.int64)
         self.age = np.zeros(n, dtype=np.int64)
         """Steps of the episode so far, per environment (0 at reset)."""
-        self.last_clean = np.zeros((n, *shape), dtype=dtype)
-        """The reading of the last step each environment was outside the zone."""
+        self.last_clean = np.zeros((n if clean else 0, *shape), dtype=dtype)
+        """The reading of the last step each environment was outside the zone (``clean`` only)."""
 
     def push(self, index: np.ndarray, readings: np.ndarray, inside: np.ndarray, fresh: np.ndarray) -> None:
         """Record this step's clean ``readings`` of the environments ``index`` (``inside``: in the zone now;
         ``fresh``: their episode starts with this reading). Environments not in ``index`` keep their history."""
-        self.head[index] = (self.head[index] + 1) % (self.keep + 1)
-        self.ring[self.head[index], index] = readings
-        self.age[index] += 1
-        if fresh.any():
-            rows = index[fresh]
-            self.age[rows] = 0
-            self.ring[:, rows] = readings[fresh]  # before its first step, an episode's past is its first reading
-        outside = ~inside | fresh
-        self.last_clean[index[outside]] = readings[outside]
+        flat = _rows(np.ascontiguousarray(readings))
+        index = np.asarray(index, dtype=np.int64)
+        if self.keep:
+            _push_ring(self.ring.reshape(self.keep + 1, len(self.age), -1), self.head, index, flat, fresh)
+        self.age[index] = np.where(fresh, 0, self.age[index] + 1)
+        if len(self.last_clean):
+            _copy_rows(_rows(self.last_clean), index, flat, ~inside | fresh)
 
     def delayed(self, steps: int, index: np.ndarray) -> np.ndarray:
         """The reading ``steps`` steps ago of the environments ``index`` (their episode's first while younger)."""
@@ -50,28 +55,86 @@ class History:
         return self.ring[(self.head[index] - k) % (self.keep + 1), index]
 
 
-def freeze(readings: np.ndarray, inside: np.ndarray, history: History, index: np.ndarray) -> np.ndarray:
-    """The rows inside repeat their last reading from outside the zone (``history`` has this step pushed;
+def _rows(array: np.ndarray) -> np.ndarray:
+    """``array`` as (rows, values): a view, so that writing to it writes to ``array``."""
+    if not array.flags.c_contiguous:
+        raise ValueError(f"readings must be a C-contiguous array, got one of strides {array.strides}")
+    return array.reshape(len(array), -1)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _push_ring(ring: np.ndarray, head: np.ndarray, index: np.ndarray, rows: np.ndarray, fresh: np.ndarray) -> None:
+    """Advance each environment's head and write its row; a fresh episode's row fills its whole past."""
+    slots = ring.shape[0]
+    for r in range(index.shape[0]):
+        i = index[r]
+        head[i] = (head[i] + 1) % slots
+        if fresh[r]:
+            for s in range(slots):
+                ring[s, i, :] = rows[r, :]
+        else:
+            ring[head[i], i, :] = rows[r, :]
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _copy_rows(out: np.ndarray, index: np.ndarray, rows: np.ndarray, mask: np.ndarray) -> None:
+    """``out[index[r]] = rows[r]`` for the masked ``r``."""
+    for r in range(index.shape[0]):
+        if mask[r]:
+            out[index[r], :] = rows[r, :]
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _take_rows(out: np.ndarray, mask: np.ndarray, source: np.ndarray, index: np.ndarray) -> None:
+    """``out[r] = source[index[r]]`` for the masked ``r``."""
+    for r in range(out.shape[0]):
+        if mask[r]:
+            out[r, :] = source[index[r], :]
+
+
+def freeze_into(readings: np.ndarray, inside: np.ndarray, history: History, index: np.ndarray) -> None:
+    """In place: the rows inside get their last reading from outside the zone (``history`` has this step pushed;
     ``index``: the environments the rows are)."""
+    _take_rows(_rows(readings), inside, _rows(history.last_clean), np.asarray(index, dtype=np.int64))
+
+
+def delay_into(readings: np.ndarray, inside: np.ndarray, history: History, index: np.ndarray, steps: int) -> None:
+    """In place: the rows inside get their reading of ``steps`` steps ago (``history`` has this step pushed)."""
+    if inside.any():
+        readings[inside] = history.delayed(steps, index[inside])
+
+
+def freeze(readings: np.ndarray, inside: np.ndarray, history: History, index: np.ndarray) -> np.ndarray:
+    """The rows inside repeat their last reading from outside the zone; a new array (see :func:`freeze_into`)."""
     out = readings.copy()
-    out[inside] = history.last_clean[index[inside]]
+    freeze_into(out, inside, history, index)
     return out
 
 
 def delay(readings: np.ndarray, inside: np.ndarray, history: History, index: np.ndarray, steps: int) -> np.ndarray:
-    """The rows inside return their reading of ``steps`` steps ago (``history`` has this step pushed)."""
+    """The rows inside return their reading of ``steps`` steps ago; a new array (see :func:`delay_into`)."""
     out = readings.copy()
-    if inside.any():
-        out[inside] = history.delayed(steps, index[inside])
+    delay_into(out, inside, history, index, steps)
     return out
+
+
+def remembered_into(name: str, params: Any, readings: np.ndarray, inside: np.ndarray, history: History | None,
+                    index: np.ndarray) -> None:  # fmt: skip
+    """In place, ``freeze`` or ``delay`` (``name``) of any sensor. Without a history (a one-off picture, the
+    viewer's) the clean readings are kept."""
+    if history is None:
+        return
+    if name == "freeze":
+        freeze_into(readings, inside, history, index)
+    else:
+        delay_into(readings, inside, history, index, params.steps)
 
 
 def remembered(name: str, params: Any, readings: np.ndarray, inside: np.ndarray, history: History | None,
                index: np.ndarray) -> np.ndarray:  # fmt: skip
-    """``freeze`` or ``delay`` (``name``) of any sensor. Without a history (a one-off picture, the viewer's) the
-    clean readings are returned."""
+    """``freeze`` or ``delay`` (``name``) of any sensor; a new array (or ``readings`` itself without a history)."""
     if history is None:
         return readings
-    if name == "freeze":
-        return freeze(readings, inside, history, index)
-    return delay(readings, inside, history, index, params.steps)
+    out = readings.copy()
+    remembered_into(name, params, out, inside, history, index)
+    return out

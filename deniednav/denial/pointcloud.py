@@ -197,6 +197,7 @@ def perturb_lidar_gaussian(
     geometry: Geometry,
     std: float = 3.0,
     config: VelodyneConfig = VELODYNE,
+    severity: np.ndarray | None = None,
 ) -> np.ndarray:
     """The reference `gaussian` effect, a pure function: returns a NEW (N, n_sectors) array in metres.
 
@@ -205,6 +206,7 @@ def perturb_lidar_gaussian(
     drawn from ``stream[i]`` (env i's sensor stream of :mod:`deniednav.sim.rng`; never global state): the normals
     :func:`deniednav.sim.rng.fill_normal` would give, three per returned point in cloud order. The point cloud is
     computed only for the rows inside a zone, and only their streams advance. The dtype of ``sectors`` is kept.
+    With ``severity`` (N,), row i's noise is N(0, std x severity[i]) (a zone that falls off from its centre).
     """
     sectors = np.asarray(sectors)
     poses = np.asarray(poses, dtype=np.float64)
@@ -227,8 +229,9 @@ def perturb_lidar_gaussian(
     points = velodyne_points(geometry, poses[rows], config)
     edges = gap_edges(config.n_sectors, config.gap_margin)
     noisy = np.empty((rows.size, config.n_sectors), dtype=np.float64)
+    stds = [float(std)] * rows.size if severity is None else (std * np.asarray(severity)[rows]).tolist()
     for r, i in enumerate(rows.tolist()):
-        _noisy_sector_row(points[r], stream, i, float(std), edges, config.drop_z_below, config.sector_max, noisy[r])
+        _noisy_sector_row(points[r], stream, i, stds[r], edges, config.drop_z_below, config.sector_max, noisy[r])
     out[rows] = noisy
     return out
 

@@ -46,6 +46,9 @@ class EnvConfig:
     """``random``: zone centres drawn every episode; ``static``: at ``zone_center``."""
     zone_center: tuple[float, float] = (0.0, 0.0)
     """Centre of static zones [m]."""
+    zone_falloff: bool = False
+    """Whether the square zones' severity falls off from 1 at the centre to 0 at the edge (else it is 1 inside):
+    the graded effects scale their strength by it. The camera ``gaussian`` always falls off (the reference's)."""
     lidar_effect: str = "gaussian"
     """What a Lidar zone does: ``gaussian`` (the reference point-cloud noise), ``range_gaussian``, ``dropout``,
     ``spoof``, ``freeze``, ``delay``, optionally with parameters: ``dropout(probability=0.3)`` (docs/denial.md)."""
@@ -86,8 +89,9 @@ class EnvConfig:
             raise ValueError(f"zones must be a tuple of Zone, got {self.zones!r}")
         if self.modality == "camera" and any(z.sensor == "goal" for z in self.zones):
             raise ValueError("a goal zone needs a goal vector: the camera modality's observations carry none")
-        if not isinstance(self.health_flags, bool):
-            raise ValueError(f"health_flags must be true or false, got {self.health_flags!r}")
+        for flag in ("health_flags", "zone_falloff"):
+            if not isinstance(getattr(self, flag), bool):
+                raise ValueError(f"{flag} must be true or false, got {getattr(self, flag)!r}")
         if self.health_flags and self.modality == "camera":
             raise ValueError("health_flags needs a vector to carry them: the camera modality is an image alone; "
                              "use fusion")  # fmt: skip

@@ -9,7 +9,7 @@ from typing import NamedTuple
 import numpy as np
 from gymnasium import spaces
 
-from deniednav.denial.camera_effects import perturb_camera
+from deniednav.denial.camera_effects import apply_camera
 from deniednav.denial.goal_effects import perturb_goal
 from deniednav.denial.history import History
 from deniednav.denial.lidar_effects import perturb_lidar
@@ -62,8 +62,10 @@ class Denied(NamedTuple):
     """Inside the camera zone."""
     goal: np.ndarray
     """Inside the goal (GNSS) zone."""
-    camera_severity: np.ndarray
-    """How deep inside the camera zone: 1 at its centre, 0 at its edge."""
+    severity: dict[str, np.ndarray]
+    """Per sensor, how strongly its graded effect acts on each row: 1 inside a zone, or for a zone that falls off,
+    1 at its centre and 0 at its edge (ones for a sensor whose effect is not graded or whose zones do not fall
+    off)."""
     record: np.ndarray
     """Rows whose clean readings go into the memory (a step, or a reset's new episodes; not re-observations)."""
     fresh: np.ndarray
@@ -78,7 +80,8 @@ class Memory:
         for sensor, (shape, dtype) in shapes.items():
             name, params = config.effect(sensor)
             if name in REMEMBERING:
-                self.histories[sensor] = History(n, shape, dtype, keep=getattr(params, "steps", 1))
+                steps = getattr(params, "steps", 0)  # freeze keeps only its last clean reading, delay only its ring
+                self.histories[sensor] = History(n, shape, dtype, keep=steps, clean=not steps)
 
     def record(self, sensor: str, readings: np.ndarray, inside: np.ndarray, denied: Denied) -> History | None:
         """Push the rows' clean readings (those ``denied.record`` marks) and return the sensor's history."""
@@ -128,24 +131,27 @@ class Sensors:
         if in_zone.any():
             name, params = self.config.effect("lidar")
             index = denied.envs if denied else np.arange(len(poses))
+            severity = denied.severity["lidar"] if denied else None
             readings = perturb_lidar(name, params, readings, poses, in_zone, stream, self.geometry,
-                                     self.lidar.max_range, history, index)  # fmt: skip
+                                     self.lidar.max_range, history, index, severity)  # fmt: skip
         return readings
 
     def images(
         self, poses: np.ndarray, goals: np.ndarray, in_zone: np.ndarray, stream: np.ndarray | None = None,
         memory: Memory | None = None, denied: Denied | None = None,
     ) -> np.ndarray:  # fmt: skip
-        """RGB images (N, H, W, 3) uint8, with the camera effect applied where inside a zone."""
+        """RGB images (N, H, W, 3) uint8, with the camera effect applied where inside a zone (in place: the images
+        are new, so only the rows inside cost)."""
         images = render_camera(self.geometry, poses, goals, self.camera)
         history = memory.record("camera", images, in_zone, denied) if memory and denied else None
         if not in_zone.any():
             return images
         name, params = self.config.effect("camera")
         index = denied.envs if denied else np.arange(len(poses))
-        severity = denied.camera_severity if denied else np.ones(len(poses))
+        severity = denied.severity["camera"] if denied else np.ones(len(poses))
         stream = np.zeros(len(poses), np.uint64) if stream is None else stream
-        return perturb_camera(name, params, images, in_zone, stream, severity, history, index)
+        apply_camera(name, params, images, in_zone, stream, severity, history, index)
+        return images
 
     def goal_vector(
         self, dist: np.ndarray, angle: np.ndarray, stream: np.ndarray, memory: Memory, denied: Denied
@@ -157,7 +163,8 @@ class Sensors:
         if not denied.goal.any():
             return dist, angle
         name, params = self.config.effect("goal")
-        return perturb_goal(name, params, dist, angle, denied.goal, stream, history, denied.envs)
+        return perturb_goal(name, params, dist, angle, denied.goal, stream, history, denied.envs,
+                            denied.severity["goal"])  # fmt: skip
 
     def observe(
         self, poses: np.ndarray, goals: np.ndarray, prev_actions: np.ndarray, dist: np.ndarray, angle: np.ndarray,

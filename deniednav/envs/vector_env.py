@@ -10,6 +10,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from deniednav.denial import shapes, zones
+from deniednav.denial.effect_params import GRADED
 from deniednav.denial.zones import ZoneSpec
 from deniednav.envs.config import EnvConfig
 from deniednav.envs.docs import ENV_DOC
@@ -89,7 +90,9 @@ class DeniedNavVectorEnv(VectorEnv):
         """The sensors' recent clean readings, for the ``freeze`` and ``delay`` effects."""
         self._denied_names = {sensor: np.array(["", self.config.effect(sensor)[0]]) for sensor in SENSORS}
         self._further = {sensor: any(z.sensor == sensor for z in self.config.zones) for sensor in SENSORS}
-        self._graded = self.config.effect("camera")[0] == "gaussian"  # the one effect that grows towards a centre
+        self._falloff = {sensor: self._falls_off(sensor) for sensor in SENSORS}
+        """Per sensor, whether its square zone falls off, for the sensors whose severity is needed: a graded
+        effect, in a zone that falls off (others get ones)."""
         self._index = np.arange(n)
         self._ones = np.ones(n)
         self.episode_stream = np.zeros(n, dtype=np.uint64)
@@ -107,6 +110,15 @@ class DeniedNavVectorEnv(VectorEnv):
         spawn = self.config.spawn_pose
         self._spawn = np.full(3, np.nan) if spawn is None else np.asarray(spawn, dtype=np.float64)
         self._goal_position = np.asarray(self.config.goal_position, dtype=np.float64)
+
+    def _falls_off(self, sensor: str) -> bool | None:
+        """Whether the sensor's square zone falls off; None when its severity is 1 wherever it is denied."""
+        name = self.config.effect(sensor)[0]
+        if name not in GRADED[sensor]:
+            return None
+        square = self.config.zone_falloff or (sensor == "camera" and name == "gaussian")
+        further = any(z.sensor == sensor and z.falloff for z in self.config.zones)
+        return square if square or further else None
 
     def _check_inside_map(self, name: str, point: tuple[float, ...]) -> None:
         x0, x1, y0, y1 = self.region.bounds
@@ -295,23 +307,34 @@ class DeniedNavVectorEnv(VectorEnv):
         whose clean readings the memory keeps (a step, or the new episodes of a reset), ``fresh`` those starting
         an episode."""
         in_lidar, in_camera, in_goal = flags
-        severity = self._ones
-        if self._graded:
-            square = (zones.severity(self.poses[:, :2], self.camera_centers, self.camera_zone.side)
-                      if self.camera_zone.active else np.zeros(self.num_envs))  # fmt: skip
-            severity = self._with_extra("camera", self._none, square)[1]
+        severity = {sensor: self._severity(sensor, inside) for sensor, inside in zip(SENSORS, flags, strict=True)}
         if rows is None:  # the whole batch: the kernels advance the streams in place
             denied = Denied(self._index, in_lidar, in_camera, in_goal, severity, record, fresh)
             return self.sensors.observe(self.poses, self.goals, self.prev_actions, self._dist, self._angle, denied,
                                         self.sensor_stream, self.memory)  # fmt: skip
         index = np.flatnonzero(rows)
-        denied = Denied(index, in_lidar[index], in_camera[index], in_goal[index], severity[index], record[index],
+        severity = {sensor: values[index] for sensor, values in severity.items()}
+        denied = Denied(index, in_lidar[index], in_camera[index], in_goal[index], severity, record[index],
                         fresh[index])  # fmt: skip
         stream = self.sensor_stream[index]
         obs = self.sensors.observe(self.poses[index], self.goals[index], self.prev_actions[index], self._dist[index],
                                    self._angle[index], denied, stream, self.memory)  # fmt: skip
         self.sensor_stream[index] = stream  # the kernels advanced the copy
         return obs
+
+    def _severity(self, sensor: str, inside: np.ndarray) -> np.ndarray:
+        """How strongly the sensor's graded effect acts on each environment (see :attr:`Denied.severity`)."""
+        falloff = self._falloff[sensor]
+        if falloff is None:
+            return self._ones
+        spec, centers = getattr(self, f"{sensor}_zone"), getattr(self, f"{sensor}_centers")
+        if not spec.active:
+            square = np.zeros(self.num_envs)
+        elif falloff:
+            square = zones.severity(self.poses[:, :2], centers, spec.side)
+        else:
+            square = zones.inside(self.poses[:, :2], centers, spec.side).astype(np.float64)
+        return self._with_extra(sensor, inside, square)[1]
 
     def _info(self, flags: tuple[np.ndarray, np.ndarray, np.ndarray]) -> dict[str, Any]:
         info: dict[str, Any] = {

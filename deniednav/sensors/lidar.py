@@ -169,16 +169,22 @@ def _cast(
             out[i, j] = 1.0 / m
 
 
-def add_range_noise(readings: np.ndarray, mask: np.ndarray, stream: np.ndarray, std: float, max_range: float) -> None:
-    """Add N(0, std) to every sector of the masked rows, in place, clipped to [0, max_range] [m]."""
-    _range_noise(readings, mask, stream, std, max_range)
+def add_range_noise(
+    readings: np.ndarray, mask: np.ndarray, stream: np.ndarray, std: float | np.ndarray, max_range: float
+) -> None:
+    """Add N(0, std) to every sector of the masked rows, in place, clipped to [0, max_range] [m]; ``std`` is one
+    value or one per row."""
+    stds = np.broadcast_to(np.asarray(std, dtype=np.float64), (len(readings),))
+    _range_noise(readings, mask, stream, stds, max_range)
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _range_noise(readings: np.ndarray, mask: np.ndarray, stream: np.ndarray, std: float, max_range: float) -> None:
+def _range_noise(
+    readings: np.ndarray, mask: np.ndarray, stream: np.ndarray, stds: np.ndarray, max_range: float
+) -> None:
     noise = np.empty(readings.shape[1])
     for i in range(readings.shape[0]):
         if mask[i]:
             fill_normal(stream, i, noise)
             for j in range(readings.shape[1]):
-                readings[i, j] = min(max(readings[i, j] + std * noise[j], 0.0), max_range)
+                readings[i, j] = min(max(readings[i, j] + stds[i] * noise[j], 0.0), max_range)
