@@ -1,10 +1,12 @@
-"""Checks shared by every typed config: a mapping's keys against a dataclass's fields, integers; plain data."""
+"""Checks shared by every typed config: a mapping's keys against a dataclass's fields, numbers, integers; plain
+data."""
 
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Iterable, Mapping
-from typing import Any
+from typing import Any, TypeGuard
 
 import numpy as np
 
@@ -16,6 +18,13 @@ def check_fields(cls: type, keys: Iterable[str], what: str, error: type[Exceptio
     unknown = sorted(map(str, set(keys) - names))
     if unknown:
         raise error(f"unknown {what} {unknown}; allowed: {sorted(names)}")
+
+
+def is_number(value: object) -> TypeGuard[float]:
+    """Whether ``value`` is a finite real number: an int or float (numpy's too), not a bool, not NaN or inf."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        return False
+    return math.isfinite(value)
 
 
 def check_integer(name: str, value: object, minimum: int) -> None:

@@ -10,7 +10,7 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from deniednav.validation import check_fields
+from deniednav.validation import check_fields, is_number
 
 
 @dataclass(frozen=True)
@@ -219,5 +219,5 @@ def _positive(obj: object, name: str, kind: type) -> None:
 
 def _non_negative(obj: object, name: str) -> None:
     value = getattr(obj, name)
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
+    if not is_number(value) or value < 0:
         raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")

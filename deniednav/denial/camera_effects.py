@@ -112,21 +112,27 @@ def random_erase_into(
     severity: np.ndarray | None = None,
 ) -> None:  # fmt: skip
     _, h, w, _ = images.shape
-    side = np.sqrt(params.fraction * _full(severity, len(images)))
-    sizes = [np.where(side > 0, np.clip(np.round(k * side), 1, k), 0).astype(np.int64) for k in (h, w)]
-    _erase(images, inside, stream, sizes[0], sizes[1], params.value)
+    lines = _rows(images).reshape(len(images), h, 3 * w)
+    _erase(lines, inside, stream, params.fraction, _full(severity, len(images)), params.value)
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _erase(images: np.ndarray, inside: np.ndarray, stream: np.ndarray, ehs: np.ndarray, ews: np.ndarray,
+def _erase(lines: np.ndarray, inside: np.ndarray, stream: np.ndarray, fraction: float, severity: np.ndarray,
            value: int) -> None:  # fmt: skip
-    h, w = images.shape[1], images.shape[2]
-    for i in range(images.shape[0]):
+    """``lines``: the images as (N, H, W * 3); the rectangle's sides are the image's times sqrt(fraction x
+    severity), rounded, at least 1 pixel (none at severity 0)."""
+    h, w = lines.shape[1], lines.shape[2] // 3
+    for i in range(lines.shape[0]):
         if inside[i]:
-            eh, ew = ehs[i], ews[i]
+            side = np.sqrt(fraction * severity[i])
+            eh = 0 if side == 0 else min(h, max(1, round(h * side)))
+            ew = 0 if side == 0 else min(w, max(1, round(w * side)))
             top = min(int(uniform(stream, i, 0.0, h - eh + 1.0)), h - eh)
             left = min(int(uniform(stream, i, 0.0, w - ew + 1.0)), w - ew)
-            images[i, top : top + eh, left : left + ew, :] = value
+            for y in range(top, top + eh):  # loops, not a slice assignment: numba makes them vector stores
+                line = lines[i, y]
+                for x in range(3 * left, 3 * (left + ew)):
+                    line[x] = value
 
 
 def brightness_contrast(

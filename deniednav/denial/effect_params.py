@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from deniednav.sensors.lidar import LidarConfig
-from deniednav.validation import check_fields, check_integer
+from deniednav.validation import check_fields, check_integer, is_number
 
 MAX_DELAY = 50
 """The most steps a ``delay`` effect may look back: the length of the kept history (an episode's length)."""
@@ -25,8 +25,7 @@ N_SECTORS = LidarConfig().n_sectors
 
 
 def _number(name: str, value: object, low: float, high: float = math.inf, *, open_low: bool = False) -> None:
-    number = not isinstance(value, bool) and isinstance(value, (int, float)) and math.isfinite(value)
-    if not number or not (low < value <= high if open_low else low <= value <= high):  # type: ignore[operator]
+    if not is_number(value) or not (low < value <= high if open_low else low <= value <= high):
         upper = "∞)" if math.isinf(high) else f"{high:g}]"
         raise ValueError(f"{name} must be a number in {'(' if open_low else '['}{low:g}, {upper}, got {value!r}")
 

@@ -69,11 +69,15 @@ def _push_ring(ring: np.ndarray, head: np.ndarray, index: np.ndarray, rows: np.n
     for r in range(index.shape[0]):
         i = index[r]
         head[i] = (head[i] + 1) % slots
-        if fresh[r]:
-            for s in range(slots):
-                ring[s, i, :] = rows[r, :]
-        else:
-            ring[head[i], i, :] = rows[r, :]
+        for s in range(slots) if fresh[r] else range(head[i], head[i] + 1):
+            _copy(ring[s, i], rows[r])
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _copy(out: np.ndarray, row: np.ndarray) -> None:
+    """``out[:] = row``, as a loop: numba compiles it to vector moves, a slice assignment to 12 times slower code."""
+    for j in range(out.shape[0]):
+        out[j] = row[j]
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -81,7 +85,7 @@ def _copy_rows(out: np.ndarray, index: np.ndarray, rows: np.ndarray, mask: np.nd
     """``out[index[r]] = rows[r]`` for the masked ``r``."""
     for r in range(index.shape[0]):
         if mask[r]:
-            out[index[r], :] = rows[r, :]
+            _copy(out[index[r]], rows[r])
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -89,7 +93,7 @@ def _take_rows(out: np.ndarray, mask: np.ndarray, source: np.ndarray, index: np.
     """``out[r] = source[index[r]]`` for the masked ``r``."""
     for r in range(out.shape[0]):
         if mask[r]:
-            out[r, :] = source[index[r], :]
+            _copy(out[r], source[index[r]])
 
 
 def freeze_into(readings: np.ndarray, inside: np.ndarray, history: History, index: np.ndarray) -> None:
@@ -100,8 +104,21 @@ def freeze_into(readings: np.ndarray, inside: np.ndarray, history: History, inde
 
 def delay_into(readings: np.ndarray, inside: np.ndarray, history: History, index: np.ndarray, steps: int) -> None:
     """In place: the rows inside get their reading of ``steps`` steps ago (``history`` has this step pushed)."""
-    if inside.any():
-        readings[inside] = history.delayed(steps, index[inside])
+    if not 1 <= steps <= history.keep:
+        raise ValueError(f"a delay of {steps} steps is more than the {history.keep} kept")
+    ring = history.ring.reshape(history.keep + 1, len(history.age), -1)
+    _take_delayed(_rows(readings), inside, ring, history.head, history.age, np.asarray(index, np.int64), steps)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _take_delayed(out: np.ndarray, mask: np.ndarray, ring: np.ndarray, head: np.ndarray, age: np.ndarray,
+                  index: np.ndarray, steps: int) -> None:  # fmt: skip
+    """``out[r]`` = environment ``index[r]``'s reading ``steps`` ago (its episode's first while younger)."""
+    slots = ring.shape[0]
+    for r in range(out.shape[0]):
+        if mask[r]:
+            i = index[r]
+            _copy(out[r], ring[(head[i] - min(age[i], steps)) % slots, i])
 
 
 def freeze(readings: np.ndarray, inside: np.ndarray, history: History, index: np.ndarray) -> np.ndarray:

@@ -29,6 +29,7 @@ import numpy as np
 from deniednav.sensors.lidar import fast_atan2
 from deniednav.sim.geometry import Geometry
 from deniednav.sim.rng import normal
+from deniednav.validation import is_number
 
 _TWO_PI = 2.0 * math.pi
 
@@ -71,7 +72,7 @@ class VelodyneConfig:
             value = getattr(self, f.name)
             if f.type == "int" and not _is_integer(value):
                 raise ValueError(f"VelodyneConfig.{f.name}={value!r}: must be an integer")
-            if not _is_finite_number(value):
+            if not is_number(value):
                 raise ValueError(f"VelodyneConfig.{f.name}={value!r}: must be a finite number")
         for name in ("n_beams", "n_azimuth", "n_sectors"):
             if getattr(self, name) < 1:
@@ -107,12 +108,6 @@ class VelodyneConfig:
 
 def _is_integer(value: object) -> bool:
     return isinstance(value, (int, np.integer)) and not isinstance(value, bool)
-
-
-def _is_finite_number(value: object) -> bool:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        return False
-    return math.isfinite(value)
 
 
 VELODYNE = VelodyneConfig()

@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from deniednav.sim.rng import uniform
-from deniednav.validation import check_fields
+from deniednav.validation import check_fields, is_number
 
 SENSORS = ("lidar", "camera", "goal")
 SHAPES = ("rectangle", "circle")
@@ -25,15 +25,13 @@ SCHEDULES = ("always", "intermittent", "moving")
 
 
 def _positive(name: str, value: object) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
+    if not is_number(value) or value <= 0:
         raise ValueError(f"{name} must be a number > 0, got {value!r}")
     return float(value)
 
 
 def _pair(name: str, value: object) -> tuple[float, float]:
-    if not isinstance(value, (tuple, list)) or len(value) != 2 or not all(
-        not isinstance(v, bool) and isinstance(v, (int, float)) and math.isfinite(v) for v in value
-    ):
+    if not isinstance(value, (tuple, list)) or len(value) != 2 or not all(is_number(v) for v in value):
         raise ValueError(f"{name} must be a pair of numbers (x, y), got {value!r}")
     return float(value[0]), float(value[1])
 

@@ -4,13 +4,12 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-import math
 from dataclasses import dataclass
 from typing import Any
 
 from deniednav.denial.effect_params import parse_effect, preset
 from deniednav.denial.shapes import Zone
-from deniednav.validation import check_fields
+from deniednav.validation import check_fields, is_number
 
 MODALITIES = ("lidar", "camera", "fusion")
 GOAL_MODES = ("random", "static")
@@ -201,7 +200,7 @@ def _choice(name: str, value: object, allowed: tuple[str, ...]) -> None:
 
 
 def _number(name: str, value: object) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+    if not is_number(value):
         raise ValueError(f"{name} must be a finite number, got {value!r}")
     return float(value)
 

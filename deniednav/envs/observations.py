@@ -86,7 +86,11 @@ class Memory:
     def record(self, sensor: str, readings: np.ndarray, inside: np.ndarray, denied: Denied) -> History | None:
         """Push the rows' clean readings (those ``denied.record`` marks) and return the sensor's history."""
         history = self.histories.get(sensor)
-        if history is not None and denied.record.any():
+        if history is None or not denied.record.any():
+            return history
+        if denied.record.all():  # a step: every row, without copying the batch
+            history.push(denied.envs, readings, inside, denied.fresh)
+        else:
             keep = denied.record
             history.push(denied.envs[keep], readings[keep], inside[keep], denied.fresh[keep])
         return history

@@ -44,7 +44,7 @@ from deniednav.agents.params import ALGORITHMS
 from deniednav.envs.config import MODALITIES
 from deniednav.evaluation.spec import EvalSpec
 from deniednav.experiments.presets import PRESETS
-from deniednav.validation import check_fields, check_integer, plain
+from deniednav.validation import check_fields, check_integer, is_number, plain
 
 BUDGET_FIELDS_FROM_EVAL = ("episodes", "repeats")
 """EvalSpec fields a suite's evaluation may not set: the budget decides them."""
@@ -157,8 +157,7 @@ class TrainGrid:
         _members("goals", self.goals, ("random", "static"), empty=True)
         for name in ("zones", "learning_rates"):
             for value in getattr(self, name):
-                if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
-                        or value < 0 or (name == "learning_rates" and value == 0):  # fmt: skip
+                if not is_number(value) or value < 0 or (name == "learning_rates" and value == 0):
                     raise ValueError(f"{name} must hold finite numbers > 0 (zones >= 0), got {value!r}")
         if not self.seeds:
             raise ValueError("seeds must not be empty")
