@@ -61,6 +61,16 @@ class DeniedNavVectorEnv(VectorEnv):
         self.sensors = Sensors.build(self.config, geometry)
         self.region = SamplingRegion.from_map(self.map)
         self.lidar_zone, self.camera_zone, self.goal_zone = self._square_zones(1.0)
+        self._check_places()
+        self.single_observation_space = observation_space(self.config)
+        self.single_action_space = spaces.Box(ACTION_LOW, ACTION_HIGH, dtype=np.float32)
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self._allocate_state(self.num_envs)
+        self._allocate_denial(self.num_envs)
+
+    def _check_places(self) -> None:
+        """Every zone fits the map, and every configured point lies on it."""
         for sensor in SENSORS:
             getattr(self, f"{sensor}_zone").validate(self.region.bounds, sensor)
         for zone in self.config.zones:
@@ -70,31 +80,13 @@ class DeniedNavVectorEnv(VectorEnv):
         if self.config.spawn_pose is not None:
             self._check_inside_map("spawn_pose", self.config.spawn_pose[:2])
 
-        self.single_observation_space = observation_space(self.config)
-        self.single_action_space = spaces.Box(ACTION_LOW, ACTION_HIGH, dtype=np.float32)
-        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
-        self.action_space = batch_space(self.single_action_space, self.num_envs)
-
-        n = self.num_envs
+    def _allocate_state(self, n: int) -> None:
+        """The robots' and episodes' state, and the constant masks a step hands out."""
         self.poses = np.zeros((n, 3))
         self.wheels = np.zeros((n, 2))
         self.prev_actions = np.zeros((n, 2))
         self.goals = np.zeros((n, 2))
         self.steps = np.zeros(n, dtype=np.int64)
-        self.lidar_centers = np.tile(np.asarray(self.config.zone_center, dtype=np.float64), (n, 1))
-        self.camera_centers = self.lidar_centers.copy()
-        self.goal_centers = self.lidar_centers.copy()
-        self.zone_starts = np.zeros((len(self.config.zones), n, 2))
-        """Where each of ``config.zones`` is at each environment's episode start [m]."""
-        self.memory = self.sensors.memory(n)
-        """The sensors' recent clean readings, for the ``freeze`` and ``delay`` effects."""
-        self._denied_names = {sensor: np.array(["", self.config.effect(sensor)[0]]) for sensor in SENSORS}
-        self._further = {sensor: any(z.sensor == sensor for z in self.config.zones) for sensor in SENSORS}
-        self._falloff = {sensor: self._falls_off(sensor) for sensor in SENSORS}
-        """Per sensor, whether its square zone falls off, for the sensors whose severity is needed: a graded
-        effect, in a zone that falls off (others get ones)."""
-        self._index = np.arange(n)
-        self._ones = np.ones(n)
         self.episode_stream = np.zeros(n, dtype=np.uint64)
         self.sensor_stream = np.zeros(n, dtype=np.uint64)
         self._seeded = False
@@ -102,6 +94,8 @@ class DeniedNavVectorEnv(VectorEnv):
         self._dist = np.zeros(n)
         self._angle = np.zeros(n)
         self._outcome = np.zeros(n, dtype=np.int8)
+        self._index = np.arange(n)
+        self._ones = np.ones(n)
         self._all = np.ones(n, dtype=np.bool_)
         self._all.flags.writeable = False
         self._info_masks = {"_" + key: self._all for key in INFO_KEYS}
@@ -110,6 +104,24 @@ class DeniedNavVectorEnv(VectorEnv):
         spawn = self.config.spawn_pose
         self._spawn = np.full(3, np.nan) if spawn is None else np.asarray(spawn, dtype=np.float64)
         self._goal_position = np.asarray(self.config.goal_position, dtype=np.float64)
+
+    def _allocate_denial(self, n: int) -> None:
+        """Where the zones are, what the effects remember, and what the step reports of them."""
+        self.lidar_centers = np.tile(np.asarray(self.config.zone_center, dtype=np.float64), (n, 1))
+        self.camera_centers = self.lidar_centers.copy()
+        self.goal_centers = self.lidar_centers.copy()
+        self.zone_starts = np.zeros((len(self.config.zones), n, 2))
+        """Where each of ``config.zones`` is at each environment's episode start [m]."""
+        self.memory = self.sensors.memory(n)
+        """The sensors' recent clean readings, for the ``freeze`` and ``delay`` effects."""
+        self._further = {sensor: any(z.sensor == sensor for z in self.config.zones) for sensor in SENSORS}
+        self._falloff = {sensor: self._falls_off(sensor) for sensor in SENSORS}
+        """Per sensor, whether its square zone falls off, for the sensors whose severity is needed: a graded
+        effect, in a zone that falls off (others get ones)."""
+        self._denied_names = {sensor: np.array(["", self.config.effect(sensor)[0]]) for sensor in SENSORS}
+        self._undenied = {sensor: np.full(n, "", names.dtype) for sensor, names in self._denied_names.items()}
+        for undenied in self._undenied.values():
+            undenied.flags.writeable = False
 
     def _falls_off(self, sensor: str) -> bool | None:
         """Whether the sensor's square zone falls off; None when its severity is 1 wherever it is denied."""
@@ -350,7 +362,10 @@ class DeniedNavVectorEnv(VectorEnv):
             "steps": self.steps.copy(),
         }
         for sensor, inside in zip(SENSORS, flags, strict=True):
-            info[f"{sensor}_denied_by"] = self._denied_names[sensor][inside.view(np.uint8)]
+            if inside is self._none:  # the sensor has no zone: nobody is denied (a shared, read-only answer)
+                info[f"{sensor}_denied_by"] = self._undenied[sensor]
+            else:
+                info[f"{sensor}_denied_by"] = self._denied_names[sensor][inside.view(np.uint8)]
         info.update(self._info_masks)
         return info
 
