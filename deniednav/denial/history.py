@@ -12,6 +12,7 @@ are numba loops over the flattened readings, one pass each.
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numba
@@ -39,13 +40,10 @@ class History:
     def push(self, index: np.ndarray, readings: np.ndarray, inside: np.ndarray, fresh: np.ndarray) -> None:
         """Record this step's clean ``readings`` of the environments ``index`` (``inside``: in the zone now;
         ``fresh``: their episode starts with this reading). Environments not in ``index`` keep their history."""
-        flat = _rows(np.ascontiguousarray(readings))
-        index = np.asarray(index, dtype=np.int64)
-        if self.keep:
-            _push_ring(self.ring.reshape(self.keep + 1, len(self.age), -1), self.head, index, flat, fresh)
-        self.age[index] = np.where(fresh, 0, self.age[index] + 1)
-        if len(self.last_clean):
-            _copy_rows(_rows(self.last_clean), index, flat, ~inside | fresh)
+        rows = _rows(np.ascontiguousarray(readings))
+        ring = self.ring.reshape(len(self.ring), len(self.age), rows.shape[1])
+        _push(ring, _rows(self.last_clean), self.head, self.age, np.asarray(index, dtype=np.int64), rows, inside,
+              fresh)  # fmt: skip
 
     def delayed(self, steps: int, index: np.ndarray) -> np.ndarray:
         """The reading ``steps`` steps ago of the environments ``index`` (their episode's first while younger)."""
@@ -59,18 +57,25 @@ def _rows(array: np.ndarray) -> np.ndarray:
     """``array`` as (rows, values): a view, so that writing to it writes to ``array``."""
     if not array.flags.c_contiguous:
         raise ValueError(f"readings must be a C-contiguous array, got one of strides {array.strides}")
-    return array.reshape(len(array), -1)
+    return array.reshape(len(array), math.prod(array.shape[1:]))
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _push_ring(ring: np.ndarray, head: np.ndarray, index: np.ndarray, rows: np.ndarray, fresh: np.ndarray) -> None:
-    """Advance each environment's head and write its row; a fresh episode's row fills its whole past."""
+def _push(ring: np.ndarray, last_clean: np.ndarray, head: np.ndarray, age: np.ndarray, index: np.ndarray,
+          rows: np.ndarray, inside: np.ndarray, fresh: np.ndarray) -> None:  # fmt: skip
+    """Per row: advance the environment's head and age and write its reading into the ring (a fresh episode's
+    reading fills its whole past), and into ``last_clean`` when outside the zone or fresh. Either may have no
+    slots (0 rows): it is then not kept."""
     slots = ring.shape[0]
     for r in range(index.shape[0]):
         i = index[r]
-        head[i] = (head[i] + 1) % slots
-        for s in range(slots) if fresh[r] else range(head[i], head[i] + 1):
-            _copy(ring[s, i], rows[r])
+        age[i] = 0 if fresh[r] else age[i] + 1
+        if slots:
+            head[i] = (head[i] + 1) % slots
+            for s in range(slots) if fresh[r] else range(head[i], head[i] + 1):
+                _copy(ring[s, i], rows[r])
+        if last_clean.shape[0] and (fresh[r] or not inside[r]):
+            _copy(last_clean[i], rows[r])
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
@@ -78,14 +83,6 @@ def _copy(out: np.ndarray, row: np.ndarray) -> None:
     """``out[:] = row``, as a loop: numba compiles it to vector moves, a slice assignment to 12 times slower code."""
     for j in range(out.shape[0]):
         out[j] = row[j]
-
-
-@numba.njit(cache=True, error_model="numpy")
-def _copy_rows(out: np.ndarray, index: np.ndarray, rows: np.ndarray, mask: np.ndarray) -> None:
-    """``out[index[r]] = rows[r]`` for the masked ``r``."""
-    for r in range(index.shape[0]):
-        if mask[r]:
-            _copy(out[index[r]], rows[r])
 
 
 @numba.njit(cache=True, error_model="numpy")
