@@ -14,7 +14,8 @@ from deniednav.analysis.studies import regime, regime_title, series_labels
 from deniednav.analysis.style import new_figure, series_style, side_label, styled
 
 BAR_COLUMNS = ("policy_id", "algo", "denied", "eval_zone", "train_lidar_zone", "train_camera_zone")
-"""The summary columns the bars need besides ``<metric>_mean`` and ``<metric>_se``."""
+"""The summary columns the bars need besides ``<metric>_mean`` and ``<metric>_se`` (and ``train_goal_zone`` for
+goal-denied rows)."""
 
 GROUP_WIDTH = 0.8
 """Width of one zone's group of bars, in units of the distance between groups."""
@@ -31,7 +32,8 @@ def success_bars(summary: pd.DataFrame, metric: str = "success", title: str | No
     per zone: pass one study group (see :func:`~deniednav.analysis.studies.study_groups`).
     """
     mean, se = f"{metric}_mean", f"{metric}_se"
-    _check(summary, [*BAR_COLUMNS, mean, se])
+    goal = "denied" in summary.columns and bool((summary["denied"] == "goal").any())
+    _check(summary, [*BAR_COLUMNS, *(["train_goal_zone"] if goal else []), mean, se])
     zones = sorted(summary["eval_zone"].unique())
     regimes = summary.apply(regime, axis=1)
     panels = sorted(regimes.unique())

@@ -49,6 +49,13 @@ def md_escape(text: str) -> str:
     return text.replace("\\", "\\\\").replace("|", "\\|").replace("\n", " ")
 
 
+def md_inline(text: str) -> str:
+    """Text for a Markdown line or an image's alt text: brackets (which would end the alt text) dropped;
+    backslashes, asterisks, underscores and backticks (which start emphasis or code) escaped, so that
+    ``goal_noise`` shows as written."""
+    return re.sub(r"([\\*_`])", r"\\\1", re.sub(r"[\[\]]", "", text))
+
+
 def figure_name(text: str) -> str:
     """A file-name-safe figure name: letters, digits, ``.``, ``_`` and ``-`` only."""
     return re.sub(r"[^A-Za-z0-9._-]+", "_", text).strip("._") or "figure"
@@ -99,7 +106,7 @@ class Page:
             f'<figure><img data-figure="{html.escape(name)}" alt="{html.escape(png.name)}" '
             f'src="data:image/png;base64,{data}"><figcaption>{html.escape(caption)}</figcaption></figure>'
         )
-        alt = re.sub(r"[\[\]*_`]", "", caption)  # what would end the image's alt text or start emphasis
+        alt = md_inline(caption)
         self.md_parts.append(f"![{alt}]({self.md_prefix}/{png.name})\n\n"
                              f"{alt} ([SVG]({self.md_prefix}/{svg.name}))")  # fmt: skip
         return name

@@ -14,14 +14,22 @@ from matplotlib.figure import Figure
 from deniednav.analysis.results import SOURCE, steps_of
 from deniednav.analysis.style import OUTCOME_COLOURS, OUTCOME_NAMES, new_figure, side_label, styled
 from deniednav.sim.maps import MapError, load_map
-from deniednav.viz.topdown import CAMERA_ZONE_COLOUR, GOAL_COLOUR, LIDAR_ZONE_COLOUR, draw_map, draw_zone
+from deniednav.viz.topdown import (
+    CAMERA_ZONE_COLOUR,
+    GOAL_COLOUR,
+    GOAL_ZONE_COLOUR,
+    LIDAR_ZONE_COLOUR,
+    draw_map,
+    draw_zone,
+)
 
 PATH_COLOUR = "#3a3a3a"
 OUTCOME_MARKERS = {"SUCCESS": "o", "COLLISION": "o", "TIMEOUT": "X"}
-ZONES = (("lidar", LIDAR_ZONE_COLOUR, "Lidar zone"), ("camera", CAMERA_ZONE_COLOUR, "camera zone"))
+ZONES = (("lidar", LIDAR_ZONE_COLOUR, "Lidar zone"), ("camera", CAMERA_ZONE_COLOUR, "camera zone"),
+         ("goal", GOAL_ZONE_COLOUR, "goal zone"))  # fmt: skip
 PANEL_COLUMNS = 2
 """Path panels per row: wide enough to read a path, square enough for a page."""
-CONDITION = ("eval_map", "zone_placement", "denied", "eval_goal", "lidar_effect", "camera_effect")
+CONDITION = ("eval_map", "zone_placement", "denied", "eval_goal", "lidar_effect", "camera_effect", "goal_effect")
 """Condition columns besides ``eval_zone`` that a path plot must hold fixed."""
 
 
@@ -155,9 +163,10 @@ def _draw_world(ax: Axes, map_name: str) -> None:
 
 def _draw_zones(ax: Axes, episodes: pd.DataFrame, sensor: str, colour: str, label: str) -> None:
     """A zone shared by every episode once, as the environment draws it; many zones each faintly, in one
-    ``PolyCollection`` (gid ``lidar-zones`` or ``camera-zones``), one square per distinct zone."""
+    ``PolyCollection`` (gid ``lidar-zones``, ``camera-zones`` or ``goal-zones``), one square per distinct zone;
+    zones of unknown centre (records from before goal zones were recorded) are left out."""
     side, cx, cy = f"{sensor}_zone", f"{sensor}_zone_x", f"{sensor}_zone_y"
-    zones = episodes.loc[episodes[side] > 0, [side, cx, cy]].round(6).drop_duplicates()
+    zones = episodes.loc[episodes[side] > 0, [side, cx, cy]].dropna().round(6).drop_duplicates()
     if len(zones) == 1:
         s, x, y = zones.iloc[0]
         draw_zone(ax, np.array([x, y]), float(s), colour, label)

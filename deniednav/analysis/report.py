@@ -20,7 +20,7 @@ from deniednav.analysis.page import Page, Table
 from deniednav.analysis.paths import CONDITION, path_panels
 from deniednav.analysis.results import Results, load_results
 from deniednav.analysis.robustness import RECOVERY_M, format_robustness, relative_success_curves, robustness_table
-from deniednav.analysis.studies import DENIED_NAMES, lr_studies, lr_title, study_groups
+from deniednav.analysis.studies import DENIED_NAMES, effect_words, lr_studies, lr_title, study_groups
 from deniednav.analysis.tables import lr_table, overview_table, success_table
 from deniednav.evaluation.records import write_text_atomic
 
@@ -173,7 +173,9 @@ def _paths_section(page: Page, results: Results, progress: bool, policies: Colle
         condition = dict(zip(CONDITION, values, strict=True))
         repeat = int(rows["repeat"].min())
         denied = DENIED_NAMES.get(str(condition["denied"]), str(condition["denied"]))
-        where = f"{condition['eval_map']} map, {condition['zone_placement']} {denied} zones"
+        effects = effect_words(condition)
+        where = f"{condition['eval_map']} map, {condition['zone_placement']} {denied} zones" + (
+            f" ({effects})" if effects else "")  # fmt: skip
         fig = path_panels(episodes, results.steps, str(policy_id), repeat=repeat, condition=condition,
                           title=f"{policy_id}: {where}, repeat {repeat}")  # fmt: skip
         name = f"paths_{policy_id}_{condition['eval_map']}_{condition['zone_placement']}_{condition['denied']}"

@@ -49,7 +49,7 @@ class Results:
     per_repeat: pd.DataFrame
     """:func:`~deniednav.evaluation.metrics.rates_per_repeat` of all episodes."""
     summary: pd.DataFrame
-    """:func:`~deniednav.evaluation.metrics.summarize`, with each policy's columns (all but ``train_config``)."""
+    """:func:`~deniednav.evaluation.metrics.summarize`, with each policy's columns (POLICY_COLUMNS)."""
     policies: pd.DataFrame
     """One row per policy (POLICY_COLUMNS plus ``episodes``), sorted by ``policy_id``."""
     evaluations: Mapping[str, tuple[dict[str, Any], ...]]
@@ -103,7 +103,7 @@ def load_results(root: Path, dirs: Sequence[Path] | None = None) -> Results:
     _check_overlap(all_episodes, sources)
     policies = policy_table(all_episodes, sources)
     per_repeat = rates_per_repeat(all_episodes)
-    summary = summarize(per_repeat).merge(policies.drop(columns=["train_config", "episodes"]), on="policy_id")
+    summary = summarize(per_repeat).merge(policies.drop(columns=["episodes"]), on="policy_id")
     return Results(
         episodes=all_episodes,
         steps=pd.concat(steps, ignore_index=True),

@@ -19,7 +19,7 @@ from matplotlib.ticker import PercentFormatter
 
 from deniednav.analysis.page import Table
 from deniednav.analysis.results import SOURCE, STEP_KEYS, steps_of
-from deniednav.analysis.studies import regime, regime_title, series_labels
+from deniednav.analysis.studies import regime_label, series_labels
 from deniednav.analysis.style import new_figure, series_style, side_label, styled
 from deniednav.evaluation.metrics import rates_per_repeat
 from deniednav.evaluation.records import CONDITION_KEYS, POLICY_COLUMNS
@@ -28,7 +28,8 @@ CURVE_KEYS = tuple(k for k in CONDITION_KEYS if k != "eval_zone")
 """A policy and a condition but its zone size: one success-vs-zone curve."""
 PAIR_KEYS = (*CURVE_KEYS, "spec_seed", "repeat", "episode")
 """What pairs an episode under denial with its clean twin (same spawn and goal)."""
-ZONE_FLAGS = {"lidar": ("in_lidar_zone",), "camera": ("in_camera_zone",), "both": ("in_lidar_zone", "in_camera_zone")}
+ZONE_FLAGS = {"lidar": ("in_lidar_zone",), "camera": ("in_camera_zone",), "both": ("in_lidar_zone", "in_camera_zone"),
+              "goal": ("in_goal_zone",)}  # fmt: skip
 """``denied`` -> the step flags of the zone that denies it (either one, for both)."""
 RECOVERY_M = 0.1
 """How far [m] the distance to the goal must fall below its value at a zone exit to count as recovered."""
@@ -145,6 +146,9 @@ def _inside(joined: pd.DataFrame) -> np.ndarray:
     inside = np.zeros(len(joined), dtype=bool)
     for denied, flags in ZONE_FLAGS.items():
         rows = (joined["denied"] == denied).to_numpy()
+        if not rows.any():
+            continue  # the steps need only the flags of the sensors their episodes deny
+        _require(joined, flags, "steps")
         for flag in flags:
             inside |= rows & joined[flag].to_numpy(dtype=bool)
     return inside
@@ -165,7 +169,8 @@ def blind_driving_per_episode(episodes: pd.DataFrame, steps: pd.DataFrame) -> pd
     """One row per episode under denial (eval_zone > 0) with step rows: its CONDITION_KEYS, repeat, episode and
 
     * ``blind_distance`` [m]: the sum of the displacements ``|p_t - p_{t-1}|`` of the steps ``t`` that end inside
-      the denied sensor's zone (``in_lidar_zone``, ``in_camera_zone`` or either for ``both``); ``p_0`` is the spawn
+      the denied sensor's zone (``in_lidar_zone``, ``in_camera_zone``, either for ``both``, ``in_goal_zone`` for
+      ``goal``); ``p_0`` is the spawn
       (``start_x``, ``start_y``);
     * ``exits``: the steps ``t`` that end outside after step ``t - 1`` ended inside (the spawn counts as outside);
     * ``recovered``: the exits after which the distance to the goal falls to ``RECOVERY_M`` below its value at
@@ -214,14 +219,14 @@ def blind_driving(episodes: pd.DataFrame, steps: pd.DataFrame) -> pd.DataFrame:
 def robustness_table(episodes: pd.DataFrame, steps: pd.DataFrame) -> pd.DataFrame:
     """One row per policy, condition and eval_zone > 0 that has a clean evaluation: :func:`paired_success`, the
     condition's :func:`success_auc` (the same on each of its zones), :func:`collisions_by_place` and
-    :func:`blind_driving`, with the policy's columns (POLICY_COLUMNS but ``train_config``); sorted. Empty when no
-    condition has both a clean and a denied evaluation."""
+    :func:`blind_driving`, with the policy's columns (POLICY_COLUMNS); sorted. Empty when no condition has both a
+    clean and a denied evaluation."""
     frame = paired_success(episodes)
     auc = success_auc(episodes)[[*CURVE_KEYS, "auc_mean", "auc_se"]]
     crashes = collisions_by_place(episodes).drop(columns=["repeats", "episodes"])
     frame = frame.merge(auc, on=list(CURVE_KEYS), how="left").merge(crashes, on=list(CONDITION_KEYS), how="left")
     frame = frame.merge(blind_driving(episodes, steps), on=list(CONDITION_KEYS), how="left")
-    policies = episodes[[c for c in POLICY_COLUMNS if c != "train_config"]].drop_duplicates("policy_id")
+    policies = episodes[list(POLICY_COLUMNS)].drop_duplicates("policy_id")
     frame = frame.merge(policies, on="policy_id", how="left")
     return frame.sort_values(list(CONDITION_KEYS), kind="stable").reset_index(drop=True)
 
@@ -254,7 +259,7 @@ def format_robustness(frame: pd.DataFrame) -> Table:
         risky, safe = _value(r["risky_mean"], 100, 0), _value(r["safe_mean"], 100, 0)
         exits = "–" if pd.isna(r["exits"]) else f"{_value(r['recovered_share'], 100, 0)} of {int(r['exits'])}"
         exits = "no exits" if r["exits"] == 0 else exits
-        rows.append((str(r["policy_id"]), str(r["algo"]) or "?", regime_title(regime(r)), side_label(r["eval_zone"]),
+        rows.append((str(r["policy_id"]), str(r["algo"]) or "?", regime_label(r), side_label(r["eval_zone"]),
                      _mean_se(r, "success_denied", 100, 1), _mean_se(r, "success_clean", 100, 1),
                      _mean_se(r, "relative_success", 100, 1), _mean_se(r, "kept", 100, 1), _mean_se(r, "auc", 1, 3),
                      _mean_se(r, "crash_in_zone", 100, 1), _mean_se(r, "crash_outside", 100, 1),

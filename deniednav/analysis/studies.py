@@ -5,20 +5,41 @@ Everything here is read off the records' columns; nothing is typed in by hand.
 
 from __future__ import annotations
 
+import dataclasses
 import json
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
 import pandas as pd
 
 from deniednav.analysis.style import side_label
+from deniednav.denial.effect_params import PRESETS
+from deniednav.envs.config import EnvConfig
 
-STUDY_KEYS = ("modality", "denied", "eval_map", "zone_placement", "eval_goal", "lidar_effect", "camera_effect")
+STUDY_KEYS = ("modality", "denied", "eval_map", "zone_placement", "eval_goal", "lidar_effect", "camera_effect",
+              "goal_effect")  # fmt: skip
 """What one success figure holds fixed: the policies' modality and every condition column but ``eval_zone``."""
 
-DENIED_NAMES = {"lidar": "Lidar", "camera": "camera", "both": "Lidar and camera"}
-DENIED_TITLES = {"lidar": "Lidar noise study", "camera": "Camera denial study", "both": "Lidar and camera denial study"}
+DENIED_NAMES = {"lidar": "Lidar", "camera": "camera", "both": "Lidar and camera", "goal": "GNSS"}
+DENIED_TITLES = {"lidar": "Lidar noise study", "camera": "Camera denial study", "both": "Lidar and camera denial study",
+                 "goal": "GNSS denial study"}  # fmt: skip
+"""The paper's study titles, for evaluations with the paper's effects (:data:`PAPER_EFFECTS`)."""
+EFFECT_TITLES = {**DENIED_TITLES, "lidar": "Lidar denial study"}
+"""The titles of studies whose effect is not the paper's, followed by that effect."""
+DENIED_SENSORS = {"lidar": ("lidar",), "camera": ("camera",), "both": ("lidar", "camera"), "goal": ("goal",)}
+"""``denied`` -> the sensors whose zones deny it."""
+PAPER_EFFECTS = {"lidar": "gaussian", "camera": "blackout"}
+"""The effect of each sensor's zone in the paper; the goal vector has none (the paper never denies it), so a goal
+effect is always named."""
+NATURAL_MODALITY = {"goal": "lidar"}
+"""``denied`` -> the modality whose policies a study of it is about, when not the sensor itself: titles name any
+other modality (``GNSS denial study, fusion policies: ...``)."""
+DETAILS = {"eval_goal": "{} goal", "lidar_effect": "Lidar effect {}", "camera_effect": "camera effect {}",
+           "goal_effect": "goal effect {}", "modality": "{} policies"}  # fmt: skip
+"""How a title names a value that tells groups of the same title apart; other keys as ``key value``."""
 MAIN_MAP = "td3"
+_ENV_DEFAULTS = {f.name: f.default for f in dataclasses.fields(EnvConfig)}
 
 
 @dataclass(frozen=True)
@@ -34,10 +55,11 @@ class StudyGroup:
 
 
 def study_groups(summary: pd.DataFrame) -> list[StudyGroup]:
-    """The summary split by :data:`STUDY_KEYS`, Lidar-denied groups first, then camera, then both, each sorted by
-    key; titles are unique among the groups."""
+    """The summary split by :data:`STUDY_KEYS`: Lidar-denied groups first, then camera, both and goal; of each,
+    those with the paper's effects first; then sorted by key. Titles are unique among the groups: groups that
+    would share one get, in brackets, the values that tell them apart (:func:`_details`)."""
     parts = [(tuple(key), rows) for key, rows in summary.groupby(list(STUDY_KEYS), sort=True, dropna=False)]
-    parts.sort(key=lambda part: _denied_rank(part[0][1]))  # the paper's order: Lidar studies, then camera
+    parts.sort(key=lambda part: _rank(dict(zip(STUDY_KEYS, part[0], strict=True))))  # the paper's order
     plain = [_base_title(dict(zip(STUDY_KEYS, key, strict=True))) for key, _ in parts]
     groups = []
     for (key, rows), base in zip(parts, plain, strict=True):
@@ -46,19 +68,47 @@ def study_groups(summary: pd.DataFrame) -> list[StudyGroup]:
         groups.append(StudyGroup(title, key, rows.sort_values(["policy_id", "eval_zone"]).reset_index(drop=True)))
     titles = [g.title for g in groups]
     return [
-        StudyGroup(f"{g.title} ({_details(g.key)})", g.key, g.summary) if titles.count(g.title) > 1 else g
+        StudyGroup(f"{g.title} ({_details(g.key, [h.key for h in groups if h.title == g.title])})", g.key,
+                   g.summary) if titles.count(g.title) > 1 else g
         for g in groups
-    ]
+    ]  # fmt: skip
 
 
-def _denied_rank(denied: object) -> int:
+def _rank(values: dict[str, Any]) -> tuple[int, bool]:
+    """Sort key of a group: its denied sensor in :data:`DENIED_TITLES` order, then the paper's effects first."""
     order = list(DENIED_TITLES)
-    return order.index(str(denied)) if denied in order else len(order)
+    denied = str(values["denied"])
+    return (order.index(denied) if denied in order else len(order)), bool(_named_effects(values))
+
+
+def _named_effects(values: Mapping[str, Any]) -> list[str]:
+    """The effects of the denied sensors' zones that are not the paper's (:data:`PAPER_EFFECTS`), as a title
+    names them: the effect alone for one sensor, ``Lidar dropout(...)`` and the like for both."""
+    sensors = DENIED_SENSORS.get(str(values["denied"]), ())
+    named = []
+    for sensor in sensors:
+        effect = str(values.get(f"{sensor}_effect", ""))
+        if effect != PAPER_EFFECTS.get(sensor):
+            named.append(effect if len(sensors) == 1 else f"{DENIED_NAMES[sensor]} {effect}")
+    return named
+
+
+def effect_words(values: Mapping[str, Any]) -> str:
+    """The effects of the denied sensors' zones that are not the paper's, in words (``dropout(probability=0.5)``,
+    ``Lidar dropout(...), camera jpeg(...)``); empty for the paper's effects. ``values`` holds ``denied`` and
+    the ``<sensor>_effect`` columns."""
+    return ", ".join(_named_effects(values))
 
 
 def _base_title(values: dict[str, Any]) -> str:
-    title = DENIED_TITLES.get(str(values["denied"]), f"{values['denied']} denial study")
-    return title if values["modality"] == values["denied"] else f"{title}, {values['modality']} policies"
+    """``Lidar noise study`` for the paper's effects, ``Lidar denial study: dropout(probability=0.5)`` for others;
+    with ``, <modality> policies`` before the effect when the policies are not the study's natural ones."""
+    denied = str(values["denied"])
+    effects = _named_effects(values)
+    title = (EFFECT_TITLES if effects else DENIED_TITLES).get(denied, f"{denied} denial study")
+    if values["modality"] != NATURAL_MODALITY.get(denied, denied):
+        title = f"{title}, {values['modality']} policies"
+    return f"{title}: {', '.join(effects)}" if effects else title
 
 
 def _suffix(values: dict[str, Any], alone: bool) -> str:
@@ -70,9 +120,12 @@ def _suffix(values: dict[str, Any], alone: bool) -> str:
     return f" — {where}" + (", static zone" if static else "")
 
 
-def _details(key: tuple[Any, ...]) -> str:
+def _details(key: tuple[Any, ...], clash: list[tuple[Any, ...]]) -> str:
+    """The values of ``key`` that differ among the keys of the groups sharing its title (``clash``), as
+    :data:`DETAILS` words them: ``static goal``, ``camera effect jpeg(quality=10)``; only what tells them apart."""
     values = dict(zip(STUDY_KEYS, key, strict=True))
-    return f"{values['eval_goal']} goal, Lidar effect {values['lidar_effect']}, camera effect {values['camera_effect']}"
+    differ = [k for i, k in enumerate(STUDY_KEYS) if len({c[i] for c in clash}) > 1]
+    return ", ".join(DETAILS.get(k, k + " {}").format(values[k]) for k in differ)
 
 
 def regime(row: pd.Series | dict[str, Any]) -> tuple[float, ...]:
@@ -82,6 +135,8 @@ def regime(row: pd.Series | dict[str, Any]) -> tuple[float, ...]:
         return (float(row["train_lidar_zone"]),)
     if denied == "camera":
         return (float(row["train_camera_zone"]),)
+    if denied == "goal":
+        return (float(row["train_goal_zone"]),)
     return float(row["train_lidar_zone"]), float(row["train_camera_zone"])
 
 
@@ -93,6 +148,60 @@ def regime_title(sides: tuple[float, ...]) -> str:
         return f"trained on {side_label(sides[0])} m zones"
     lidar, camera = sides
     return f"trained on {side_label(lidar)} m Lidar and {side_label(camera)} m camera zones"
+
+
+def regime_label(row: pd.Series | dict[str, Any]) -> str:
+    """The training regime of a row's policy for its evaluation, in words, for tables: :func:`regime_title` of
+    its :func:`regime`, with the effect of its training zones where that is not the paper's and the curriculum
+    that grew them, both read from the row's ``train_config`` (JSON) when it has one.
+
+    ``trained clean``, ``trained on 7x7 m zones``, ``trained on 7x7 m dropout(probability=0.5) zones, grown over
+    the first 50 % of steps``, ``trained on 3x3 m Lidar and 3x3 m jpeg(quality=10) camera zones``.
+    """
+    sides = regime(row)
+    if all(s == 0 for s in sides):
+        return "trained clean"
+    config = _parse_config(str(row.get("train_config", "") or "")) or {}
+    env = config.get("env") if isinstance(config.get("env"), dict) else None
+    sensors = DENIED_SENSORS.get(str(row["denied"]), ("lidar", "camera"))
+    effects = [_trained_effect(env, s) if env is not None and side > 0 else None
+               for s, side in zip(sensors, sides, strict=True)]  # fmt: skip
+    if not any(effects):
+        label = regime_title(sides)
+    elif len(sides) == 1:
+        label = f"trained on {side_label(sides[0])} m {effects[0]} zones"
+    else:
+        parts = [f"{side_label(side)} m {effect + ' ' if effect else ''}{DENIED_NAMES[sensor]}"
+                 for sensor, side, effect in zip(sensors, sides, effects, strict=True)]  # fmt: skip
+        label = f"trained on {' and '.join(parts)} zones"
+    return label + _curriculum(config)
+
+
+def _trained_effect(env: Mapping[str, Any], sensor: str) -> str | None:
+    """The effect of ``sensor``'s training zones from a training config's ``env``, None when it is the paper's:
+    its ``denial_preset`` when that touches the sensor, else its ``<sensor>_effect`` (the Lidar's noise with
+    ``lidar_effect_std`` when that is not the default), missing keys taking :class:`EnvConfig`'s defaults."""
+    preset = env.get("denial_preset") or ""
+    if preset in PRESETS and any(s == sensor for s, _, _ in PRESETS[preset].effects):
+        return f"{preset} preset"
+    effect = str(env.get(f"{sensor}_effect") or _ENV_DEFAULTS[f"{sensor}_effect"])
+    std = env.get("lidar_effect_std", _ENV_DEFAULTS["lidar_effect_std"])
+    if sensor == "lidar" and effect in ("gaussian", "range_gaussian") and isinstance(std, (int, float)) \
+            and std != _ENV_DEFAULTS["lidar_effect_std"]:  # fmt: skip
+        effect = f"{effect}(std={std:g})"
+    return None if effect == PAPER_EFFECTS.get(sensor) else effect
+
+
+def _curriculum(config: Mapping[str, Any]) -> str:
+    """``, grown over the first 50 % of steps`` (or ``, grown from 30 % to 70 % of its steps`` for a delayed one)
+    for a run trained with a zone curriculum, else empty."""
+    grown, steps = config.get("curriculum_steps") or 0, config.get("steps") or 0
+    start = config.get("curriculum_start") or 0
+    if not all(isinstance(v, (int, float)) for v in (grown, steps, start)) or grown <= 0 or steps <= 0:
+        return ""
+    if start > 0:
+        return f", grown from {100 * start / steps:.3g} % to {100 * min((start + grown) / steps, 1.0):.3g} % of steps"
+    return f", grown over the first {100 * min(grown / steps, 1.0):.3g} % of steps"
 
 
 def series_labels(policies: pd.DataFrame) -> dict[str, str]:
@@ -116,8 +225,8 @@ def train_signature(policy: pd.Series | dict[str, Any]) -> str:
         signature["params"] = params
     else:
         names = ("algo", "modality", "preset", "train_steps", "train_map", "train_goal", "train_lidar_zone",
-                 "train_camera_zone")  # fmt: skip
-        signature = {k: _plain(policy[k]) for k in names}
+                 "train_camera_zone", "train_goal_zone")  # fmt: skip
+        signature = {k: _plain(policy[k]) for k in names if k in policy}
     return json.dumps(signature, sort_keys=True, default=str)
 
 

@@ -7,7 +7,7 @@ import math
 import pandas as pd
 
 from deniednav.analysis.page import Table
-from deniednav.analysis.studies import clean_success, regime, regime_title
+from deniednav.analysis.studies import clean_success, regime_label
 from deniednav.analysis.style import side_label
 
 
@@ -60,7 +60,7 @@ def success_table(summary: pd.DataFrame) -> Table:
               "SPL", "episodes")  # fmt: skip
     rows = []
     for _, row in summary.sort_values(["policy_id", "eval_zone"]).iterrows():
-        rows.append((str(row["policy_id"]), str(row["algo"]) or "?", regime_title(regime(row)),
+        rows.append((str(row["policy_id"]), str(row["algo"]) or "?", regime_label(row),
                      side_label(row["eval_zone"]), mean_se(row, "success", True), mean_se(row, "collision", True),
                      mean_se(row, "timeout", True), mean_se(row, "spl", False),
                      f"{int(row['episodes'])} ({int(row['repeats'])} repeats)"))  # fmt: skip

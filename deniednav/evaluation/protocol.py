@@ -46,7 +46,7 @@ class PolicyInfo:
             "preset": t.get("preset", ""), "train_steps": int(t.get("steps", -1)), "train_seed": int(t.get("seed", -1)),
             "learning_rate": float(params.get("learning_rate", np.nan)), "train_map": self.env.map,
             "train_goal": self.env.goal, "train_lidar_zone": float(self.env.lidar_zone),
-            "train_camera_zone": float(self.env.camera_zone),
+            "train_camera_zone": float(self.env.camera_zone), "train_goal_zone": float(self.env.goal_zone),
             "train_config": json.dumps(t, sort_keys=True) if t else "",
         }  # fmt: skip
 
@@ -113,7 +113,8 @@ def episode_frame(
     condition = {
         "eval_map": config.map, "eval_goal": config.goal, "zone_placement": config.zone_placement,
         "denied": spec.denied_sensor(config.modality), "eval_zone": zone, "lidar_effect": config.lidar_effect,
-        "camera_effect": config.camera_effect, "eval_config": json.dumps(asdict(config), sort_keys=True),
+        "camera_effect": config.camera_effect, "goal_effect": config.goal_effect,
+        "eval_config": json.dumps(asdict(config), sort_keys=True),
     }  # fmt: skip
     columns: dict[str, Any] = {
         **info.columns(), **condition, "spec_seed": spec.seed, "repeat": repeat, "episode": np.arange(n),
@@ -121,11 +122,14 @@ def episode_frame(
         "return": res.returns, "path_length": res.path_length, "straight_line": straight,
         "spl": spl(success, straight - config.goal_radius, res.path_length),
         "steps_in_lidar_zone": res.steps_in_lidar_zone, "steps_in_camera_zone": res.steps_in_camera_zone,
+        "steps_in_goal_zone": res.steps_in_goal_zone,
         "collision_in_zone": res.collision_in_zone, "start_x": res.spawn[:, 0], "start_y": res.spawn[:, 1],
         "start_yaw": res.spawn[:, 2], "goal_x": res.goal[:, 0], "goal_y": res.goal[:, 1],
         "lidar_zone": float(config.lidar_zone), "lidar_zone_x": res.lidar_center[:, 0],
         "lidar_zone_y": res.lidar_center[:, 1], "camera_zone": float(config.camera_zone),
         "camera_zone_x": res.camera_center[:, 0], "camera_zone_y": res.camera_center[:, 1],
+        "goal_zone": float(config.goal_zone), "goal_zone_x": res.goal_center[:, 0],
+        "goal_zone_y": res.goal_center[:, 1],
     }  # fmt: skip
     frame = pd.DataFrame({k: np.repeat(v, n) if np.ndim(v) == 0 else v for k, v in columns.items()})
     return frame[list(EPISODE_COLUMNS)]

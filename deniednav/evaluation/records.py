@@ -17,9 +17,12 @@ renamed, and the directory as a whole is written beside its place and swapped in
 
 from __future__ import annotations
 
+import json
 import os
 from pathlib import Path
+from typing import Any
 
+import numpy as np
 import pandas as pd
 
 POLICY_COLUMNS = {
@@ -34,6 +37,7 @@ POLICY_COLUMNS = {
     "train_goal": "random or static",
     "train_lidar_zone": "side of its training Lidar zone [m]",
     "train_camera_zone": "side of its training camera zone [m]",
+    "train_goal_zone": "side of its training goal (GNSS) zone [m]",
     "train_config": "the full training config as JSON ('' when unknown)",
 }
 """What every episode row says about the policy that drove it."""
@@ -42,10 +46,11 @@ CONDITION_COLUMNS = {
     "eval_map": "the evaluation map",
     "eval_goal": "random or static",
     "zone_placement": "random (a new centre every episode) or static",
-    "denied": "the sensor(s) the evaluation zone denies: lidar, camera or both",
+    "denied": "the sensor(s) the evaluation zone denies: lidar, camera, both or goal (the goal vector)",
     "eval_zone": "side of the evaluation zone [m]; 0 = clean",
     "lidar_effect": "what the Lidar zone does",
     "camera_effect": "what the camera zone does",
+    "goal_effect": "what the goal zone does",
     "eval_config": "the full EnvConfig of the condition as JSON",
 }
 """What defines one evaluation condition (one bar of the success figure)."""
@@ -65,7 +70,8 @@ EPISODE_COLUMNS = {
     "spl": "success weighted by path length: S * l / max(p, l), l = straight_line - goal_radius",
     "steps_in_lidar_zone": "steps that ended inside the Lidar zone",
     "steps_in_camera_zone": "steps that ended inside the camera zone",
-    "collision_in_zone": "the episode ended in a collision inside a zone",
+    "steps_in_goal_zone": "steps that ended inside the goal zone",
+    "collision_in_zone": "the episode ended in a collision inside a zone (Lidar, camera or goal)",
     "start_x": "spawn x [m]",
     "start_y": "spawn y [m]",
     "start_yaw": "spawn yaw [rad]",
@@ -77,6 +83,9 @@ EPISODE_COLUMNS = {
     "camera_zone": "side of the episode's camera zone [m]; 0 = none",
     "camera_zone_x": "its centre x [m]",
     "camera_zone_y": "its centre y [m]",
+    "goal_zone": "side of the episode's goal zone [m]; 0 = none",
+    "goal_zone_x": "its centre x [m]",
+    "goal_zone_y": "its centre y [m]",
 }
 """``episodes.parquet``: column -> meaning."""
 
@@ -94,12 +103,18 @@ STEP_COLUMNS = {
     "reward": "the step's reward",
     "in_lidar_zone": "inside the Lidar zone after the step",
     "in_camera_zone": "inside the camera zone after the step",
+    "in_goal_zone": "inside the goal zone after the step",
     "dist_to_goal": "distance to the goal after the step [m]",
 }
 """``steps.parquet``: column -> meaning."""
 
 CONDITION_KEYS = ("policy_id", *[c for c in CONDITION_COLUMNS if c != "eval_config"])
 """The columns that identify one condition of one policy."""
+
+GOAL_ZONE_COLUMNS = ("train_goal_zone", "goal_effect", "steps_in_goal_zone", "goal_zone", "goal_zone_x",
+                     "goal_zone_y", "in_goal_zone")  # fmt: skip
+"""The columns added with goal-vector (GNSS) evaluations; records written before lack them (see
+:func:`with_goal_zone_columns`)."""
 
 
 def write_atomic(frame: pd.DataFrame, path: Path) -> None:
@@ -126,8 +141,61 @@ def write_bytes_atomic(data: bytes, path: Path) -> None:
         tmp.unlink(missing_ok=True)
 
 
+def with_goal_zone_columns(frame: pd.DataFrame) -> pd.DataFrame:
+    """Records written before goal (GNSS) zones were evaluated, with :data:`GOAL_ZONE_COLUMNS` filled in from
+    the configs every row carries; a frame that has them (or is no records frame) is returned as it is.
+
+    Episode rows: ``train_goal_zone`` from ``train_config`` (0 when unknown); ``goal_effect`` and ``goal_zone``
+    from ``eval_config`` (the condition's EnvConfig); where that zone is 0, ``steps_in_goal_zone`` = 0 and the
+    centre is ``zone_center``, as an evaluation without goal zone records them; a goal zone those records did not
+    follow has ``steps_in_goal_zone`` = -1 and, placed at random, a NaN centre (unknown). Step rows:
+    ``in_goal_zone`` False (steps of a condition with a goal zone were not recorded as such).
+    """
+    missing = [c for c in GOAL_ZONE_COLUMNS if c not in frame.columns]
+    if not missing:
+        return frame
+    added: dict[str, Any] = {}
+    if "train_config" in frame.columns and "train_goal_zone" in missing:
+        added["train_goal_zone"] = _json_values(frame["train_config"], ("env", "goal_zone"), 0.0).astype(float)
+    if "eval_config" in frame.columns and "steps_in_goal_zone" in missing:
+        condition = frame["eval_config"]
+        side = _json_values(condition, ("goal_zone",), 0.0).astype(float)
+        static = _json_values(condition, ("zone_placement",), "random") == "static"
+        centre = _json_values(condition, ("zone_center",), (0.0, 0.0))
+        known = (side == 0) | static
+        added["goal_effect"] = _json_values(condition, ("goal_effect",), "goal_noise").astype(str)
+        added["steps_in_goal_zone"] = np.where(side == 0, 0, -1).astype(np.int64)
+        added["goal_zone"] = side
+        for axis, name in enumerate(("goal_zone_x", "goal_zone_y")):
+            added[name] = np.where(known, [float(c[axis]) for c in centre], np.nan)
+    if "in_camera_zone" in frame.columns and "in_goal_zone" in missing:
+        added["in_goal_zone"] = np.zeros(len(frame), dtype=np.bool_)
+    fill = {k: v for k, v in added.items() if k in missing}
+    return frame.assign(**fill) if fill else frame
+
+
+def _json_values(texts: pd.Series, path: tuple[str, ...], default: Any) -> pd.Series:
+    """The value at ``path`` of each row's JSON object (``default`` where the text is empty, broken or lacks it);
+    each distinct text is parsed once."""
+    values = {}
+    for text in texts.unique():
+        value: Any = _parse_json(text)
+        for key in path:
+            value = value.get(key) if isinstance(value, dict) else None
+        values[text] = default if value is None else value
+    return texts.map(values)
+
+
+def _parse_json(text: object) -> Any:
+    try:
+        return json.loads(text) if isinstance(text, str) and text else None
+    except json.JSONDecodeError:
+        return None
+
+
 def read_records(path: Path, columns: dict[str, str]) -> pd.DataFrame:
-    """Read a records file, with a clear error when it is missing, empty, corrupt or lacks columns."""
+    """Read a records file, with a clear error when it is missing, empty, corrupt or lacks columns; records
+    written before goal zones were evaluated get their columns (:func:`with_goal_zone_columns`)."""
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"no records file at {path}")
@@ -137,6 +205,7 @@ def read_records(path: Path, columns: dict[str, str]) -> pd.DataFrame:
         frame = pd.read_parquet(path)
     except Exception as exc:  # pyarrow raises several types for a damaged file
         raise ValueError(f"{path} is not a readable Parquet file ({exc}); run deniednav evaluate again") from exc
+    frame = with_goal_zone_columns(frame)
     missing = [c for c in columns if c not in frame.columns]
     if missing:
         raise ValueError(f"{path} lacks the column(s) {missing}: it is not a deniednav records file")

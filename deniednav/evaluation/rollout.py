@@ -45,6 +45,7 @@ class StepRecords:
     reward: np.ndarray
     in_lidar_zone: np.ndarray
     in_camera_zone: np.ndarray
+    in_goal_zone: np.ndarray
     dist_to_goal: np.ndarray
 
 
@@ -68,14 +69,18 @@ class EpisodeResults:
     """Centre of the episode's Lidar zone, (episodes, 2)."""
     camera_center: np.ndarray
     """Centre of the episode's camera zone, (episodes, 2)."""
+    goal_center: np.ndarray
+    """Centre of the episode's goal zone, (episodes, 2)."""
     path_length: np.ndarray
     """Distance the reference point travelled [m]."""
     steps_in_lidar_zone: np.ndarray
     """Steps that ended inside the Lidar zone."""
     steps_in_camera_zone: np.ndarray
     """Steps that ended inside the camera zone."""
+    steps_in_goal_zone: np.ndarray
+    """Steps that ended inside the goal zone."""
     collision_in_zone: np.ndarray
-    """The episode ended in a collision inside a zone."""
+    """The episode ended in a collision inside a zone (Lidar, camera or goal)."""
     trajectory: StepRecords | None = None
     """Every step, when asked for."""
 
@@ -150,9 +155,11 @@ class _Accumulator:
         self.goal = np.zeros((episodes, 2))
         self.lidar_center = np.zeros((episodes, 2))
         self.camera_center = np.zeros((episodes, 2))
+        self.goal_center = np.zeros((episodes, 2))
         self.path_length = np.zeros(episodes)
         self.in_lidar = np.zeros(episodes, dtype=np.int64)
         self.in_camera = np.zeros(episodes, dtype=np.int64)
+        self.in_goal = np.zeros(episodes, dtype=np.int64)
         self.collision_in_zone = np.zeros(episodes, dtype=np.bool_)
         self.last_xy = np.zeros((episodes, 2))
         self.steps: list[dict[str, np.ndarray]] | None = [] if record_steps else None
@@ -163,6 +170,7 @@ class _Accumulator:
         self.goal[rows] = env.goals[mask]
         self.lidar_center[rows] = env.lidar_centers[mask]
         self.camera_center[rows] = env.camera_centers[mask]
+        self.goal_center[rows] = env.goal_centers[mask]
         self.last_xy[rows] = env.poses[mask, :2]
 
     def step(self, current: np.ndarray, running: np.ndarray, actions: np.ndarray, reward: np.ndarray,
@@ -174,20 +182,22 @@ class _Accumulator:
         self.path_length[rows] += np.hypot(*(xy - self.last_xy[rows]).T)
         self.last_xy[rows] = xy
         in_lidar, in_camera = info["in_lidar_zone"][running], info["in_camera_zone"][running]
+        in_goal = info["in_goal_zone"][running]
         self.in_lidar[rows] += in_lidar
         self.in_camera[rows] += in_camera
+        self.in_goal[rows] += in_goal
         if self.steps is not None:
             self.steps.append({
                 "episode": rows, "step": self.lengths[rows].copy(), "x": xy[:, 0], "y": xy[:, 1],
                 "yaw": info["yaw"][running], "v": actions[running, 0], "w": actions[running, 1],
                 "reward": reward[running], "in_lidar_zone": in_lidar.copy(), "in_camera_zone": in_camera.copy(),
-                "dist_to_goal": info["dist_to_goal"][running],
+                "in_goal_zone": in_goal.copy(), "dist_to_goal": info["dist_to_goal"][running],
             })  # fmt: skip
 
     def finish(self, current: np.ndarray, done: np.ndarray, info: dict[str, Any]) -> None:
         rows = current[done]
         self.outcome[rows] = info["outcome"][done]
-        inside = info["in_lidar_zone"][done] | info["in_camera_zone"][done]
+        inside = info["in_lidar_zone"][done] | info["in_camera_zone"][done] | info["in_goal_zone"][done]
         self.collision_in_zone[rows] = (info["outcome"][done] == Outcome.COLLISION) & inside
 
     def results(self, seeds: np.ndarray) -> EpisodeResults:
@@ -198,7 +208,8 @@ class _Accumulator:
             trajectory = StepRecords(**{k: v[order] for k, v in columns.items()})
         return EpisodeResults(
             self.outcome, self.returns, self.lengths, seeds, self.spawn, self.goal, self.lidar_center,
-            self.camera_center, self.path_length, self.in_lidar, self.in_camera, self.collision_in_zone, trajectory,
+            self.camera_center, self.goal_center, self.path_length, self.in_lidar, self.in_camera, self.in_goal,
+            self.collision_in_zone, trajectory,
         )  # fmt: skip
 
 

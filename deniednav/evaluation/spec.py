@@ -9,12 +9,15 @@ from typing import Any
 
 import numpy as np
 
+from deniednav.denial.effect_params import parse_effect, preset
 from deniednav.envs.config import EnvConfig
 from deniednav.validation import check_fields, check_integer
 
-DENIED = ("auto", "lidar", "camera", "both")
+DENIED = ("auto", "lidar", "camera", "both", "goal")
 MODALITY_DENIED = {"lidar": "lidar", "camera": "camera", "fusion": "both"}
 """The sensor an evaluation zone denies by default: the one the policy sees."""
+EFFECT_SENSORS = ("lidar", "camera", "goal")
+"""The sensors whose zone effect an evaluation may set (``<sensor>_effect``)."""
 
 
 @dataclass(frozen=True)
@@ -25,7 +28,7 @@ class EvalSpec:
     """Side of the evaluation denial zone, one condition per entry [m]; 0 = clean."""
     denied: str = "auto"
     """The sensor the zone denies: ``auto`` (the policy's: Lidar, camera, both for fusion), ``lidar``, ``camera``,
-    ``both``."""
+    ``both`` (Lidar and camera) or ``goal`` (the goal vector, GNSS denied; Lidar and fusion policies)."""
     map: str | None = None
     """The evaluation map (a name or a map file); None = the training map."""
     goal: str | None = None
@@ -40,6 +43,8 @@ class EvalSpec:
     """Standard deviation of the Lidar zone noise [m]; None = as in training."""
     camera_effect: str | None = None
     """What the camera zone does; None = as in training."""
+    goal_effect: str | None = None
+    """What the goal zone does (``goal_noise``, ``goal_freeze``, with parameters); None = as in training."""
     episodes: int = 100
     """Episodes per repeat."""
     repeats: int = 5
@@ -60,6 +65,8 @@ class EvalSpec:
             raise ValueError(f"zones must not repeat a size, got {zones!r}")
         if self.denied not in DENIED:
             raise ValueError(f"denied={self.denied!r} is not allowed; choose one of {list(DENIED)}")
+        for sensor in EFFECT_SENSORS:
+            _check_effect(sensor, getattr(self, f"{sensor}_effect"))
         for name in ("episodes", "repeats"):
             check_integer(name, getattr(self, name), 1)
         check_integer("seed", self.seed, 0)
@@ -84,22 +91,64 @@ class EvalSpec:
         return {k: list(v) if isinstance(v, tuple) else v for k, v in dataclasses.asdict(self).items()}
 
     def denied_sensor(self, modality: str) -> str:
-        """``lidar``, ``camera`` or ``both``: ``denied`` with ``auto`` resolved for a policy's modality."""
+        """``lidar``, ``camera``, ``both`` or ``goal``: ``denied`` with ``auto`` resolved for a policy's modality."""
         return MODALITY_DENIED[modality] if self.denied == "auto" else self.denied
 
     def condition(self, trained: EnvConfig, zone: float) -> EnvConfig:
-        """The task of one condition: the training task with the evaluation's map, goal, zone and effects."""
+        """The task of one condition: the training task with the evaluation's map, goal, zone and effects.
+
+        The zone of size ``zone`` denies the sensor(s) :meth:`denied_sensor` names; the other square zones are 0
+        (clean). An effect the spec sets applies even where the training task's ``denial_preset`` set that
+        sensor's (see :func:`_preset_written_out`). Denying the goal vector of a camera policy, whose observations
+        carry none, is a ``ValueError``.
+        """
         denied = self.denied_sensor(trained.modality)
+        if denied == "goal" and trained.modality == "camera":
+            raise ValueError("denied='goal' denies the goal vector, which the camera modality's observations do not "
+                             "carry: evaluate lidar or fusion policies (in a suite: modalities = ['lidar', "
+                             "'fusion'])")  # fmt: skip
         changes: dict[str, Any] = {
             "lidar_zone": zone if denied in ("lidar", "both") else 0.0,
             "camera_zone": zone if denied in ("camera", "both") else 0.0,
+            "goal_zone": zone if denied == "goal" else 0.0,
             "zone_placement": self.zone_placement,
             "zone_center": self.zone_center,
         }
-        for name in ("map", "goal", "lidar_effect", "lidar_effect_std", "camera_effect"):
+        overridden = {sensor for sensor in EFFECT_SENSORS if getattr(self, f"{sensor}_effect") is not None}
+        changes.update(_preset_written_out(trained.denial_preset, overridden))
+        for name in ("map", "goal", "lidar_effect", "lidar_effect_std", "camera_effect", "goal_effect"):
             if getattr(self, name) is not None:
                 changes[name] = getattr(self, name)
         return dataclasses.replace(trained, **changes)
+
+
+def _check_effect(sensor: str, text: object) -> None:
+    """``<sensor>_effect`` must be None (as in training) or an effect of that sensor that parses, with valid
+    parameters; else a ``ValueError`` naming the field, as :class:`EnvConfig` words it."""
+    if text is None:
+        return
+    try:
+        parse_effect(sensor, text)
+    except ValueError as exc:
+        raise ValueError(f"{sensor}_effect={text!r} is not allowed: {exc}") from exc
+
+
+def _preset_written_out(name: str, overridden: set[str]) -> dict[str, Any]:
+    """A preset sets its sensors' effects in place of ``*_effect``, so an evaluation's effect for one of them would
+    be ignored (and the records would name an effect that never applied). When the evaluation sets the effect of
+    a sensor the training task's preset ``name`` touches, the preset is dropped and each effect it set is written
+    out as ``<sensor>_effect`` text (``goal_noise(distance_std=2.0, angle_std=1.0)``), the same effect; else no
+    change."""
+    if not name:
+        return {}
+    effects = preset(name).effects
+    if not overridden & {sensor for sensor, _, _ in effects}:
+        return {}
+    changes: dict[str, Any] = {"denial_preset": ""}
+    for sensor, effect, values in effects:
+        arguments = ", ".join(f"{key}={value!r}" for key, value in values)
+        changes[f"{sensor}_effect"] = f"{effect}({arguments})" if arguments else effect
+    return changes
 
 
 def episode_seed(seed: int, *index: int) -> int:

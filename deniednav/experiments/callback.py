@@ -48,9 +48,7 @@ class RunCallback(BaseCallback):
         self._zone_scale = 1.0
 
     def _on_training_start(self) -> None:
-        if self.config.curriculum_steps:
-            self._zone_scale = -1.0
-            self._grow_zones()  # before the first rollout (and at the right size on a resume)
+        self._zone_scale = self.config.zone_scale(self.num_timesteps)  # train() sized the zones before learn()
         self._bar = tqdm(total=self.config.steps, initial=self.num_timesteps, unit="step", disable=not self.progress,
                          dynamic_ncols=True, desc=f"{self.config.algo} {self.config.env.modality}")  # fmt: skip
 
@@ -74,8 +72,8 @@ class RunCallback(BaseCallback):
         return True
 
     def _grow_zones(self) -> None:
-        """The curriculum: zones at ``steps / curriculum_steps`` of their side, updated in 1 % increments."""
-        scale = round(min(1.0, self.num_timesteps / self.config.curriculum_steps), 2)
+        """The curriculum: zones at :meth:`TrainConfig.zone_scale` of their side."""
+        scale = self.config.zone_scale(self.num_timesteps)
         if scale != self._zone_scale:
             self.training_env.env_method("set_zone_scale", scale)
             self._zone_scale = scale

@@ -41,8 +41,11 @@ class TrainConfig:
     eval_episodes: int = 50
     """Episodes of each periodic evaluation (a fixed seeded set, the same every time)."""
     curriculum_steps: int = 0
-    """Grow the training zones linearly from nothing to their full side over the first this many steps; 0 = full
-    size from the start (SB3 algorithms)."""
+    """Grow the training zones linearly from nothing to their full side over this many steps; 0 = full size from
+    the start (SB3 algorithms)."""
+    curriculum_start: int = 0
+    """Steps before the zones start to grow (none until then): the run is the clean run up to there, so the
+    curriculum adapts a policy that has learned the task (needs ``curriculum_steps``)."""
     out: str = ""
     """The run directory; empty = ``runs/<algo>-<modality>-<preset>-seed<seed>``."""
 
@@ -55,12 +58,22 @@ class TrainConfig:
             check_integer(name, getattr(self, name), 1)
         check_integer("eval_every", self.eval_every, 0)
         check_integer("curriculum_steps", self.curriculum_steps, 0)
+        check_integer("curriculum_start", self.curriculum_start, 0)
+        if self.curriculum_start and not self.curriculum_steps:
+            raise ValueError("curriculum_start delays a curriculum: it needs curriculum_steps > 0")
         if self.curriculum_steps and self.env.zones:
             raise ValueError("curriculum_steps grows the square zones (lidar_zone, camera_zone, goal_zone); it does "
                              "not scale further zones (env.zones): drop one of them")  # fmt: skip
         if self.curriculum_steps and self.algo == "dreamerv3":
             raise ValueError("curriculum_steps is for the SB3 algorithms (td3, ppo, recurrent_ppo), not dreamerv3")
         check_integer("seed", self.seed, 0)
+
+    def zone_scale(self, step: int) -> float:
+        """The curriculum's zone scale at ``step``: 0 until ``curriculum_start``, then growing linearly to 1 over
+        ``curriculum_steps``, in 1 % increments (1 without a curriculum)."""
+        if not self.curriculum_steps:
+            return 1.0
+        return round(min(1.0, max(0.0, (step - self.curriculum_start) / self.curriculum_steps)), 2)
 
     @property
     def run_dir(self) -> Path:

@@ -126,7 +126,8 @@ def _grid_configs(grid: TrainGrid, budget: Budget, where: str) -> Iterator[tuple
         steps = budget.steps(grid.steps_for(zone))
         run = {"checkpoint_every": max(1, steps // budget.checkpoints), "eval_episodes": budget.eval_episodes,
                "eval_every": steps // budget.evaluations if budget.evaluations else 0,
-               "curriculum_steps": round(grid.curriculum * steps) if zone else 0}  # fmt: skip
+               "curriculum_steps": round(grid.curriculum * steps) if zone else 0,
+               "curriculum_start": round(grid.curriculum_start * steps) if zone and grid.curriculum else 0}  # fmt: skip
         try:
             config = make_train_config(algo, modality, steps=steps, preset=budget.preset, seed=seed, env=env,
                                        params=params, **run)  # fmt: skip
@@ -194,8 +195,9 @@ def _train_job(config: TrainConfig, name: str, study: str) -> Job:
 def train_name(
     config: TrainConfig, learning_rate: float | None = None, overrides: Mapping[str, Mapping[str, Any]] | None = None
 ) -> str:
-    """``<algo>-<modality>-<goal>-z<zone>[-lr<rate>]-<steps>[-s<seed>][-cur<share>][-o<hash>]``: the policy id of a
-    suite's run (``cur``: trained with a curriculum over that share of its steps).
+    """``<algo>-<modality>-<goal>-z<zone>[-lr<rate>]-<steps>[-s<seed>][-cur<share>[-at<share>]][-o<hash>]``: the
+    policy id of a suite's run (``cur``: trained with a curriculum over that share of its steps, ``at``: starting
+    at that share).
 
     ``lr`` only when the grid sets the rate; ``o`` and six hex digits of ``overrides`` (the values the grid's
     ``env`` and ``params`` change from the preset's) when there are any, so that runs differing only in those have
@@ -211,6 +213,8 @@ def train_name(
         parts.append(f"s{config.seed}")
     if config.curriculum_steps:
         parts.append(f"cur{config.curriculum_steps / config.steps:g}")
+        if config.curriculum_start:
+            parts.append(f"at{config.curriculum_start / config.steps:g}")
     if overrides and any(overrides.values()):
         parts.append(f"o{job_id('overrides', overrides)[:6]}")
     return "-".join(parts)

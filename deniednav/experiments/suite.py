@@ -146,6 +146,8 @@ class TrainGrid:
     """Steps of the runs trained with a zone > 0 at the ``paper`` budget; None = ``steps``."""
     curriculum: float = 0.0
     """Share of each zone-trained run's steps over which its zones grow from nothing to full size; 0 = none."""
+    curriculum_start: float = 0.0
+    """Share of its steps before they start to grow (trained clean until then); start + curriculum <= 1."""
     env: Mapping[str, Any] = field(default_factory=dict)
     """Further EnvConfig fields of every run (``map``, ``lidar_effect``, ...)."""
     params: Mapping[str, Any] = field(default_factory=dict)
@@ -166,9 +168,15 @@ class TrainGrid:
         check_integer("steps", self.steps, 1)
         if self.zone_steps is not None:
             check_integer("zone_steps", self.zone_steps, 1)
-        share = self.curriculum
-        if isinstance(share, bool) or not isinstance(share, (int, float)) or not 0.0 <= share <= 1.0:
-            raise ValueError(f"curriculum must be a share of the steps in [0, 1], got {share!r}")
+        for name in ("curriculum", "curriculum_start"):
+            share = getattr(self, name)
+            if not is_number(share) or not 0.0 <= share <= 1.0:
+                raise ValueError(f"{name} must be a share of the steps in [0, 1], got {share!r}")
+        if self.curriculum_start and not self.curriculum:
+            raise ValueError("curriculum_start delays a curriculum: it needs curriculum > 0")
+        if self.curriculum_start + self.curriculum > 1.0:
+            raise ValueError(f"curriculum_start + curriculum must be at most 1 (the zones reach full size within "
+                             f"the run), got {self.curriculum_start} + {self.curriculum}")  # fmt: skip
         for name in ("modality", "goal", "lidar_zone", "camera_zone"):
             if name in self.env:
                 raise ValueError(f"env may not set {name!r}: the grid's modalities, goals and zones do")

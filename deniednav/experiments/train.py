@@ -36,6 +36,8 @@ def train(config: TrainConfig, *, resume: bool = False, force: bool = False, pro
         print(f"{run.path} is already trained to {state.steps} steps; nothing to do")
         return run.path
     env = DeniedNavSB3VecEnv(config.env, config.params.n_envs)
+    if config.curriculum_steps:  # the zones' size from the first reset on, which learn() does before any callback
+        env.env_method("set_zone_scale", config.zone_scale(state.steps))
     try:
         model = _model(config, run, state, env)  # a corrupt checkpoint raises here, before any write
         run.truncate_logs(state.steps)

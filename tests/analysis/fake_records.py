@@ -26,6 +26,7 @@ class FakePolicy:
     modality: str = "lidar"
     train_lidar_zone: float = 0.0
     train_camera_zone: float = 0.0
+    train_goal_zone: float = 0.0
     learning_rate: float = 3e-3
     train_goal: str = "random"
     train_steps: int = 1000
@@ -37,15 +38,22 @@ class FakePolicy:
     eval_map: str = "td3"
     zone_placement: str = "random"
     denied: str = "lidar"
+    lidar_effect: str = "gaussian"
+    camera_effect: str = "blackout"
+    goal_effect: str = "goal_noise"
+    train_env: dict[str, object] = field(default_factory=dict)
+    """Further training EnvConfig fields (effects, ...)."""
+    curriculum_steps: int = 0
     training_log: bool = True
     params: dict[str, object] = field(default_factory=lambda: {"n_steps": 64})
 
     @property
     def train_config(self) -> dict[str, object]:
         env = {"modality": self.modality, "map": "td3", "goal": self.train_goal, "lidar_zone": self.train_lidar_zone,
-               "camera_zone": self.train_camera_zone}  # fmt: skip
+               "camera_zone": self.train_camera_zone, "goal_zone": self.train_goal_zone, **self.train_env}  # fmt: skip
         return {"algo": self.algo, "env": env, "params": {**self.params, "learning_rate": self.learning_rate},
-                "steps": self.train_steps, "seed": self.seed, "preset": "cpu"}  # fmt: skip
+                "steps": self.train_steps, "seed": self.seed, "preset": "cpu",
+                "curriculum_steps": self.curriculum_steps}  # fmt: skip
 
 
 def outcome(episode: int, repeat: int, zone_index: int) -> str:
@@ -67,7 +75,7 @@ def episode_frames(p: FakePolicy) -> tuple[pd.DataFrame, pd.DataFrame]:
                     steps.append({"policy_id": p.policy_id, "eval_zone": zone, "repeat": repeat, "episode": e,
                                   "step": k + 1, "x": xs[k], "y": ys[k], "yaw": 0.0, "v": 0.5, "w": 0.0,
                                   "reward": -0.02, "in_lidar_zone": False, "in_camera_zone": False,
-                                  "dist_to_goal": 1.0})  # fmt: skip
+                                  "in_goal_zone": False, "dist_to_goal": 1.0})  # fmt: skip
     ep, st = pd.DataFrame(episodes), pd.DataFrame(steps)
     assert list(ep.columns) == list(EPISODE_COLUMNS) and list(st.columns) == list(STEP_COLUMNS)
     return ep, st
@@ -78,20 +86,23 @@ def _episode_row(p: FakePolicy, zone: float, repeat: int, e: int, out: str, rng:
     centre = (0.0, 0.0) if p.zone_placement == "static" else tuple(rng.uniform(-5 + zone / 2, 5 - zone / 2, 2))
     lidar = zone if p.denied in ("lidar", "both") else 0.0
     camera = zone if p.denied in ("camera", "both") else 0.0
+    goal = zone if p.denied == "goal" else 0.0
     success = out == "SUCCESS"
     return {
         "policy_id": p.policy_id, "algo": p.algo, "modality": p.modality, "preset": "cpu",
         "train_steps": p.train_steps, "train_seed": p.seed, "learning_rate": p.learning_rate, "train_map": "td3",
         "train_goal": p.train_goal, "train_lidar_zone": p.train_lidar_zone, "train_camera_zone": p.train_camera_zone,
-        "train_config": json.dumps(p.train_config), "eval_map": p.eval_map, "eval_goal": p.train_goal,
-        "zone_placement": p.zone_placement, "denied": p.denied, "eval_zone": zone, "lidar_effect": "gaussian",
-        "camera_effect": "blackout", "eval_config": json.dumps({"map": p.eval_map}), "spec_seed": 0,
+        "train_goal_zone": p.train_goal_zone, "train_config": json.dumps(p.train_config), "eval_map": p.eval_map,
+        "eval_goal": p.train_goal, "zone_placement": p.zone_placement, "denied": p.denied, "eval_zone": zone,
+        "lidar_effect": p.lidar_effect, "camera_effect": p.camera_effect, "goal_effect": p.goal_effect,
+        "eval_config": json.dumps({"map": p.eval_map}), "spec_seed": 0,
         "repeat": repeat, "episode": e, "episode_seed": 1000 * repeat + e, "outcome": out, "steps": p.steps,
         "return": 0.9 if success else -1.0, "path_length": 5.0, "straight_line": 4.0, "spl": 0.7 if success else 0.0,
-        "steps_in_lidar_zone": 0, "steps_in_camera_zone": 0, "collision_in_zone": False,
+        "steps_in_lidar_zone": 0, "steps_in_camera_zone": 0, "steps_in_goal_zone": 0, "collision_in_zone": False,
         "start_x": sx, "start_y": sy, "start_yaw": 0.0, "goal_x": gx, "goal_y": gy,
         "lidar_zone": lidar, "lidar_zone_x": centre[0], "lidar_zone_y": centre[1],
         "camera_zone": camera, "camera_zone_x": centre[0], "camera_zone_y": centre[1],
+        "goal_zone": goal, "goal_zone_x": centre[0], "goal_zone_y": centre[1],
     }  # fmt: skip
 
 
@@ -107,8 +118,9 @@ def write_fake_results(folder: Path, p: FakePolicy) -> Path:
     """A complete results directory for ``p`` at ``folder``; returns ``folder``."""
     episodes, steps = episode_frames(p)
     spec = {"zones": list(p.zones), "denied": p.denied, "map": p.eval_map, "goal": p.train_goal,
-            "zone_placement": p.zone_placement, "zone_center": [0.0, 0.0], "lidar_effect": "gaussian",
-            "lidar_effect_std": 3.0, "camera_effect": "blackout", "episodes": p.episodes, "repeats": p.repeats,
+            "zone_placement": p.zone_placement, "zone_center": [0.0, 0.0], "lidar_effect": p.lidar_effect,
+            "lidar_effect_std": 3.0, "camera_effect": p.camera_effect, "goal_effect": p.goal_effect,
+            "episodes": p.episodes, "repeats": p.repeats,
             "seed": 0, "deterministic": True}  # fmt: skip
     evaluation = {"policy_id": p.policy_id, "run_dir": f"runs/{p.policy_id}", "model": "model.zip",
                   "train_config": p.train_config, "spec": spec, "num_envs": 4, "wall_s": 1.5,

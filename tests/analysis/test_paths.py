@@ -11,7 +11,7 @@ from deniednav.analysis.paths import path_panels, path_plot
 from deniednav.analysis.results import load_results
 from deniednav.analysis.style import OUTCOME_COLOURS
 
-from .fake_records import CAMERA_EMPTY, write_fake_results, write_study
+from .fake_records import CAMERA_EMPTY, FakePolicy, write_fake_results, write_study
 
 
 @pytest.fixture(scope="module")
@@ -98,3 +98,11 @@ def test_a_map_that_is_not_here_leaves_a_note(tmp_path):
     ax = path_plot(r.episodes, r.steps, CAMERA_EMPTY.policy_id, 0.0).axes[0]
     assert any("not found" in t.get_text() for t in ax.texts)
     assert len(paths(ax)) == 5
+
+
+def test_goal_zones_are_drawn_for_a_goal_denied_evaluation(tmp_path):
+    write_study(tmp_path, (FakePolicy("ppo-gnss", denied="goal"),))
+    r = load_results(tmp_path)
+    ax = path_plot(r.episodes, r.steps, "ppo-gnss", 3.0).axes[0]
+    (zones,) = [c for c in ax.collections if c.get_gid() == "goal-zones"]
+    assert len(zones.get_paths()) == 5 and not [c for c in ax.collections if c.get_gid() == "lidar-zones"]

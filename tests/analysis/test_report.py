@@ -7,7 +7,7 @@ import pytest
 
 from deniednav.analysis.report import figures_dir, write_report
 
-from .fake_records import LIDAR_STUDY, write_study
+from .fake_records import LIDAR_STUDY, FakePolicy, write_study
 
 
 @pytest.fixture(scope="module")
@@ -103,3 +103,19 @@ def test_cli_writes_the_report_and_names_bad_input(lidar_root, tmp_path, capsys)
     assert "nothing" in capsys.readouterr().err
     assert main(["report", str(lidar_root), "--out", str(tmp_path / "x.pdf")]) == 2
     assert ".html" in capsys.readouterr().err
+
+
+def test_new_denials_get_their_own_sections_and_labels(tmp_path):
+    dropout = "dropout(probability=0.5)"
+    write_study(tmp_path, (
+        FakePolicy("ppo-dropout", lidar_effect=dropout, train_lidar_zone=7.0, train_env={"lidar_effect": dropout},
+                   curriculum_steps=500),
+        FakePolicy("ppo-gnss", denied="goal", train_goal_zone=3.0),
+    ))  # fmt: skip
+    md = write_report(tmp_path, tmp_path / "r.html")[1].read_text()
+    for text in ("### Lidar denial study: dropout(probability=0.5)", "### GNSS denial study: goal_noise",
+                 "### Robustness: GNSS denial study: goal_noise",
+                 "trained on 7x7 m dropout(probability=0.5) zones, grown over the first 50 % of steps",
+                 "trained on 3x3 m goal_noise zones", r"Paths of ppo-gnss, td3 map, random GNSS zones (goal\_noise)",
+                 "Paths of ppo-dropout, td3 map, random Lidar zones (dropout(probability=0.5))"):  # fmt: skip
+        assert text in md, text

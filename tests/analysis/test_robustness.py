@@ -1,5 +1,6 @@
 """Robustness measures on hand-made episode and step frames whose expected values are worked out by hand."""
 
+import json
 from dataclasses import replace
 
 import numpy as np
@@ -30,13 +31,15 @@ def episode(**values: object) -> dict[str, object]:
     row: dict[str, object] = {
         "policy_id": "p", "algo": "ppo", "modality": "lidar", "preset": "cpu", "train_steps": 1000,
         "train_seed": 0, "learning_rate": 3e-4, "train_map": "td3", "train_goal": "random", "train_lidar_zone": 0.0,
-        "train_camera_zone": 0.0, "train_config": "", "eval_map": "td3", "eval_goal": "random",
-        "zone_placement": "random", "denied": "lidar", "eval_zone": 0.0, "lidar_effect": "gaussian",
-        "camera_effect": "blackout", "eval_config": "{}", "spec_seed": 0, "repeat": 0, "episode": 0,
-        "episode_seed": 0, "outcome": S, "steps": 5, "return": 0.0, "path_length": 1.0, "straight_line": 1.0,
-        "spl": 0.0, "steps_in_lidar_zone": 0, "steps_in_camera_zone": 0, "collision_in_zone": False,
-        "start_x": 0.0, "start_y": 0.0, "start_yaw": 0.0, "goal_x": 5.0, "goal_y": 0.0, "lidar_zone": 0.0,
-        "lidar_zone_x": 0.0, "lidar_zone_y": 0.0, "camera_zone": 0.0, "camera_zone_x": 0.0, "camera_zone_y": 0.0,
+        "train_camera_zone": 0.0, "train_goal_zone": 0.0, "train_config": "", "eval_map": "td3",
+        "eval_goal": "random", "zone_placement": "random", "denied": "lidar", "eval_zone": 0.0,
+        "lidar_effect": "gaussian", "camera_effect": "blackout", "goal_effect": "goal_noise", "eval_config": "{}",
+        "spec_seed": 0, "repeat": 0, "episode": 0, "episode_seed": 0, "outcome": S, "steps": 5, "return": 0.0,
+        "path_length": 1.0, "straight_line": 1.0, "spl": 0.0, "steps_in_lidar_zone": 0, "steps_in_camera_zone": 0,
+        "steps_in_goal_zone": 0, "collision_in_zone": False, "start_x": 0.0, "start_y": 0.0, "start_yaw": 0.0,
+        "goal_x": 5.0, "goal_y": 0.0, "lidar_zone": 0.0, "lidar_zone_x": 0.0, "lidar_zone_y": 0.0,
+        "camera_zone": 0.0, "camera_zone_x": 0.0, "camera_zone_y": 0.0, "goal_zone": 0.0, "goal_zone_x": 0.0,
+        "goal_zone_y": 0.0,
     }  # fmt: skip
     assert set(values) <= set(row)
     return {**row, **values}
@@ -134,12 +137,16 @@ LIDAR_IN = (True, False, True, False, False)
 CAMERA_IN = (False, True, False, True, True)
 
 
-def steps_rows(policy_id: str, x, lidar, camera, dist=None, zone: float = 3.0, e: int = 0, repeat: int = 0) -> list:
-    """steps.parquet rows of one episode along y = 0; ``dist`` defaults to 5 - x (the goal at x = 5)."""
+def steps_rows(policy_id: str, x, lidar, camera, dist=None, zone: float = 3.0, e: int = 0, repeat: int = 0,
+               goal=None) -> list:  # fmt: skip
+    """steps.parquet rows of one episode along y = 0; ``dist`` defaults to 5 - x (the goal at x = 5), ``goal``
+    (inside the goal zone) to never."""
     dist = dist if dist is not None else [5.0 - v for v in x]
+    goal = goal if goal is not None else [False] * len(x)
     return [{"policy_id": policy_id, "eval_zone": zone, "repeat": repeat, "episode": e, "step": k + 1, "x": x[k],
              "y": 0.0, "yaw": 0.0, "v": 0.5, "w": 0.0, "reward": 0.0, "in_lidar_zone": lidar[k],
-             "in_camera_zone": camera[k], "dist_to_goal": dist[k]} for k in range(len(x))]  # fmt: skip
+             "in_camera_zone": camera[k], "in_goal_zone": goal[k], "dist_to_goal": dist[k]}
+            for k in range(len(x))]  # fmt: skip
 
 
 @pytest.mark.parametrize(("denied", "distance"), [("lidar", 0.5 + 1.0), ("camera", 0.5 + 2.0 + 0.5), ("both", 4.5)])
@@ -220,3 +227,41 @@ def test_no_robustness_section_without_a_clean_and_a_denied_evaluation(zones, tm
     assert "Robustness under denial" not in md_path.read_text()
     assert "Robustness under denial" not in html_path.read_text()
     assert not list((tmp_path / "r_figures").glob("robustness_*"))
+
+
+GOAL_IN = (False, False, True, True, False)
+"""Inside the goal zone after steps 3 and 4 (displacements 1 and 2), outside the Lidar and camera zones' steps."""
+
+
+def test_blind_distance_and_recovery_follow_the_goal_zone_when_the_goal_vector_is_denied():
+    episodes = frame([episode(eval_zone=3.0, denied="goal", outcome=T)])
+    steps = pd.DataFrame(steps_rows("p", X, LIDAR_IN, CAMERA_IN, goal=GOAL_IN))
+    (out,) = blind_driving_per_episode(episodes, steps).to_dict("records")
+    assert out["blind_distance"] == pytest.approx(1.0 + 2.0)  # the Lidar and camera flags do not count
+    assert out["exits"] == 1 and out["recovered"] == 0  # it leaves the zone on its last step
+
+
+def test_goal_denied_steps_need_the_goal_zone_flag():
+    episodes = frame([episode(eval_zone=3.0, denied="goal", outcome=T)])
+    steps = pd.DataFrame(steps_rows("p", X, LIDAR_IN, CAMERA_IN)).drop(columns="in_goal_zone")
+    with pytest.raises(ValueError, match=r"the steps lack the column\(s\) \['in_goal_zone'\]"):
+        blind_driving_per_episode(episodes, steps)
+    lidar = frame([episode(eval_zone=3.0, outcome=T)])  # a Lidar-denied episode does not need it
+    assert blind_driving_per_episode(lidar, steps)["blind_distance"].tolist() == [pytest.approx(1.5)]
+
+
+def test_a_goal_denied_table_counts_crashes_in_the_goal_zone_and_names_the_training_regime():
+    config = json.dumps({"env": {"goal_zone": 5.0, "goal_effect": "goal_freeze"}, "steps": 1000,
+                         "curriculum_steps": 500})  # fmt: skip
+    policy = {"denied": "goal", "goal_effect": "goal_noise", "train_goal_zone": 5.0, "train_config": config}
+    rows = episodes_of({(0.0, 0): "SSSS", (3.0, 0): "CCST"}, **policy)
+    for r in rows:
+        r["collision_in_zone"] = r["eval_zone"] == 3.0 and r["episode"] == 0  # one crash inside the goal zone
+        r["goal_zone"] = r["eval_zone"]
+    steps = pd.DataFrame([row for e in range(4) for row in steps_rows("p", X, LIDAR_IN, CAMERA_IN, e=e, goal=GOAL_IN)])
+    table = robustness_table(frame(rows), steps)
+    (cells,) = format_robustness(table).rows
+    named = dict(zip(ROBUSTNESS_HEADER, cells, strict=True))
+    assert named["crash in zone [%]"] == "25.0 ± 0.0" and named["crash outside [%]"] == "25.0 ± 0.0"
+    assert named["blind distance [m]"] == "3.00" and named["relative success [% of clean]"] == "25.0 ± 0.0"
+    assert named["training regime"] == "trained on 5x5 m goal_freeze zones, grown over the first 50 % of steps"

@@ -1,5 +1,7 @@
 """The protocol: paired episode sets, an even split across environments, and records that agree with each other."""
 
+from dataclasses import replace
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -79,3 +81,44 @@ def test_a_zone_that_does_not_fit_is_refused_before_any_episode():
     with pytest.raises(ValueError, match="lidar"):
         evaluate_policy(policy, INFO, EvalSpec(zones=(0.0, 11.0)), progress=False)
     assert policy.calls == 0
+
+
+GNSS = EvalSpec(zones=(0.0, 5.0), episodes=12, repeats=2, seed=3, denied="goal",
+                goal_effect="goal_noise(distance_std=2, angle_std=1)")  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def gnss():
+    return evaluate_policy(TurnToGoal(), INFO, GNSS, num_envs=5, progress=False)
+
+
+def test_a_goal_denied_evaluation_records_the_goal_zone(gnss):
+    eps, steps = gnss.episodes, gnss.steps
+    assert set(eps["denied"]) == {"goal"} and set(eps["goal_effect"]) == {GNSS.goal_effect}
+    assert (eps["goal_zone"] == eps["eval_zone"]).all() and (eps[["lidar_zone", "camera_zone"]] == 0).all().all()
+    assert (eps[["steps_in_lidar_zone", "steps_in_camera_zone"]] == 0).all().all()
+    clean, zoned = eps[eps["eval_zone"] == 0], eps[eps["eval_zone"] == 5]
+    assert (clean["steps_in_goal_zone"] == 0).all() and (zoned["steps_in_goal_zone"] > 0).any()
+    assert zoned[["goal_zone_x", "goal_zone_y"]].drop_duplicates().shape[0] > 1  # a new centre every episode
+    keys = ["eval_zone", "repeat", "episode"]
+    per = steps.groupby(keys).agg(goal=("in_goal_zone", "sum"), last=("in_goal_zone", "last")).reset_index()
+    merged = eps.merge(per, on=keys)
+    assert (merged["goal"] == merged["steps_in_goal_zone"]).all()
+    crashed_inside = (merged["outcome"] == "COLLISION") & merged["last"]
+    assert (merged["collision_in_zone"] == crashed_inside).all()  # a crash inside the goal zone counts
+    assert not clean["outcome"].equals(zoned["outcome"].set_axis(clean.index))  # the noise changes the episodes
+
+
+def test_a_goal_zone_that_does_nothing_gives_the_clean_episodes():
+    spec = replace(GNSS, goal_effect="goal_noise(distance_std=0, angle_std=0)")
+    eps = evaluate_policy(TurnToGoal(), INFO, spec, num_envs=5, progress=False).episodes
+    clean, zoned = (eps[eps["eval_zone"] == z].reset_index(drop=True) for z in (0.0, 5.0))
+    assert (zoned["steps_in_goal_zone"] > 0).any()
+    same = ["outcome", "steps", "path_length"]
+    pd.testing.assert_frame_equal(clean[same], zoned[same])
+
+
+def test_an_evaluation_without_goal_zone_records_none(records):
+    eps = records.episodes
+    assert (eps[["goal_zone", "steps_in_goal_zone", "train_goal_zone"]] == 0).all().all()
+    assert set(eps["goal_effect"]) == {"goal_noise"} and not records.steps["in_goal_zone"].any()

@@ -53,3 +53,18 @@ def test_curriculum_is_refused_for_dreamerv3():
 
     with pytest.raises(ValueError, match="curriculum_steps is for the SB3 algorithms"):
         make_train_config("dreamerv3", "lidar", steps=100, preset="smoke", curriculum_steps=50)
+
+
+def test_a_delayed_curriculum_trains_as_the_clean_run_until_it_starts(tmp_path):
+    clean = train(tiny_config("ppo", steps=512, out=tmp_path / "clean", checkpoint_every=512), progress=False)
+    late = tiny_config("ppo", steps=512, out=tmp_path / "late", checkpoint_every=512, curriculum_steps=128,
+                       curriculum_start=512, env={"lidar_zone": 6.0, "lidar_effect": "dropout(probability=1)"})
+    assert [late.zone_scale(s) for s in (0, 512, 544, 640, 900)] == [0.0, 0.0, 0.25, 1.0, 1.0]
+    delayed = train(late, progress=False)
+    episodes = [(path / "episodes.csv").read_text() for path in (clean, delayed)]
+    assert episodes[0] == episodes[1] and episodes[0].count("\n") > 10  # the same episodes, step for step
+
+
+def test_a_delayed_curriculum_needs_a_curriculum():
+    with pytest.raises(ValueError, match="curriculum_start delays a curriculum: it needs curriculum_steps > 0"):
+        tiny_config("ppo", curriculum_start=100, env={"lidar_zone": 3.0})

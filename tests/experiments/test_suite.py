@@ -9,7 +9,7 @@ import sys
 import pytest
 
 from deniednav.experiments.jobs import count_by_study, expand, job_id
-from deniednav.experiments.suite import BUDGETS, Suite, load_suite, load_suite_file
+from deniednav.experiments.suite import BUDGETS, Suite, TrainGrid, load_suite, load_suite_file
 
 from .tiny import TINY_SUITE as TINY
 
@@ -176,6 +176,53 @@ def test_the_denial_suite_compares_clean_and_curriculum_runs_under_three_new_eff
     assert clean.studies == ("dropout", "spoof", "freeze") and clean.config["env"]["lidar_zone"] == 0.0
     curricula = [j for j in trains.values() if j.config["curriculum_steps"]]
     assert sorted(j.config["env"]["lidar_effect"].split("(")[0] for j in curricula) == ["dropout", "freeze", "spoof"]
-    assert all(j.config["curriculum_steps"] == j.config["steps"] // 2 and "-cur0.5-" in j.name for j in curricula)
+    for j in curricula:  # clean for 30 % of the steps, then zones growing to full size by 70 %
+        steps = j.config["steps"]
+        assert (j.config["curriculum_start"], j.config["curriculum_steps"]) == (round(0.3 * steps), round(0.4 * steps))
+        assert "-cur0.4-at0.3-" in j.name
     effects = sorted(j.config["spec"]["lidar_effect"].split("(")[0] for j in jobs if j.kind == "evaluate")
     assert effects == ["dropout", "dropout", "freeze", "freeze", "spoof", "spoof"]
+
+
+@pytest.mark.parametrize("share, start, message", [
+    (0.5, 0.6, r"curriculum_start \+ curriculum must be at most 1"),
+    (0.0, 0.3, "curriculum_start delays a curriculum: it needs curriculum > 0"),
+    (0.5, -0.1, r"curriculum_start must be a share of the steps in \[0, 1\], got -0.1"),
+])  # fmt: skip
+def test_a_delayed_curriculum_is_checked(share, start, message):
+    with pytest.raises(ValueError, match=message):
+        TrainGrid(algos=("ppo",), zones=(3.0,), curriculum=share, curriculum_start=start)
+
+
+GNSS_SUITE = """
+name = "gnss"
+[[evaluations]]
+name = "gnss"
+zones = [0, 5]
+denied = "goal"
+goal_effect = "goal_noise(distance_std=2, angle_std=1)"
+modalities = ["lidar"]
+[[studies]]
+name = "gnss"
+[[studies.train]]
+algos = ["ppo"]
+"""
+
+
+def test_a_suite_evaluation_can_deny_the_goal_vector(tmp_path):
+    path = tmp_path / "gnss.toml"
+    path.write_text(GNSS_SUITE)
+    suite = load_suite_file(path)
+    spec = suite.evaluations[0].spec
+    assert (spec.denied, spec.goal_effect) == ("goal", "goal_noise(distance_std=2, angle_std=1)")
+    assert Suite.from_dict(suite.to_dict()) == suite
+    (job,) = [j for j in expand(suite, "smoke") if j.kind == "evaluate"]
+    assert job.config["spec"]["denied"] == "goal" and job.config["spec"]["goal_effect"] == spec.goal_effect
+    path.write_text(GNSS_SUITE.replace("goal_noise(distance_std=2, angle_std=1)", "fog"))
+    with pytest.raises(ValueError, match=re.escape("evaluations[0]: goal_effect='fog' is not allowed")):
+        load_suite_file(path)
+    camera = GNSS_SUITE.replace('modalities = ["lidar"]\n', "").replace('algos = ["ppo"]', 'algos = ["ppo"]\n'
+                                                                          'modalities = ["camera"]')  # fmt: skip
+    path.write_text(camera)  # every modality gets the evaluation: a camera policy has no goal vector to deny
+    with pytest.raises(ValueError, match=r"evaluation 'gnss' of ppo-camera.*camera modality's observations"):
+        expand(load_suite_file(path), "smoke")
