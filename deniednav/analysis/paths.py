@@ -11,8 +11,8 @@ from matplotlib.axes import Axes
 from matplotlib.collections import LineCollection, PolyCollection
 from matplotlib.figure import Figure
 
-from deniednav.analysis.results import SOURCE, steps_of
 from deniednav.analysis.style import OUTCOME_COLOURS, OUTCOME_NAMES, new_figure, side_label, styled
+from deniednav.evaluation.records import SOURCE, steps_of
 from deniednav.sim.maps import MapError, load_map
 from deniednav.viz.topdown import (
     CAMERA_ZONE_COLOUR,

@@ -19,10 +19,11 @@ from deniednav.analysis.curves import lr_curves, training_curves
 from deniednav.analysis.page import Page, Table
 from deniednav.analysis.paths import CONDITION, path_panels
 from deniednav.analysis.results import Results, load_results
-from deniednav.analysis.robustness import RECOVERY_M, format_robustness, relative_success_curves, robustness_table
+from deniednav.analysis.robustness import format_robustness, relative_success_curves
 from deniednav.analysis.studies import DENIED_NAMES, effect_words, lr_studies, lr_title, study_groups
 from deniednav.analysis.tables import lr_table, overview_table, success_table
 from deniednav.evaluation.records import write_text_atomic
+from deniednav.evaluation.robustness import RECOVERY_M, robustness_table
 
 DEFAULT_WINDOW = 100
 """Episodes in the rolling mean of the training curves."""

@@ -20,6 +20,7 @@ from deniednav.evaluation.records import (
     CONDITION_KEYS,
     EPISODE_COLUMNS,
     POLICY_COLUMNS,
+    SOURCE,
     STEP_COLUMNS,
     read_records,
 )
@@ -30,12 +31,6 @@ EVALUATION_FILE = "evaluation.yaml"
 TRAINING_FILE = "training_episodes.csv"
 TRAINING_COLUMNS = ("step", "env", "return", "length", "outcome")
 """``training_episodes.csv``: one row per training episode; ``step`` = total environment steps when it ended."""
-
-STEP_KEYS = ("policy_id", "eval_zone", "repeat", "episode")
-"""The columns that tie a step row to its episode within one results directory."""
-
-SOURCE = "source"
-"""Column added to episodes and steps: the index of their results directory in :attr:`Results.sources`."""
 
 
 @dataclass(frozen=True)
@@ -170,18 +165,3 @@ def _check_overlap(episodes: pd.DataFrame, sources: tuple[Path, ...]) -> None:
     where = [str(sources[i]) for i in sorted(same[SOURCE])]
     condition = ", ".join(f"{k}={first[k]!r}" for k in keys)
     raise ValueError(f"{' and '.join(where)} both hold the condition ({condition}); keep one of them")
-
-
-def steps_of(episodes: pd.DataFrame, steps: pd.DataFrame) -> pd.DataFrame:
-    """The step rows of the given episodes, with their episode's ``start_x``, ``start_y`` and ``outcome``.
-
-    Rows are matched on ``policy_id, eval_zone, repeat, episode`` and, when both frames have it, ``source``
-    (steps.parquet has no map column, so the same policy on two maps is told apart by its directory).
-    Sorted by episode and step.
-    """
-    keys = [*STEP_KEYS, *([SOURCE] if SOURCE in episodes and SOURCE in steps else [])]
-    picked = episodes[[*keys, "start_x", "start_y", "outcome"]]
-    if picked.duplicated(subset=keys).any():
-        raise ValueError(f"the episodes are not told apart by {keys}: select one condition before matching steps")
-    joined = steps.merge(picked, on=keys, how="inner")
-    return joined.sort_values([*keys, "step"], kind="stable").reset_index(drop=True)

@@ -8,6 +8,8 @@ A results directory (what ``deniednav evaluate ... --out DIR`` writes) holds::
       steps.parquet            one row per step of every episode (STEP_COLUMNS), for path plots
       repeats.csv              success, collision and timeout rates per condition and repeat
       summary.csv              their mean, standard deviation and standard error across repeats
+      robustness.csv           the robustness measures per denied condition, when it has a clean one
+                               (deniednav.evaluation.robustness.robustness_table)
       training_episodes.csv    a copy of the run's episodes.csv (the training curve), when there is one
 
 A results directory holds one policy's evaluation on one spec. Every file is written to a temporary name and
@@ -117,6 +119,14 @@ GOAL_ZONE_COLUMNS = ("train_goal_zone", "goal_effect", "steps_in_goal_zone", "go
 :func:`with_goal_zone_columns`)."""
 
 
+STEP_KEYS = ("policy_id", "eval_zone", "repeat", "episode")
+"""The columns that tie a step row to its episode within one results directory."""
+
+SOURCE = "source"
+"""Column the report adds to episodes and steps read from several results directories: the index of their
+directory (:attr:`deniednav.analysis.results.Results.sources`)."""
+
+
 def write_atomic(frame: pd.DataFrame, path: Path) -> None:
     """Write a DataFrame (Parquet or CSV by suffix) to a temporary name, then rename it into place."""
     path = Path(path)
@@ -212,3 +222,18 @@ def read_records(path: Path, columns: dict[str, str]) -> pd.DataFrame:
     if frame.empty:
         raise ValueError(f"{path} holds no records")
     return frame
+
+
+def steps_of(episodes: pd.DataFrame, steps: pd.DataFrame) -> pd.DataFrame:
+    """The step rows of the given episodes, with their episode's ``start_x``, ``start_y`` and ``outcome``.
+
+    Rows are matched on ``policy_id, eval_zone, repeat, episode`` and, when both frames have it, ``source``
+    (steps.parquet has no map column, so the same policy on two maps is told apart by its directory).
+    Sorted by episode and step.
+    """
+    keys = [*STEP_KEYS, *([SOURCE] if SOURCE in episodes and SOURCE in steps else [])]
+    picked = episodes[[*keys, "start_x", "start_y", "outcome"]]
+    if picked.duplicated(subset=keys).any():
+        raise ValueError(f"the episodes are not told apart by {keys}: select one condition before matching steps")
+    joined = steps.merge(picked, on=keys, how="inner")
+    return joined.sort_values([*keys, "step"], kind="stable").reset_index(drop=True)

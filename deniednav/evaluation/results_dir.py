@@ -16,9 +16,10 @@ import yaml
 
 from deniednav.evaluation.metrics import rates_per_repeat, summarize
 from deniednav.evaluation.records import write_atomic, write_text_atomic
+from deniednav.evaluation.robustness import robustness_table
 
-RESULT_FILES = ("episodes.parquet", "steps.parquet", "repeats.csv", "summary.csv", "evaluation.yaml",
-                "training_episodes.csv")  # fmt: skip
+RESULT_FILES = ("episodes.parquet", "steps.parquet", "repeats.csv", "summary.csv", "robustness.csv",
+                "evaluation.yaml", "training_episodes.csv")  # fmt: skip
 
 
 def check_out(out: Path, force: bool) -> None:
@@ -51,6 +52,9 @@ def write_results(
         write_atomic(steps, tmp / "steps.parquet")
         write_atomic(per_repeat, tmp / "repeats.csv")
         write_atomic(summarize(per_repeat), tmp / "summary.csv")
+        if (episodes["eval_zone"] == 0).any() and (episodes["eval_zone"] > 0).any():  # clean and denied
+            robustness = robustness_table(episodes, steps).drop(columns="train_config")
+            write_atomic(robustness, tmp / "robustness.csv")
         if training_log is not None and training_log.is_file():
             shutil.copyfile(training_log, tmp / "training_episodes.csv")
         write_text_atomic(yaml.safe_dump(meta, sort_keys=False), tmp / "evaluation.yaml")

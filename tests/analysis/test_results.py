@@ -6,8 +6,8 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from deniednav.analysis.results import load_results, steps_of
-from deniednav.evaluation.records import write_atomic
+from deniednav.analysis.results import load_results
+from deniednav.evaluation.records import steps_of, write_atomic
 
 from .fake_records import CAMERA_EMPTY, LIDAR_STUDY, FakePolicy, write_fake_results, write_study
 

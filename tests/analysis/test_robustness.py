@@ -8,18 +8,16 @@ import pandas as pd
 import pytest
 
 from deniednav.analysis.report import write_report
-from deniednav.analysis.robustness import (
-    ROBUSTNESS_HEADER,
+from deniednav.analysis.robustness import ROBUSTNESS_HEADER, format_robustness, relative_success_curves
+from deniednav.evaluation.records import EPISODE_COLUMNS, STEP_COLUMNS
+from deniednav.evaluation.robustness import (
     blind_driving,
     blind_driving_per_episode,
     collisions_by_place,
-    format_robustness,
     paired_success,
-    relative_success_curves,
     robustness_table,
     success_auc,
 )
-from deniednav.evaluation.records import EPISODE_COLUMNS, STEP_COLUMNS
 
 from .fake_records import LIDAR_STUDY, write_study
 

@@ -17,7 +17,7 @@ from deniednav.experiments.train import train
 from .tiny import tiny_config
 
 SPEC = EvalSpec(zones=(0.0, 3.0), episodes=4, repeats=2)
-FILES = {"episodes.parquet", "steps.parquet", "repeats.csv", "summary.csv", "evaluation.yaml",
+FILES = {"episodes.parquet", "steps.parquet", "repeats.csv", "summary.csv", "robustness.csv", "evaluation.yaml",
          "training_episodes.csv"}  # fmt: skip
 
 
@@ -36,6 +36,9 @@ def test_evaluation_writes_complete_identical_records(run, tmp_path):
     assert meta["spec"]["zones"] == [0.0, 3.0] and meta["train_config"]["algo"] == "ppo"
     summary = pd.read_csv(out / "summary.csv")
     assert summary["eval_zone"].tolist() == [0.0, 3.0] and (summary["repeats"] == 2).all()
+    robustness = pd.read_csv(out / "robustness.csv")  # the denied condition against its clean twin
+    assert robustness["eval_zone"].tolist() == [3.0] and robustness["episodes"].tolist() == [8]
+    assert {"relative_success_mean", "auc_mean", "blind_distance", "recovery_steps"} <= set(robustness.columns)
     again = evaluate(run, SPEC, tmp_path / "b", num_envs=8, progress=False)
     for name in ("episodes.parquet", "steps.parquet"):
         pd.testing.assert_frame_equal(pd.read_parquet(out / name), pd.read_parquet(again / name))
@@ -49,6 +52,7 @@ def test_an_existing_evaluation_is_kept_unless_forced(run, tmp_path):
     assert (out / "episodes.parquet").read_bytes() == before
     evaluate(run, EvalSpec(zones=(0.0,), episodes=2, repeats=1), out, force=True, progress=False)
     assert len(pd.read_parquet(out / "episodes.parquet")) == 2
+    assert not (out / "robustness.csv").exists()  # clean only: nothing to compare
 
 
 def test_bad_requests_are_refused_and_write_nothing(run, tmp_path):
