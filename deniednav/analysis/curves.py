@@ -70,17 +70,25 @@ def training_curves(
         raise ValueError("no training logs to plot")
     cols = min(columns, len(panels))
     rows = math.ceil(len(panels) / cols)
-    fig = _grid_figure(rows, cols)
+    longest = max((len(str(label)) for runs in panels.values() for label in runs), default=0)
+    ncols = 1 if longest > LONG_LABEL else 2  # long run names (a suite's policy ids) one per line
+    legend_rows = max(math.ceil(len(runs) / ncols) for runs in panels.values())
+    width = max(4.0, 0.5 + 0.075 * longest * ncols)  # [in]: room for the legend's text under each panel
+    fig = new_figure(0.4 + width * cols, 0.4 + (3.2 + 0.18 * legend_rows) * rows)
     axes = fig.subplots(rows, cols, squeeze=False).ravel()
     for ax, (panel, runs) in zip(axes, panels.items(), strict=False):
         draw_runs(ax, runs, window)
         ax.set_title(panel)
-        ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.2), ncols=2)
+        ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.2), ncols=ncols)
     for ax in axes[len(panels) :]:
         ax.set_visible(False)
     if title:
         fig.suptitle(title)
     return fig
+
+
+LONG_LABEL = 28
+"""Legend labels longer than this many characters go one to a line."""
 
 
 def _as_panels(logs: Logs | Mapping[str, Logs]) -> dict[str, Logs]:
