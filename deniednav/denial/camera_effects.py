@@ -74,11 +74,18 @@ def gaussian_into(
     _gaussian(flat, inside, stream, params.std, severity, _noise_table(max(NOISE_TABLE, 2 * flat.shape[1])))
 
 
+NOISE_LEVELS = 32.0
+"""The noise texture holds standard normal numbers times this, rounded to int8 (steps of 1/32 of a standard
+deviation, clipped at +-3.97): a quarter of the memory of float32, so that it stays in cache beside the images."""
+
+
 @lru_cache(maxsize=4)
 def _noise_table(size: int) -> np.ndarray:
     """``size`` standard normal numbers, fixed: each image's noise is a window of it at a random offset (a noise
-    texture), which costs a read per pixel instead of a normal draw; at least twice an image, so windows vary."""
-    return np.random.default_rng(20240101).standard_normal(size).astype(np.float32)
+    texture), which costs a read per pixel instead of a normal draw; at least twice an image, so windows vary.
+    Stored as int8 in units of 1 / :data:`NOISE_LEVELS`."""
+    normal = np.random.default_rng(20240101).standard_normal(size) * NOISE_LEVELS
+    return np.clip(np.round(normal), -127, 127).astype(np.int8)
 
 
 @numba.njit(cache=True, error_model="numpy", fastmath=True)
@@ -88,7 +95,7 @@ def _gaussian(
     size = flat.shape[1]
     for i in range(flat.shape[0]):
         if inside[i]:
-            s = np.float32(std * severity[i])
+            s = np.float32(std * severity[i] / NOISE_LEVELS)
             start = int(uniform(stream, i, 0.0, table.shape[0] - size))
             row, noise = flat[i], table[start : start + size]
             for j in range(size):  # fastmath lets this loop run in SIMD lanes (5x): the clamps keep it in range

@@ -1,7 +1,7 @@
 """Goal-vector denial (GNSS denied): pure functions of the goal distance and angle the robot is given.
 
 ``distance`` [m] and ``angle`` [rad, in [-pi, pi)] are (N,); only the rows inside a zone change, and the input is
-never modified. ``goal_freeze`` is :func:`deniednav.denial.history.freeze` on the stacked ``(distance, angle)``.
+never modified. ``goal_freeze`` repeats the stacked ``(distance, angle)`` the history kept from outside the zone.
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ import numba
 import numpy as np
 
 from deniednav.denial.effect_params import GoalNoise
-from deniednav.denial.history import History, freeze
+from deniednav.denial.history import History
 from deniednav.sim.rng import normal
 
 
@@ -48,7 +48,7 @@ def perturb_goal(
     holds the stacked ``(distance, angle)``; ``severity`` scales ``goal_noise``."""
     if name == "goal_noise":
         return goal_noise(distance, angle, inside, stream, params, severity)
-    if history is not None and name == "goal_freeze":
-        frozen = freeze(np.stack([distance, angle], axis=1), inside, history, index)
-        return frozen[:, 0], frozen[:, 1]
+    if history is not None and name == "goal_freeze":  # freeze() on the stacked vector, without stacking it
+        frozen = history.last_clean[index]
+        return np.where(inside, frozen[:, 0], distance), np.where(inside, frozen[:, 1], angle)
     raise ValueError(f"no goal effect {name!r} (or no history for it)")

@@ -36,10 +36,16 @@ class ZoneSpec:
 
 def inside(positions: np.ndarray, centers: np.ndarray, side: float) -> np.ndarray:
     """Which positions (N, 2) lie in their zone (centres (N, 2)); a point on the edge is inside."""
-    if side <= 0:
-        return np.zeros(len(positions), dtype=np.bool_)
-    half = 0.5 * side
-    return np.all(np.abs(positions - centers) <= half, axis=1)
+    out = np.zeros(len(positions), dtype=np.bool_)
+    if side > 0:
+        _inside(positions, centers, 0.5 * side, out)
+    return out
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _inside(positions: np.ndarray, centers: np.ndarray, half: float, out: np.ndarray) -> None:
+    for i in range(positions.shape[0]):
+        out[i] = abs(positions[i, 0] - centers[i, 0]) <= half and abs(positions[i, 1] - centers[i, 1]) <= half
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -55,7 +61,14 @@ def sample_centers(mask: np.ndarray, stream: np.ndarray, side: float, bounds: np
 def severity(positions: np.ndarray, centers: np.ndarray, side: float) -> np.ndarray:
     """How deep each position (N, 2) is in its square zone (centres (N, 2)): 1 at the centre, falling linearly to 0
     at the edge (and 0 outside), by the larger of the two axis distances."""
-    if side <= 0:
-        return np.zeros(len(positions))
-    depth = np.max(np.abs(positions - centers), axis=1) / (0.5 * side)
-    return np.clip(1.0 - depth, 0.0, 1.0)
+    out = np.zeros(len(positions))
+    if side > 0:
+        _severity(positions, centers, 0.5 * side, out)
+    return out
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _severity(positions: np.ndarray, centers: np.ndarray, half: float, out: np.ndarray) -> None:
+    for i in range(positions.shape[0]):
+        depth = max(abs(positions[i, 0] - centers[i, 0]), abs(positions[i, 1] - centers[i, 1])) / half
+        out[i] = min(max(1.0 - depth, 0.0), 1.0)

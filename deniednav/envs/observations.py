@@ -163,7 +163,9 @@ class Sensors:
         """The goal distance and angle the robot is given: the true ones, or the goal effect's inside a zone."""
         history = None
         if "goal" in memory.histories:
-            history = memory.record("goal", np.stack([dist, angle], axis=1), denied.goal, denied)
+            stacked = np.empty((len(dist), 2))
+            stacked[:, 0], stacked[:, 1] = dist, angle
+            history = memory.record("goal", stacked, denied.goal, denied)
         if not denied.goal.any():
             return dist, angle
         name, params = self.config.effect("goal")

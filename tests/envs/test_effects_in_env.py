@@ -91,6 +91,23 @@ def test_goal_zone_perturbs_the_goal_vector_only():
     assert inside > 5
 
 
+def test_goal_freeze_holds_the_last_goal_vector_from_outside():
+    clean, _ = run(modality="lidar")
+    frozen, infos = run(modality="lidar", goal_zone=7.0, goal_effect="goal_freeze")
+    held = 0
+    for i in range(4):
+        last = clean[0][i, :2]
+        for t in range(len(clean)):
+            np.testing.assert_array_equal(frozen[t][i, 2:], clean[t][i, 2:])  # actions and Lidar untouched
+            if infos[t]["in_goal_zone"][i] and infos[t]["steps"][i] > 0:  # an episode's first vector is its own
+                np.testing.assert_array_equal(frozen[t][i, :2], last)
+                held += not np.array_equal(last, clean[t][i, :2])
+            else:
+                np.testing.assert_array_equal(frozen[t][i, :2], clean[t][i, :2])
+                last = clean[t][i, :2]
+    assert held > 5
+
+
 def test_goal_zone_is_refused_for_the_camera_and_bad_effects_are_named():
     with pytest.raises(ValueError, match="goal_zone must be 0 for the camera modality"):
         DeniedNavVectorEnv(modality="camera", goal_zone=3.0)
