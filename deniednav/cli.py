@@ -311,8 +311,9 @@ def _run_command(ns: argparse.Namespace) -> int:
 
 
 def _add_run_parser(sub: Any) -> None:
+    from deniednav.experiments.budgets import BUDGETS
     from deniednav.experiments.executors import EXECUTORS
-    from deniednav.experiments.suite import BUDGETS, shipped_suites
+    from deniednav.experiments.suite import shipped_suites
 
     p = sub.add_parser("run", help="run an experiment suite (train, evaluate, report) into a resumable store",
                        description="Expand a suite into training and evaluation jobs, run those the store does not "

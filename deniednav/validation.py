@@ -33,6 +33,16 @@ def check_integer(name: str, value: object, minimum: int) -> None:
         raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
 
 
+def check_members(name: str, values: object, allowed: Iterable[str], empty: bool = False) -> None:
+    """A ``ValueError`` unless ``values`` is a tuple (non-empty unless ``empty``) of members of ``allowed``."""
+    allowed = tuple(allowed)
+    if not isinstance(values, tuple) or (not values and not empty):
+        raise ValueError(f"{name} must be a non-empty list, got {values!r}")
+    unknown = [v for v in values if v not in allowed]
+    if unknown:
+        raise ValueError(f"unknown {name} {unknown}; allowed: {sorted(allowed)}")
+
+
 def plain(value: Any) -> Any:
     """Mappings and sequences as dicts and lists, all the way down (for YAML, TOML and JSON)."""
     if isinstance(value, Mapping):

@@ -18,8 +18,9 @@ from typing import Any
 
 from deniednav.envs.config import EnvConfig
 from deniednav.evaluation.spec import MODALITY_DENIED
+from deniednav.experiments.budgets import Budget
 from deniednav.experiments.config import TrainConfig, make_train_config
-from deniednav.experiments.suite import Budget, Evaluation, Suite, TrainGrid
+from deniednav.experiments.suite import Evaluation, Suite, TrainGrid
 
 KINDS = ("train", "evaluate")
 ID_LENGTH = 16

@@ -30,9 +30,7 @@ A suite file, in TOML::
 from __future__ import annotations
 
 import dataclasses
-import math
 import tomllib
-import typing
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -43,85 +41,16 @@ import yaml
 from deniednav.agents.params import ALGORITHMS
 from deniednav.envs.config import MODALITIES
 from deniednav.evaluation.spec import EvalSpec
-from deniednav.experiments.presets import PRESETS
-from deniednav.validation import check_fields, check_integer, is_number, plain
+from deniednav.experiments.budgets import BUDGETS, Budget
+from deniednav.validation import check_fields, check_integer, check_members, is_number, plain
 
 BUDGET_FIELDS_FROM_EVAL = ("episodes", "repeats")
 """EvalSpec fields a suite's evaluation may not set: the budget decides them."""
 
 
-def _members(name: str, values: object, allowed: typing.Iterable[str], empty: bool = False) -> None:
-    allowed = tuple(allowed)
-    if not isinstance(values, tuple) or (not values and not empty):
-        raise ValueError(f"{name} must be a non-empty list, got {values!r}")
-    unknown = [v for v in values if v not in allowed]
-    if unknown:
-        raise ValueError(f"unknown {name} {unknown}; allowed: {sorted(allowed)}")
-
-
 def _name(what: str, name: object) -> None:
     if not isinstance(name, str) or not name or not all(c.isalnum() or c in "-_" for c in name):
         raise ValueError(f"a {what} name must be letters, digits, '-' and '_', got {name!r}")
-
-
-@dataclass(frozen=True)
-class Budget:
-    """How big a suite runs: the hyper-parameter preset, the share of the suite's steps, the evaluation size."""
-
-    preset: str
-    """The hyper-parameter preset of every run (``paper``, ``cpu`` or ``smoke``)."""
-    step_scale: float
-    """Each run trains for this share of the steps the suite gives it (1 = the published budget)."""
-    min_steps: int
-    """But at least this many steps."""
-    episodes: int
-    """Evaluation episodes per repeat."""
-    repeats: int
-    """Evaluation repeats (episode sets), each seeded differently."""
-    checkpoints: int
-    """Checkpoints per run, evenly spaced; a run killed between two continues from the last."""
-    evaluations: int
-    """Periodic deterministic evaluations per run (they choose ``best_model``); 0 = none."""
-    eval_episodes: int
-    """Episodes of each periodic evaluation."""
-    gpu_jobs: tuple[str, ...] = ()
-    """The jobs that run on a CUDA GPU: those whose algorithm or modality is listed (``camera``, ``dreamerv3``,
-    ...); the others run on CPUs."""
-    note: str = ""
-    """One line for the help text."""
-
-    def __post_init__(self) -> None:
-        if not isinstance(self.preset, str) or self.preset not in PRESETS:
-            raise ValueError(f"budget preset {self.preset!r} is unknown; choose one of {sorted(PRESETS)}")
-        scale = self.step_scale
-        if isinstance(scale, bool) or not isinstance(scale, (int, float)) or not math.isfinite(scale) or scale <= 0:
-            raise ValueError(f"step_scale must be a number > 0, got {scale!r}")
-        if not isinstance(self.note, str):
-            raise ValueError(f"note must be a string, got {self.note!r}")
-        for name in ("min_steps", "episodes", "repeats", "checkpoints", "eval_episodes"):
-            check_integer(name, getattr(self, name), 1)
-        check_integer("evaluations", self.evaluations, 0)
-        _members("gpu_jobs", self.gpu_jobs, (*ALGORITHMS, *MODALITIES), empty=True)
-
-    def steps(self, paper_steps: int) -> int:
-        """The steps of a run the suite gives ``paper_steps`` at the published budget."""
-        return max(self.min_steps, round(paper_steps * self.step_scale))
-
-
-PAPER_GPU_JOBS = ("camera", "fusion", "dreamerv3", "td3")
-"""At the paper budget: every image job, and TD3 on the Lidar too, whose 16,384-transition batches make one CPU core
-train at 1.3 env-steps/s (254 h for the suite's 8 Lidar TD3 runs; ``benchmarks/bench_suite.py``)."""
-
-BUDGETS: dict[str, Budget] = {
-    "paper": Budget("paper", 1.0, 1, episodes=100, repeats=5, checkpoints=10, evaluations=10, eval_episodes=50,
-                    gpu_jobs=PAPER_GPU_JOBS, note="the published steps, episodes and repeats; camera, DreamerV3 and "
-                    "TD3 jobs on a GPU"),
-    "cpu": Budget("cpu", 0.2, 1000, episodes=100, repeats=5, checkpoints=5, evaluations=5, eval_episodes=50,
-                  note="the CPU presets (not the paper's) for a fifth of the steps, the full evaluation protocol"),
-    "smoke": Budget("smoke", 0.002, 256, episodes=10, repeats=2, checkpoints=1, evaluations=0, eval_episodes=10,
-                    note="tiny networks and a few hundred steps per run, to check the whole pipeline in minutes"),
-}  # fmt: skip
-"""The budgets every suite has; a suite file may add its own."""
 
 
 @dataclass(frozen=True)
@@ -154,9 +83,9 @@ class TrainGrid:
     """Further hyper-parameters of every run, over the preset's."""
 
     def __post_init__(self) -> None:
-        _members("algos", self.algos, ALGORITHMS)
-        _members("modalities", self.modalities, MODALITIES)
-        _members("goals", self.goals, ("random", "static"), empty=True)
+        check_members("algos", self.algos, ALGORITHMS)
+        check_members("modalities", self.modalities, MODALITIES)
+        check_members("goals", self.goals, ("random", "static"), empty=True)
         for name in ("zones", "learning_rates"):
             for value in getattr(self, name):
                 if not is_number(value) or value < 0 or (name == "learning_rates" and value == 0):
@@ -204,7 +133,7 @@ class Evaluation:
 
     def __post_init__(self) -> None:
         _name("evaluation", self.name)
-        _members("modalities", self.modalities, MODALITIES)
+        check_members("modalities", self.modalities, MODALITIES)
 
 
 @dataclass(frozen=True)

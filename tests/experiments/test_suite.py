@@ -8,8 +8,9 @@ import sys
 
 import pytest
 
+from deniednav.experiments.budgets import BUDGETS
 from deniednav.experiments.jobs import count_by_study, expand, job_id
-from deniednav.experiments.suite import BUDGETS, Suite, TrainGrid, load_suite, load_suite_file
+from deniednav.experiments.suite import Suite, TrainGrid, load_suite, load_suite_file
 
 from .tiny import TINY_SUITE as TINY
 
