@@ -96,6 +96,8 @@ def _take_rows(out: np.ndarray, mask: np.ndarray, source: np.ndarray, index: np.
 def freeze_into(readings: np.ndarray, inside: np.ndarray, history: History, index: np.ndarray) -> None:
     """In place: the rows inside get their last reading from outside the zone (``history`` has this step pushed;
     ``index``: the environments the rows are)."""
+    if not len(history.last_clean):
+        raise ValueError("this history keeps no clean reading to freeze on (it was made with clean=False)")
     _take_rows(_rows(readings), inside, _rows(history.last_clean), np.asarray(index, dtype=np.int64))
 
 

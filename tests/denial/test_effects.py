@@ -193,6 +193,17 @@ def test_history_resets_a_new_episode_to_its_first_reading():
         history.delayed(6, np.arange(2))
 
 
+def test_each_history_keeps_only_what_its_effect_reads():
+    ring_only = History(2, (1,), np.float64, keep=3, clean=False)
+    with pytest.raises(ValueError, match="keeps no clean reading"):
+        freeze(np.zeros((2, 1)), np.ones(2, bool), ring_only, np.arange(2))
+    last_only = History(2, (1,), np.float64, keep=0)
+    last_only.push(np.arange(2), np.ones((2, 1)), np.zeros(2, bool), np.ones(2, bool))
+    with pytest.raises(ValueError, match="more than the 0 kept"):
+        delay(np.zeros((2, 1)), np.ones(2, bool), last_only, np.arange(2), 1)
+    np.testing.assert_array_equal(freeze(np.zeros((2, 1)), np.ones(2, bool), last_only, np.arange(2)), 1.0)
+
+
 def test_history_of_a_subset_of_rows_leaves_the_others_alone():
     history = History(3, (1,), np.float64, keep=4)
     history.push(np.arange(3), np.zeros((3, 1)), np.zeros(3, bool), np.ones(3, bool))
