@@ -19,6 +19,7 @@ renamed, and the directory as a whole is written beside its place and swapped in
 
 from __future__ import annotations
 
+import io
 import json
 import os
 from pathlib import Path
@@ -212,7 +213,7 @@ def read_records(path: Path, columns: dict[str, str]) -> pd.DataFrame:
     if path.stat().st_size == 0:
         raise ValueError(f"{path} is empty: the evaluation that wrote it did not finish; run deniednav evaluate again")
     try:
-        frame = pd.read_parquet(path)
+        frame = pd.read_parquet(io.BytesIO(path.read_bytes()))  # one read: a directory swapped in meanwhile is whole
     except Exception as exc:  # pyarrow raises several types for a damaged file
         raise ValueError(f"{path} is not a readable Parquet file ({exc}); run deniednav evaluate again") from exc
     frame = with_goal_zone_columns(frame)

@@ -18,6 +18,7 @@ file keeps two suite processes off one store.
 from __future__ import annotations
 
 import fcntl
+import io
 import json
 import os
 import time
@@ -165,8 +166,8 @@ class ResultsStore:
         """``jobs.parquet``, or an empty index; a corrupt file is a ``StoreError`` naming it."""
         if not self.index_file.is_file():
             return pd.DataFrame({c: pd.Series(dtype=_dtype(c)) for c in INDEX_COLUMNS})
-        try:
-            frame = pd.read_parquet(self.index_file)
+        try:  # one read of the bytes: the suite may replace the file meanwhile, and pyarrow opens a path twice
+            frame = pd.read_parquet(io.BytesIO(self.index_file.read_bytes()))
         except Exception as exc:  # pyarrow raises several kinds
             raise StoreError(f"{self.index_file} is not a readable index ({exc}); move it away to rebuild it "
                              "(finished jobs are recognised from their directories)") from exc  # fmt: skip

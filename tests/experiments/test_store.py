@@ -47,6 +47,37 @@ def test_index_rows_follow_the_directories(tmp_path, paper):
     assert len(store.read_index()) == 3
 
 
+def test_the_index_reads_whole_while_the_suite_rewrites_it(tmp_path, paper):
+    """The suite replaces jobs.parquet atomically, but pyarrow opens a path twice (a read of the path failed 70
+    times in 1,075 under this load): the index is read in one go."""
+    import threading
+    import time
+
+    jobs = expand(paper, "smoke")
+    store = ResultsStore(tmp_path)
+    index = JobIndex(store)
+    index.sync(jobs, {j.id: False for j in jobs})
+    stop = threading.Event()
+
+    def rewrite() -> None:
+        k = 0
+        while not stop.is_set():
+            k += 1
+            index.mark(jobs[k % len(jobs)].id, "running", error="x" * (k % 97))  # files of changing sizes
+
+    writer = threading.Thread(target=rewrite)
+    writer.start()
+    try:
+        deadline, reads = time.monotonic() + 2.0, 0
+        while time.monotonic() < deadline:
+            assert len(store.read_index()) == len(jobs)
+            reads += 1
+    finally:
+        stop.set()
+        writer.join()
+    assert reads > 20
+
+
 def test_a_corrupt_index_is_a_clear_error(tmp_path):
     store = ResultsStore(tmp_path)
     store.index_file.write_bytes(b"not parquet")
