@@ -21,22 +21,15 @@ import numba
 import numpy as np
 
 from deniednav.denial.effect_params import Blur, BrightnessContrast, CameraGaussian, Jpeg, RandomErase
-from deniednav.denial.history import History, remembered_into
+from deniednav.denial.history import History, remembered_into, rows_view
+from deniednav.denial.zones import full_severity
 from deniednav.sim.rng import uniform
 
 NOISE_TABLE = 1 << 20
 """Length of the camera noise texture (longer for images of more than half as many values)."""
-
-
-def _full(severity: np.ndarray | None, n: int) -> np.ndarray:
-    return np.ones(n) if severity is None else np.asarray(severity, dtype=np.float64)
-
-
-def _rows(images: np.ndarray) -> np.ndarray:
-    """The images as (N, H * W * 3), a view: writing to it writes to ``images``."""
-    if not images.flags.c_contiguous:
-        raise ValueError(f"images must be a C-contiguous array, got one of strides {images.strides}")
-    return images.reshape(len(images), -1)
+NOISE_LEVELS = 32.0
+"""The noise texture holds standard normal numbers times this, rounded to int8 (steps of 1/32 of a standard
+deviation, clipped at +-3.97): a quarter of the memory of float32, so that it stays in cache beside the images."""
 
 
 def blackout(images: np.ndarray, inside: np.ndarray) -> np.ndarray:
@@ -70,13 +63,8 @@ def gaussian(
 def gaussian_into(
     images: np.ndarray, inside: np.ndarray, stream: np.ndarray, params: CameraGaussian, severity: np.ndarray
 ) -> None:
-    flat = _rows(images)
+    flat = rows_view(images, "images")
     _gaussian(flat, inside, stream, params.std, severity, _noise_table(max(NOISE_TABLE, 2 * flat.shape[1])))
-
-
-NOISE_LEVELS = 32.0
-"""The noise texture holds standard normal numbers times this, rounded to int8 (steps of 1/32 of a standard
-deviation, clipped at +-3.97): a quarter of the memory of float32, so that it stays in cache beside the images."""
 
 
 @lru_cache(maxsize=4)
@@ -119,8 +107,8 @@ def random_erase_into(
     severity: np.ndarray | None = None,
 ) -> None:  # fmt: skip
     _, h, w, _ = images.shape
-    lines = _rows(images).reshape(len(images), h, 3 * w)
-    _erase(lines, inside, stream, params.fraction, _full(severity, len(images)), params.value)
+    lines = rows_view(images, "images").reshape(len(images), h, 3 * w)
+    _erase(lines, inside, stream, params.fraction, full_severity(severity, len(images)), params.value)
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -155,10 +143,10 @@ def brightness_contrast(
 def brightness_contrast_into(
     images: np.ndarray, inside: np.ndarray, params: BrightnessContrast, severity: np.ndarray | None = None
 ) -> None:
-    s = _full(severity, len(images))
+    s = full_severity(severity, len(images))
     contrast = 1.0 + (params.contrast - 1.0) * s
     offset = 255.0 * (0.5 - 0.5 * contrast + params.brightness * s) + 0.5  # + 0.5: rounding, by truncation
-    _affine(_rows(images), inside, contrast.astype(np.float32), offset.astype(np.float32))
+    _affine(rows_view(images, "images"), inside, contrast.astype(np.float32), offset.astype(np.float32))
 
 
 @numba.njit(cache=True, error_model="numpy", fastmath=True)
@@ -180,7 +168,7 @@ def blur(images: np.ndarray, inside: np.ndarray, params: Blur, severity: np.ndar
 
 
 def blur_into(images: np.ndarray, inside: np.ndarray, params: Blur, severity: np.ndarray | None = None) -> None:
-    sigmas = params.sigma * _full(severity, len(images))
+    sigmas = params.sigma * full_severity(severity, len(images))
     for sigma in np.unique(sigmas[inside]):  # one batch per sigma: a single one without a fall-off
         rows = inside & (sigmas == sigma)
         if sigma > 0:
@@ -219,7 +207,7 @@ def jpeg(images: np.ndarray, inside: np.ndarray, params: Jpeg, severity: np.ndar
 def jpeg_into(images: np.ndarray, inside: np.ndarray, params: Jpeg, severity: np.ndarray | None = None) -> None:
     from PIL import Image
 
-    s = _full(severity, len(images))
+    s = full_severity(severity, len(images))
     qualities = np.maximum(1, np.round(100.0 - (100.0 - params.quality) * s)).astype(int)
     for i in np.flatnonzero(inside & (s > 0)):
         buffer = io.BytesIO()

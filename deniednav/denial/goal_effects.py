@@ -14,6 +14,7 @@ import numpy as np
 
 from deniednav.denial.effect_params import GoalNoise
 from deniednav.denial.history import History
+from deniednav.denial.zones import full_severity
 from deniednav.sim.rng import normal
 
 
@@ -24,7 +25,7 @@ def goal_noise(
     """N(0, distance_std) on the distance (kept >= 0) and N(0, angle_std) on the angle (wrapped into [-pi, pi)),
     both stds times ``severity`` (per row, 0 to 1; None: 1), two normal draws per row inside."""
     d, a = distance.astype(np.float64), angle.astype(np.float64)
-    s = np.ones(len(d)) if severity is None else np.asarray(severity, dtype=np.float64)
+    s = full_severity(severity, len(d))
     _goal_noise(d, a, inside, stream, params.distance_std * s, params.angle_std * s)
     return d, a
 

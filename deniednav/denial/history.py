@@ -40,9 +40,9 @@ class History:
     def push(self, index: np.ndarray, readings: np.ndarray, inside: np.ndarray, fresh: np.ndarray) -> None:
         """Record this step's clean ``readings`` of the environments ``index`` (``inside``: in the zone now;
         ``fresh``: their episode starts with this reading). Environments not in ``index`` keep their history."""
-        rows = _rows(np.ascontiguousarray(readings))
+        rows = rows_view(np.ascontiguousarray(readings))
         ring = self.ring.reshape(len(self.ring), len(self.age), rows.shape[1])
-        _push(ring, _rows(self.last_clean), self.head, self.age, np.asarray(index, dtype=np.int64), rows, inside,
+        _push(ring, rows_view(self.last_clean), self.head, self.age, np.asarray(index, dtype=np.int64), rows, inside,
               fresh)  # fmt: skip
 
     def delayed(self, steps: int, index: np.ndarray) -> np.ndarray:
@@ -53,10 +53,11 @@ class History:
         return self.ring[(self.head[index] - k) % (self.keep + 1), index]
 
 
-def _rows(array: np.ndarray) -> np.ndarray:
-    """``array`` as (rows, values): a view, so that writing to it writes to ``array``."""
+def rows_view(array: np.ndarray, what: str = "readings") -> np.ndarray:
+    """``array`` as (rows, values): a view, so that writing to it writes to ``array`` (``what``: its name in the
+    error for an array that is not C-contiguous)."""
     if not array.flags.c_contiguous:
-        raise ValueError(f"readings must be a C-contiguous array, got one of strides {array.strides}")
+        raise ValueError(f"{what} must be a C-contiguous array, got one of strides {array.strides}")
     return array.reshape(len(array), math.prod(array.shape[1:]))
 
 
@@ -98,7 +99,7 @@ def freeze_into(readings: np.ndarray, inside: np.ndarray, history: History, inde
     ``index``: the environments the rows are)."""
     if not len(history.last_clean):
         raise ValueError("this history keeps no clean reading to freeze on (it was made with clean=False)")
-    _take_rows(_rows(readings), inside, _rows(history.last_clean), np.asarray(index, dtype=np.int64))
+    _take_rows(rows_view(readings), inside, rows_view(history.last_clean), np.asarray(index, dtype=np.int64))
 
 
 def delay_into(readings: np.ndarray, inside: np.ndarray, history: History, index: np.ndarray, steps: int) -> None:
@@ -106,7 +107,7 @@ def delay_into(readings: np.ndarray, inside: np.ndarray, history: History, index
     if not 1 <= steps <= history.keep:
         raise ValueError(f"a delay of {steps} steps is more than the {history.keep} kept")
     ring = history.ring.reshape(history.keep + 1, len(history.age), -1)
-    _take_delayed(_rows(readings), inside, ring, history.head, history.age, np.asarray(index, np.int64), steps)
+    _take_delayed(rows_view(readings), inside, ring, history.head, history.age, np.asarray(index, np.int64), steps)
 
 
 @numba.njit(cache=True, error_model="numpy")

@@ -16,13 +16,10 @@ import numpy as np
 from deniednav.denial.effect_params import Dropout, Spoof
 from deniednav.denial.history import History, remembered
 from deniednav.denial.pointcloud import VELODYNE, perturb_lidar_gaussian
+from deniednav.denial.zones import full_severity
 from deniednav.sensors.lidar import add_range_noise
 from deniednav.sim.geometry import Geometry
 from deniednav.sim.rng import uniform
-
-
-def _full(severity: np.ndarray | None, n: int) -> np.ndarray:
-    return np.ones(n) if severity is None else np.asarray(severity, dtype=np.float64)
 
 
 def gaussian(
@@ -46,7 +43,7 @@ def range_gaussian(
     """N(0, std x severity) on each sector value, clipped to [0, max_range]: one normal draw per sector of the rows
     inside."""
     out = readings.copy()
-    add_range_noise(out, inside, stream, std * _full(severity, len(out)), max_range)
+    add_range_noise(out, inside, stream, std * full_severity(severity, len(out)), max_range)
     return out
 
 
@@ -57,7 +54,7 @@ def dropout(
     """Each sector of the rows inside reads ``max_range`` with probability ``params.probability`` x severity (one
     uniform draw per sector of those rows)."""
     out = readings.copy()
-    _dropout(out, inside, stream, params.probability * _full(severity, len(out)), max_range)
+    _dropout(out, inside, stream, params.probability * full_severity(severity, len(out)), max_range)
     return out
 
 

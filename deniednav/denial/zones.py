@@ -58,6 +58,11 @@ def sample_centers(mask: np.ndarray, stream: np.ndarray, side: float, bounds: np
             out[i, 1] = uniform(stream, i, bounds[2] + half, bounds[3] - half)
 
 
+def full_severity(severity: np.ndarray | None, n: int) -> np.ndarray:
+    """The per-row severity a graded effect was given as float64, or 1 for every one of ``n`` rows (None)."""
+    return np.ones(n) if severity is None else np.asarray(severity, dtype=np.float64)
+
+
 def severity(positions: np.ndarray, centers: np.ndarray, side: float) -> np.ndarray:
     """How deep each position (N, 2) is in its square zone (centres (N, 2)): 1 at the centre, falling linearly to 0
     at the edge (and 0 outside), by the larger of the two axis distances."""
