@@ -140,11 +140,7 @@ class EnvConfig:
     def _parse_effect(self, sensor: str) -> tuple[str, Any]:
         """``(name, parameters)`` of ``sensor``'s own ``*_effect`` (``lidar``, ``camera`` or ``goal``), parsed and
         checked; the Lidar's ``gaussian`` and ``range_gaussian`` take ``lidar_effect_std`` unless they set std."""
-        text = getattr(self, f"{sensor}_effect")
-        try:
-            name, params, given = parse_effect(sensor, text)
-        except ValueError as exc:
-            raise ValueError(f"{sensor}_effect={text!r} is not allowed: {exc}") from exc
+        name, params, given = parse_sensor_effect(sensor, getattr(self, f"{sensor}_effect"))
         if sensor == "lidar" and name in ("gaussian", "range_gaussian") and "std" not in given:
             params = dataclasses.replace(params, std=self.lidar_effect_std)
         return name, params
@@ -185,6 +181,15 @@ class EnvConfig:
         if isinstance(kwargs.get("zones"), (list, tuple)):
             kwargs["zones"] = tuple(_zone(k, z) for k, z in enumerate(kwargs["zones"]))
         return cls(**kwargs)
+
+
+def parse_sensor_effect(sensor: str, text: object) -> tuple[str, Any, frozenset[str]]:
+    """:func:`~deniednav.denial.effect_params.parse_effect` of the field ``<sensor>_effect``, its error naming the
+    field: ``lidar_effect='dropout(probability=2)' is not allowed: ...``."""
+    try:
+        return parse_effect(sensor, text)
+    except ValueError as exc:
+        raise ValueError(f"{sensor}_effect={text!r} is not allowed: {exc}") from exc
 
 
 def _zone(k: int, data: Any) -> Zone:

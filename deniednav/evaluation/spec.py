@@ -9,8 +9,8 @@ from typing import Any
 
 import numpy as np
 
-from deniednav.denial.effect_params import parse_effect, preset
-from deniednav.envs.config import EnvConfig
+from deniednav.denial.effect_params import preset
+from deniednav.envs.config import EnvConfig, parse_sensor_effect
 from deniednav.validation import check_fields, check_integer
 
 DENIED = ("auto", "lidar", "camera", "both", "goal")
@@ -125,12 +125,8 @@ class EvalSpec:
 def _check_effect(sensor: str, text: object) -> None:
     """``<sensor>_effect`` must be None (as in training) or an effect of that sensor that parses, with valid
     parameters; else a ``ValueError`` naming the field, as :class:`EnvConfig` words it."""
-    if text is None:
-        return
-    try:
-        parse_effect(sensor, text)
-    except ValueError as exc:
-        raise ValueError(f"{sensor}_effect={text!r} is not allowed: {exc}") from exc
+    if text is not None:
+        parse_sensor_effect(sensor, text)
 
 
 def _preset_written_out(name: str, overridden: set[str]) -> dict[str, Any]:
