@@ -5,7 +5,6 @@ path plots and the configurations.
 
 from __future__ import annotations
 
-import json
 from collections.abc import Collection, Sequence
 from pathlib import Path
 from typing import Any
@@ -22,7 +21,7 @@ from deniednav.analysis.results import Results, load_results
 from deniednav.analysis.robustness import format_robustness, relative_success_curves
 from deniednav.analysis.studies import DENIED_NAMES, effect_words, lr_studies, lr_title, study_groups
 from deniednav.analysis.tables import lr_table, overview_table, success_table
-from deniednav.evaluation.records import write_text_atomic
+from deniednav.evaluation.records import parse_json, write_text_atomic
 from deniednav.evaluation.robustness import RECOVERY_M, robustness_table
 
 DEFAULT_WINDOW = 100
@@ -189,19 +188,12 @@ def _configurations(page: Page, results: Results) -> None:
         evaluations = results.evaluations.get(str(p.policy_id), ())
         config = next((e["train_config"] for e in evaluations if e.get("train_config")), None)
         if config is None:
-            config = _json(str(p.train_config))
+            config = parse_json(str(p.train_config))
         blocks = [("training config", _yaml(config) if config else "unknown\n")]
         for i, evaluation in enumerate(evaluations):
             spec = {k: evaluation.get(k) for k in ("spec", "num_envs", "wall_s", "version", "run_dir", "model")}
             blocks.append((f"evaluation {i + 1} of {len(evaluations)}", _yaml(spec)))
         page.details(str(p.policy_id), blocks)
-
-
-def _json(text: str) -> Any:
-    try:
-        return json.loads(text) if text else None
-    except json.JSONDecodeError:
-        return None
 
 
 def _yaml(data: Any) -> str:

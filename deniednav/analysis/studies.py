@@ -16,6 +16,7 @@ import pandas as pd
 from deniednav.analysis.style import side_label
 from deniednav.denial.effect_params import PRESETS
 from deniednav.envs.config import EnvConfig
+from deniednav.evaluation.records import parse_json
 
 STUDY_KEYS = ("modality", "denied", "eval_map", "zone_placement", "eval_goal", "lidar_effect", "camera_effect",
               "goal_effect")  # fmt: skip
@@ -231,12 +232,7 @@ def train_signature(policy: pd.Series | dict[str, Any]) -> str:
 
 
 def _parse_config(text: str) -> dict[str, Any] | None:
-    if not text:
-        return None
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError:
-        return None
+    data = parse_json(text)
     return data if isinstance(data, dict) else None
 
 

@@ -190,14 +190,15 @@ def _json_values(texts: pd.Series, path: tuple[str, ...], default: Any) -> pd.Se
     each distinct text is parsed once."""
     values = {}
     for text in texts.unique():
-        value: Any = _parse_json(text)
+        value: Any = parse_json(text)
         for key in path:
             value = value.get(key) if isinstance(value, dict) else None
         values[text] = default if value is None else value
     return texts.map(values)
 
 
-def _parse_json(text: object) -> Any:
+def parse_json(text: object) -> Any:
+    """A JSON column's value (``train_config``, ``eval_config``) parsed, or None where it is empty or broken."""
     try:
         return json.loads(text) if isinstance(text, str) and text else None
     except json.JSONDecodeError:
