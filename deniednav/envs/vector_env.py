@@ -171,9 +171,9 @@ class DeniedNavVectorEnv(VectorEnv):
         self._start_episodes(mask)
         self._needs_reset[mask] = False
         goal_vector(self.poses, self.goals, self._dist, self._angle)
-        flags = self._flags()
+        flags, severity = self._flags()
         kept = self.sensor_stream[~mask]
-        obs = self._observe(flags, record=mask, fresh=mask)
+        obs = self._observe(flags, severity, record=mask, fresh=mask)
         self.sensor_stream[~mask] = kept
         return obs, self._info(flags)
 
@@ -240,8 +240,8 @@ class DeniedNavVectorEnv(VectorEnv):
             terminated, truncated,
         )  # fmt: skip
         done = terminated | truncated
-        flags = self._flags()
-        obs = self._observe(flags, record=self._all, fresh=fresh)
+        flags, severity = self._flags()
+        obs = self._observe(flags, severity, record=self._all, fresh=fresh)
         info = self._info(flags)
         if self.autoreset_mode == AutoresetMode.SAME_STEP and done.any():
             obs, info = self._autoreset_same_step(obs, info, done)
@@ -265,8 +265,8 @@ class DeniedNavVectorEnv(VectorEnv):
             final_obs[i] = {k: v[i].copy() for k, v in obs.items()} if isinstance(obs, dict) else obs[i].copy()
         self._start_episodes(done)
         goal_vector(self.poses, self.goals, self._dist, self._angle)
-        flags = self._flags()
-        fresh = self._observe(flags, done, record=done, fresh=done)
+        flags, severity = self._flags()
+        fresh = self._observe(flags, severity, done, record=done, fresh=done)
         if isinstance(obs, dict):
             for key in obs:
                 obs[key][rows] = fresh[key]
@@ -281,26 +281,28 @@ class DeniedNavVectorEnv(VectorEnv):
 
     def zone_flags(self) -> tuple[np.ndarray, np.ndarray]:
         """Whether each robot's reference point is inside a Lidar zone and inside a camera zone."""
-        return self._inside("lidar"), self._inside("camera")
+        return self._zone_state("lidar")[0], self._zone_state("camera")[0]
 
     def goal_flags(self) -> np.ndarray:
         """Whether each robot's reference point is inside a goal (GNSS) zone."""
-        return self._inside("goal")
+        return self._zone_state("goal")[0]
 
-    def _flags(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Inside a Lidar, a camera and a goal zone, once per step."""
-        return self._inside("lidar"), self._inside("camera"), self._inside("goal")
+    def _flags(self) -> tuple[tuple[np.ndarray, np.ndarray, np.ndarray], dict[str, np.ndarray]]:
+        """Inside a Lidar, a camera and a goal zone, and each sensor's severity (see :attr:`Denied.severity`),
+        once per step."""
+        lidar, camera, goal = (self._zone_state(sensor) for sensor in SENSORS)
+        return (lidar[0], camera[0], goal[0]), {"lidar": lidar[1], "camera": camera[1], "goal": goal[1]}
 
-    def _inside(self, sensor: str) -> np.ndarray:
-        """Inside the sensor's square zone or any of its further zones."""
-        spec = getattr(self, f"{sensor}_zone")
-        square = (zones.inside(self.poses[:, :2], getattr(self, f"{sensor}_centers"), spec.side) if spec.active
-                  else self._none)  # fmt: skip
-        return self._with_extra(sensor, square)[0]
-
-    def _with_extra(self, sensor: str, inside: np.ndarray, severity: np.ndarray | None = None) -> tuple[Any, Any]:
-        """``inside`` (and ``severity``) of the square zone combined with the sensor's further zones (any of them
-        covers; the deepest sets the severity)."""
+    def _zone_state(self, sensor: str) -> tuple[np.ndarray, np.ndarray]:
+        """Inside the sensor's square zone or any of its further zones, and how strongly its graded effect acts
+        there (the deepest zone sets it; ones where the effect is not graded or no zone falls off)."""
+        spec, centers = getattr(self, f"{sensor}_zone"), getattr(self, f"{sensor}_centers")
+        inside = zones.inside(self.poses[:, :2], centers, spec.side) if spec.active else self._none
+        falloff = self._falloff[sensor]
+        severity = self._ones
+        if falloff is not None:  # a graded effect in a zone that falls off
+            severity = (zones.severity(self.poses[:, :2], centers, spec.side) if falloff and spec.active
+                        else inside.astype(np.float64))  # fmt: skip
         if not self._further[sensor]:
             return inside, severity
         for zone, starts in zip(self.config.zones, self.zone_starts, strict=True):
@@ -308,18 +310,17 @@ class DeniedNavVectorEnv(VectorEnv):
                 _, covered, depth = shapes.zone_state(zone, starts, self.steps * self.config.dt, self.poses[:, :2],
                                                       self.region.bounds)  # fmt: skip
                 inside = inside | covered
-                severity = None if severity is None else np.maximum(severity, depth)
+                severity = severity if falloff is None else np.maximum(severity, depth)
         return inside, severity
 
     def _observe(
-        self, flags: tuple[np.ndarray, np.ndarray, np.ndarray], rows: np.ndarray | None = None, *,
-        record: np.ndarray, fresh: np.ndarray,
+        self, flags: tuple[np.ndarray, np.ndarray, np.ndarray], severity: dict[str, np.ndarray],
+        rows: np.ndarray | None = None, *, record: np.ndarray, fresh: np.ndarray,
     ) -> Any:  # fmt: skip
         """Observations of all environments, or of the ``rows`` (a mask) only; ``record`` marks the environments
         whose clean readings the memory keeps (a step, or the new episodes of a reset), ``fresh`` those starting
         an episode."""
         in_lidar, in_camera, in_goal = flags
-        severity = {sensor: self._severity(sensor, inside) for sensor, inside in zip(SENSORS, flags, strict=True)}
         if rows is None:  # the whole batch: the kernels advance the streams in place
             denied = Denied(self._index, in_lidar, in_camera, in_goal, severity, record, fresh)
             return self.sensors.observe(self.poses, self.goals, self.prev_actions, self._dist, self._angle, denied,
@@ -333,20 +334,6 @@ class DeniedNavVectorEnv(VectorEnv):
                                    self._angle[index], denied, stream, self.memory)  # fmt: skip
         self.sensor_stream[index] = stream  # the kernels advanced the copy
         return obs
-
-    def _severity(self, sensor: str, inside: np.ndarray) -> np.ndarray:
-        """How strongly the sensor's graded effect acts on each environment (see :attr:`Denied.severity`)."""
-        falloff = self._falloff[sensor]
-        if falloff is None:
-            return self._ones
-        spec, centers = getattr(self, f"{sensor}_zone"), getattr(self, f"{sensor}_centers")
-        if not spec.active:
-            square = np.zeros(self.num_envs)
-        elif falloff:
-            square = zones.severity(self.poses[:, :2], centers, spec.side)
-        else:
-            square = zones.inside(self.poses[:, :2], centers, spec.side).astype(np.float64)
-        return self._with_extra(sensor, inside, square)[1]
 
     def _info(self, flags: tuple[np.ndarray, np.ndarray, np.ndarray]) -> dict[str, Any]:
         info: dict[str, Any] = {
