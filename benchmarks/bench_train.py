@@ -79,7 +79,7 @@ def main() -> None:
     for name, path in models.items():
         if not path.is_file():
             continue
-        model = load_model(a.algo, path, device="cpu")
+        model = load_model(config, path, device="cpu")
         res = run_episodes(model, config.env, a.episodes, seed=123_456, num_envs=16)
         figures[name] = {"success": res.rate(Outcome.SUCCESS), "collision": res.rate(Outcome.COLLISION),
                          "timeout": res.rate(Outcome.TIMEOUT),

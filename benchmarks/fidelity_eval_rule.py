@@ -63,7 +63,7 @@ def main() -> None:
     print("run | zone [m] | protocol (goals 4 m from the spawn) | back to back (goals 4 m from the previous pose)")
     for run in a.runs:
         config = TrainConfig.load(Path(run) / "config.yaml")
-        model = load_model(config.algo, RunDir(run).final_model, device="cpu")
+        model = load_model(config, RunDir(run).final_model, device="cpu")
         for zone in a.zones:
             env = {**config.env.kwargs(), "lidar_zone": zone}
             protocol = run_episodes(model, config.env.__class__(**env), a.episodes, seed=7, num_envs=100)

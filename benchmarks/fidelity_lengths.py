@@ -82,7 +82,7 @@ def main() -> None:
     pooled: dict[float, list[tuple[np.ndarray, float]]] = {}
     for run in a.runs:
         config = TrainConfig.load(Path(run) / "config.yaml")
-        model = load_model(config.algo, RunDir(run).final_model, device="cpu")
+        model = load_model(config, RunDir(run).final_model, device="cpu")
         ok, success = successful_lengths(model, config.env.dt, a.episodes, "static")
         pooled.setdefault(config.env.dt, []).append((ok, success))
         rows.append({"driver": str(run), "dt": config.env.dt, "goal": "static", **describe(ok, success)})

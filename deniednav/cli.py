@@ -53,6 +53,14 @@ def _render_command(ns: argparse.Namespace) -> None:
     print(f"wrote {path}")
 
 
+def _add_trust_flag(p: argparse.ArgumentParser, what: str) -> None:
+    """``--trust-model``: the user trusts whoever wrote the files this command loads (docs/security.md)."""
+    from deniednav.trust import TRUST_FLAG
+
+    p.add_argument(TRUST_FLAG, dest="trust_model", action="store_true",
+                   help=f"{what}; this runs code from the file: only for files you trust (docs/security.md)")  # fmt: skip
+
+
 # -------------------------------------------------------------------------------------------------- train
 
 TRAIN_RUN_FLAGS = ("algo", "steps", "preset", "seed", "lr", "hp", "sheeprl", "out", "checkpoint_every",
@@ -93,7 +101,8 @@ def _train_command(ns: argparse.Namespace) -> None:
             params=params, **run_fields,
         )  # fmt: skip
     _set_threads(ns.threads)
-    path = train(config, resume=bool(ns.resume), force=ns.force, progress=not ns.no_progress)
+    path = train(config, resume=bool(ns.resume), force=ns.force, progress=not ns.no_progress,
+                 trusted=ns.trust_model)  # fmt: skip
     print(f"run directory: {path}")
 
 
@@ -141,6 +150,7 @@ def _add_train_parser(sub: Any) -> None:
     )
     p.add_argument("--resume", metavar="RUN_DIR", help="continue the run in RUN_DIR from its last checkpoint")
     p.add_argument("--force", action="store_true", help="delete the run already in --out and start over")
+    _add_trust_flag(p, "with --resume: unpickle a checkpoint's replay_buffer.pkl (written by older deniednav)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--threads", type=int, default=None, help="PyTorch CPU threads (default: PyTorch's choice)")
     add_dataclass_arguments(p, EnvConfig)
@@ -159,7 +169,8 @@ def _evaluate_command(ns: argparse.Namespace) -> None:
     spec = dataclass_from_args(EvalSpec, ns)
     _set_threads(ns.threads)
     out = evaluate(ns.run_dir, spec, ns.out, model=ns.model, modality=ns.modality, policy_id=ns.policy_id,
-                   num_envs=ns.num_envs, device=ns.device, force=ns.force, progress=not ns.no_progress)  # fmt: skip
+                   num_envs=ns.num_envs, device=ns.device, force=ns.force, progress=not ns.no_progress,
+                   trusted=ns.trust_model)  # fmt: skip
     import pandas as pd
 
     summary = pd.read_csv(out / "summary.csv")
@@ -188,6 +199,7 @@ def _add_evaluate_parser(sub: Any) -> None:
     )
     p.add_argument("--device", default="auto", help="PyTorch device for the model (default: auto)")
     p.add_argument("--force", action="store_true", help="replace an evaluation already in --out")
+    _add_trust_flag(p, "let SB3 unpickle the model file instead of rebuilding its pickled entries")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--threads", type=int, default=None, help="PyTorch CPU threads (default: PyTorch's choice)")
     add_dataclass_arguments(p, EvalSpec)
@@ -200,7 +212,7 @@ def _record_command(ns: argparse.Namespace) -> None:
 
     spec = dataclass_from_args(EvalSpec, ns)
     path, frames = record(ns.run_dir, ns.out, episodes=ns.episodes, zone=ns.zone, spec=spec, model=ns.model,
-                          device=ns.device, progress=not ns.no_progress)  # fmt: skip
+                          device=ns.device, progress=not ns.no_progress, trusted=ns.trust_model)  # fmt: skip
     print(f"wrote {path} ({frames} frames)")
 
 
@@ -217,6 +229,7 @@ def _add_record_parser(sub: Any) -> None:
     p.add_argument("--model", default="final", help=MODEL_HELP)
     p.add_argument("--device", default="auto", help="PyTorch device for the model (default: auto)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    _add_trust_flag(p, "let SB3 unpickle the model file instead of rebuilding its pickled entries")
     add_dataclass_arguments(p, EvalSpec, skip=("zones", "episodes", "repeats"))
     p.set_defaults(func=_record_command)
 

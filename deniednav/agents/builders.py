@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import warnings
 import zipfile
+from dataclasses import replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from stable_baselines3 import PPO, TD3
@@ -13,6 +15,7 @@ from stable_baselines3.common.noise import NormalActionNoise
 from stable_baselines3.common.vec_env import VecEnv
 
 from deniednav.agents.features import FusionExtractor, PaperCNN
+from deniednav.agents.model_files import check_algorithm, custom_objects, read_model_data
 from deniednav.agents.params import (
     SB3_ALGORITHMS,
     AlgoParams,
@@ -22,6 +25,10 @@ from deniednav.agents.params import (
     TD3Params,
     params_class,
 )
+from deniednav.agents.vec_env import DeniedNavSB3VecEnv
+
+if TYPE_CHECKING:
+    from deniednav.experiments.config import TrainConfig
 
 POLICIES = {
     "lidar": ("MlpPolicy", "MlpLstmPolicy"),
@@ -92,14 +99,38 @@ def build_model(
                tensorboard_log=tensorboard_log, **algorithm_kwargs(params))  # fmt: skip
 
 
-def load_model(algo: str, path: Path, env: VecEnv | None = None, device: str = "auto") -> BaseAlgorithm:
-    """Load a saved model, with a clear error when the file is missing, not a model, or of another algorithm."""
-    path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"no model file at {path}")
-    if not zipfile.is_zipfile(path):
-        raise ValueError(f"{path} is not a saved SB3 model (not a zip archive): the file is corrupt or truncated")
+def template_model(config: TrainConfig, env: VecEnv | None = None) -> BaseAlgorithm:
+    """A fresh model of the run's algorithm, hyper-parameters and modality, on the CPU: what a saved model's
+    pickled entries are rebuilt from (a one-robot environment of ``config.env`` when no ``env`` is given)."""
+    params = replace(config.params, device="cpu")
+    if isinstance(params, TD3Params):  # the buffer's class, not its memory
+        params = replace(params, buffer_size=1)
+    own = env is None
+    vec_env = DeniedNavSB3VecEnv(config.env, 1) if env is None else env
     try:
-        return algorithm_class(algo).load(path, env=env, device=device)
-    except (zipfile.BadZipFile, KeyError, EOFError, RuntimeError, ValueError) as exc:
-        raise ValueError(f"could not load the {algo} model {path}: {exc}") from exc
+        with warnings.catch_warnings():  # PPO's batch size against one robot's rollout: the template never learns
+            warnings.simplefilter("ignore", UserWarning)
+            return build_model(config.algo, params, vec_env, config.env.modality, config.seed)
+    finally:
+        if own:
+            vec_env.close()
+
+
+def load_model(
+    config: TrainConfig, path: Path | str, env: VecEnv | None = None, device: str = "auto", trusted: bool = False
+) -> BaseAlgorithm:
+    """Load the run's saved model without unpickling anything from the file (docs/security.md).
+
+    Every pickled entry of the file's ``data`` is replaced by the value a fresh model built from ``config`` has
+    (:func:`template_model`); an entry it cannot rebuild is an :class:`~deniednav.trust.UntrustedFileError`,
+    unless ``trusted``, which loads the file with SB3's plain ``load`` (that unpickles). A missing, corrupt or
+    truncated file, or a model of another algorithm, is a clear error naming the file.
+    """
+    path = Path(path)
+    data = read_model_data(path)
+    check_algorithm(path, data, config.algo)
+    objects = None if trusted else custom_objects(path, data, template_model(config, env))
+    try:
+        return algorithm_class(config.algo).load(path, env=env, device=device, custom_objects=objects)
+    except (zipfile.BadZipFile, KeyError, EOFError, RuntimeError, ValueError, AssertionError) as exc:
+        raise ValueError(f"could not load the {config.algo} model {path}: {exc}") from exc

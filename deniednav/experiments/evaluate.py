@@ -21,12 +21,14 @@ MODELS = ("final", "best")
 
 def load_run_policy(
     run_dir: Path | str, model: str = "final", modality: str | None = None, device: str = "auto",
-    policy_id: str | None = None,
+    policy_id: str | None = None, trusted: bool = False,
 ) -> tuple[Any, PolicyInfo, Path]:  # fmt: skip
     """The trained model of a run directory, what the records say about it, and the model file.
 
     ``model`` is ``final``, ``best`` or the path of a ``model.zip`` (a ``.ckpt`` for DreamerV3). ``modality``, when
-    given, must be the one the run was trained on.
+    given, must be the one the run was trained on. An SB3 model is loaded without unpickling anything from it,
+    its pickled entries rebuilt from the run's ``config.yaml``; ``trusted`` lets SB3 unpickle them instead
+    (docs/security.md).
     """
     run = RunDir(run_dir)
     if not run.path.is_dir():
@@ -46,7 +48,7 @@ def load_run_policy(
 
         policy: Any = load_policy(path, config.env, run.sheeprl_config, device=device)
     else:
-        policy = load_model(config.algo, path, device=device)
+        policy = load_model(config, path, device=device, trusted=trusted)
     info = PolicyInfo(policy_id or run.path.resolve().name, config.env, config.to_dict())
     return policy, info, path
 
@@ -71,7 +73,7 @@ def _model_path(run: RunDir, model: str) -> Path:
 def evaluate(
     source: Path | str | Policy, spec: EvalSpec | None = None, out: Path | str | None = None, *,
     env: EnvConfig | None = None, model: str = "final", modality: str | None = None, policy_id: str | None = None,
-    num_envs: int = 100, device: str = "auto", force: bool = False, progress: bool = True,
+    num_envs: int = 100, device: str = "auto", force: bool = False, progress: bool = True, trusted: bool = False,
 ) -> Path:  # fmt: skip
     """Evaluate a policy on every condition of ``spec`` and write the results directory ``out``.
 
@@ -79,6 +81,7 @@ def evaluate(
     SB3's ``predict``; a policy object needs ``env``, the task it was trained on. ``out`` defaults to
     ``results/<policy id>``, the policy id to the run directory's name (``policy`` for an object). An existing
     evaluation in ``out`` is kept unless ``force``; it is replaced only once the new one is complete.
+    ``trusted`` lets the run's model file be unpickled (``--trust-model``, docs/security.md).
     """
     spec = spec or EvalSpec()
     run = RunDir(source) if isinstance(source, (str, Path)) else None
@@ -94,7 +97,7 @@ def evaluate(
     out_path = Path(out) if out is not None else Path("results") / name
     check_out(out_path, force)
     if run is not None:
-        policy, info, model_path = load_run_policy(run.path, model, modality, device, name)
+        policy, info, model_path = load_run_policy(run.path, model, modality, device, name, trusted)
     else:
         policy, info, model_path = source, object_info, None
     start = time.perf_counter()
@@ -117,9 +120,10 @@ def _version() -> str:
 def record(
     run_dir: Path | str, out: Path | str = "episodes.gif", *, episodes: int = 3, zone: float = 3.0,
     spec: EvalSpec | None = None, model: str = "final", device: str = "auto", progress: bool = True,
+    trusted: bool = False,
 ) -> tuple[Path, int]:  # fmt: skip
     """Write a GIF of the first ``episodes`` evaluation episodes of the run's model at zone size ``zone``."""
     from deniednav.evaluation.recording import record_episodes
 
-    policy, info, _ = load_run_policy(run_dir, model, device=device)
+    policy, info, _ = load_run_policy(run_dir, model, device=device, trusted=trusted)
     return record_episodes(policy, info, spec or EvalSpec(), out, episodes=episodes, zone=zone, progress=progress)

@@ -8,7 +8,7 @@
       episodes.csv        one row per finished training episode: step, env, return, length, outcome
       evaluations.csv     one row per periodic deterministic evaluation (with the training wall time so far)
       tb/                 TensorBoard logs (SB3's logger; sheeprl's for DreamerV3)
-      checkpoints/step_000050000/model.zip (+ replay_buffer.pkl for TD3, kept at the latest checkpoint only)
+      checkpoints/step_000050000/model.zip (+ replay_buffer.npz for TD3, kept at the latest checkpoint only)
       best_model.zip      the model of the best periodic evaluation
       final_model.zip     the model at the end of training
 
@@ -30,6 +30,7 @@ from typing import Any
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
+from deniednav.agents.replay_files import BUFFER_FILE, LEGACY_BUFFER_FILE, save_replay_buffer
 from deniednav.evaluation.records import write_text_atomic
 
 MODEL_SUFFIX = {"dreamerv3": ".ckpt"}
@@ -119,15 +120,17 @@ class RunDir:
         tmp.mkdir(parents=True)
         model.save(tmp / "model.zip")
         if isinstance(model, OffPolicyAlgorithm):
-            model.save_replay_buffer(tmp / "replay_buffer.pkl")
+            assert model.replay_buffer is not None
+            save_replay_buffer(model.replay_buffer, tmp / BUFFER_FILE)
         final = self.checkpoints / name
         shutil.rmtree(final, ignore_errors=True)
         os.replace(tmp, final)
         state = replace(state, steps=steps, checkpoint=f"checkpoints/{name}")
         self.write_state(state)
-        for old in self.checkpoints.glob("step_*/replay_buffer.pkl"):
-            if old.parent != final:
-                old.unlink()
+        for buffer in (BUFFER_FILE, LEGACY_BUFFER_FILE):  # older checkpoints' buffers, pickled ones included
+            for old in self.checkpoints.glob(f"step_*/{buffer}"):
+                if old.parent != final:
+                    old.unlink()
         return state
 
     def sheeprl_buffer(self, checkpoint: str) -> Path:
@@ -135,13 +138,14 @@ class RunDir:
         return self.sheeprl_buffers / f"{checkpoint}_buffer_rank_0.pt"
 
     def checkpoint_files(self, state: RunState) -> tuple[Path, Path | None]:
-        """The model and (if any) replay buffer of the state's checkpoint, with a clear error if missing."""
+        """The model and (if any) replay buffer of the state's checkpoint, with a clear error if missing. The
+        buffer is ``replay_buffer.npz``, or the ``replay_buffer.pkl`` of a checkpoint older deniednav wrote."""
         folder = self.path / state.checkpoint
         model = folder / f"model{self.model_suffix}"
         if not model.is_file():
             raise FileNotFoundError(f"the checkpoint {folder} named in {self.state_file} has no {model.name}")
-        buffer = folder / "replay_buffer.pkl"
-        return model, buffer if buffer.is_file() else None
+        buffers = [folder / name for name in (BUFFER_FILE, LEGACY_BUFFER_FILE) if (folder / name).is_file()]
+        return model, buffers[0] if buffers else None
 
     # ------------------------------------------------------------------ logs
 

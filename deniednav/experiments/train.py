@@ -9,6 +9,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
 from deniednav.agents.builders import build_model, load_model
+from deniednav.agents.replay_files import load_buffer_file
 from deniednav.agents.vec_env import DeniedNavSB3VecEnv
 from deniednav.experiments.callback import RunCallback
 from deniednav.experiments.config import TrainConfig
@@ -18,12 +19,15 @@ from deniednav.experiments.run_dir import RunDir, RunState
 TB_NAME = "train"
 
 
-def train(config: TrainConfig, *, resume: bool = False, force: bool = False, progress: bool = True) -> Path:
+def train(
+    config: TrainConfig, *, resume: bool = False, force: bool = False, progress: bool = True, trusted: bool = False
+) -> Path:
     """Train ``config`` into ``config.run_dir`` and return that directory.
 
     A directory that already holds a run is refused, unless ``resume`` (continue the same run from its last
     checkpoint to the same total; a finished run is returned as it is) or ``force`` (delete that run's files and
-    start over). Nothing is overwritten before these checks pass.
+    start over). Nothing is overwritten before these checks pass. ``trusted`` lets a resumed run unpickle its
+    checkpoint (a ``replay_buffer.pkl`` of older deniednav versions; ``--trust-model``, docs/security.md).
     """
     check_device(config.params.device)
     if config.algo == "dreamerv3":
@@ -39,7 +43,7 @@ def train(config: TrainConfig, *, resume: bool = False, force: bool = False, pro
     if config.curriculum_steps:  # the zones' size from the first reset on, which learn() does before any callback
         env.env_method("set_zone_scale", config.zone_scale(state.steps))
     try:
-        model = _model(config, run, state, env)  # a corrupt checkpoint raises here, before any write
+        model = _model(config, run, state, env, trusted)  # a corrupt checkpoint raises here, before any write
         run.truncate_logs(state.steps)
         callback = RunCallback(config, run, state, progress=progress)
         remaining = config.steps - model.num_timesteps
@@ -58,18 +62,18 @@ def train(config: TrainConfig, *, resume: bool = False, force: bool = False, pro
     return run.path
 
 
-def _model(config: TrainConfig, run: RunDir, state: RunState, env: DeniedNavSB3VecEnv) -> BaseAlgorithm:
-    """A fresh model, or the checkpoint's with its replay buffer, on ``env``."""
+def _model(
+    config: TrainConfig, run: RunDir, state: RunState, env: DeniedNavSB3VecEnv, trusted: bool = False
+) -> BaseAlgorithm:
+    """A fresh model, or the checkpoint's with its replay buffer, on ``env`` (nothing unpickled unless
+    ``trusted``)."""
     if not state.checkpoint:
         return build_model(config.algo, config.params, env, config.env.modality, config.seed,
                            tensorboard_log=str(run.tensorboard))  # fmt: skip
     model_file, buffer_file = run.checkpoint_files(state)
-    model = load_model(config.algo, model_file, env=env, device=config.params.device)
+    model = load_model(config, model_file, env=env, device=config.params.device, trusted=trusted)
     if isinstance(model, OffPolicyAlgorithm) and buffer_file is not None:
-        try:
-            model.load_replay_buffer(buffer_file)
-        except Exception as exc:  # pickle raises many kinds
-            raise ValueError(f"could not load the replay buffer {buffer_file}: {exc}") from exc
+        load_buffer_file(model, buffer_file, trusted)
     model.tensorboard_log = str(run.tensorboard)
     env.seed(config.seed + state.steps)  # new episodes, not a replay of the run's first ones
     return model

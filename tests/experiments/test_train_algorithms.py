@@ -28,9 +28,9 @@ def test_train_save_reload_predict(tmp_path, algo, modality):
     checkpoints = sorted(run.checkpoints.glob("step_*/model.zip"))
     assert checkpoints
     if algo == "td3":
-        assert (run.path / state.checkpoint / "replay_buffer.pkl").is_file()
+        assert (run.path / state.checkpoint / "replay_buffer.npz").is_file()
 
-    model = load_model(algo, run.final_model, device="cpu")
+    model = load_model(config, run.final_model, device="cpu")
     extractor = model.policy.actor.features_extractor if algo == "td3" else model.policy.features_extractor
     expected = {"lidar": "FlattenExtractor", "camera": PaperCNN.__name__, "fusion": FusionExtractor.__name__}
     assert type(extractor).__name__ == expected[modality]

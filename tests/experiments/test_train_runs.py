@@ -75,7 +75,7 @@ def test_resume_after_a_stop_reaches_the_same_total_with_a_continuous_log(tmp_pa
     assert (log["step"] > stopped.steps).sum() > 0  # and the log goes on after the checkpoint
     assert [p.name for p in run.tensorboard.iterdir()] == ["train_1"]  # the same TensorBoard run continues
     if algo == "td3":
-        assert len(list(run.checkpoints.glob("step_*/replay_buffer.pkl"))) == 1  # only the latest is kept
+        assert len(list(run.checkpoints.glob("step_*/replay_buffer.npz"))) == 1  # only the latest is kept
 
 
 def test_finished_run_is_not_retrained(tmp_path, capsys):
