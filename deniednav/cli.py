@@ -57,8 +57,8 @@ def _add_trust_flag(p: argparse.ArgumentParser, what: str) -> None:
     """``--trust-model``: the user trusts whoever wrote the files this command loads (docs/security.md)."""
     from deniednav.trust import TRUST_FLAG
 
-    p.add_argument(TRUST_FLAG, dest="trust_model", action="store_true",
-                   help=f"{what}; this runs code from the file: only for files you trust (docs/security.md)")  # fmt: skip
+    text = f"{what}; this runs code from the file: only for files you trust (docs/security.md)"
+    p.add_argument(TRUST_FLAG, dest="trust_model", action="store_true", help=text)
 
 
 # -------------------------------------------------------------------------------------------------- train

@@ -105,9 +105,14 @@ def test_a_pickle_that_cannot_be_rebuilt_is_refused(runs, tmp_path, capsys):
         load_run_policy(run.path, device="cpu")
     assert main(["evaluate", str(run.path), "--out", str(tmp_path / "results"), *EVALUATE]) == 2
     assert TRUST_FLAG in capsys.readouterr().err
-    assert not marker.exists() and not (tmp_path / "results").exists()
+    assert main(["record", str(run.path), "--episodes", "1", "--out", str(tmp_path / "a.gif"), "--no-progress"]) == 2
+    assert TRUST_FLAG in capsys.readouterr().err
+    assert not marker.exists() and not (tmp_path / "results").exists() and not (tmp_path / "a.gif").exists()
     load_run_policy(run.path, device="cpu", trusted=True)  # the user's call: SB3 unpickles
     assert marker.read_text() == "code ran"
+    marker.unlink()
+    assert main(["evaluate", str(run.path), "--out", str(tmp_path / "results"), *EVALUATE, TRUST_FLAG]) == 0
+    assert marker.is_file()  # the flag reaches the loader
 
 
 @pytest.mark.parametrize("damage", ["empty zip", "no data", "truncated", "zero bytes", "not json"])

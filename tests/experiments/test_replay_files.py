@@ -53,7 +53,7 @@ def test_resume_from_npz_goes_on_as_from_the_pickle(stopped, tmp_path):
     model.save_replay_buffer(pkl)  # the checkpoint as deniednav wrote it before: SB3's pickle
     npz.unlink()
     env.close()
-    with pytest.raises(UntrustedFileError, match="replay_buffer.pkl"):
+    with pytest.raises(UntrustedFileError, match=r"replay_buffer\.pkl"):
         train(config_pkl, resume=True, progress=False)
     train(config_pkl, resume=True, progress=False, trusted=True)
     train(config_npz, resume=True, progress=False)
@@ -89,7 +89,7 @@ def test_a_crafted_npz_runs_nothing_and_a_wrong_one_is_named(stopped, tmp_path):
         train(config, resume=True, progress=False)
     assert not marker.exists()
     np.savez(npz, **{**saved, "actions": saved["actions"][:, :, :1]})
-    with pytest.raises(ValueError, match=r"actions is float32 \(32, 4, 1\), the run's model needs float32 \(32, 4, 2\)"):
+    with pytest.raises(ValueError, match=r"actions is float32 \(32, 4, 1\), the run's model needs float32 \(32, 4, 2"):
         train(config, resume=True, progress=False)
     np.savez(npz, **{**saved, "state.n_envs": np.asarray(2)})
     with pytest.raises(ValueError, match=r"saved with n_envs=2, the run's model has 4"):
