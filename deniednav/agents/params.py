@@ -6,6 +6,7 @@ by name, and an unknown name is an error that lists the allowed ones.
 
 from __future__ import annotations
 
+import importlib.util
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -184,6 +185,10 @@ class DreamerV3Params(AlgoParams):
         _non_negative(self, "learning_starts")
         if isinstance(self.sheeprl, str) or any(not isinstance(o, str) or "=" not in o for o in self.sheeprl):
             raise ValueError(f"sheeprl must be a list of KEY=VALUE overrides, got {self.sheeprl!r}")
+        if self.sheeprl and importlib.util.find_spec("hydra") is not None:  # without sheeprl's Hydra: at compose
+            from deniednav.agents.dreamer.options import check_options  # an allowlist: no option names code to run
+
+            check_options(self.sheeprl)
 
 
 ALGORITHMS: dict[str, type[AlgoParams]] = {

@@ -1,12 +1,16 @@
 """The sheeprl configuration composed for each preset and modality, and the checks on sheeprl and its options."""
 
+import re
 import sys
+from dataclasses import replace
 from importlib import metadata
 
 import pytest
+from omegaconf import OmegaConf
 
 from deniednav.agents.dreamer import requirement
-from deniednav.agents.dreamer.config import IMAGE_KEY, VECTOR_KEY, compose_run, resolve
+from deniednav.agents.dreamer.config import IMAGE_KEY, VECTOR_KEY, compose, compose_run, overrides, resolve
+from deniednav.agents.dreamer.options import ALLOWED, check_options
 from deniednav.agents.dreamer.requirement import SheeprlMissing, check_version, sheeprl_version
 from deniednav.experiments.config import make_train_config
 
@@ -57,12 +61,69 @@ def test_extra_sheeprl_options_are_composed_after_the_presets():
     assert cfg.algo.world_model.kl_free_nats == 0.5 and cfg.algo.dense_units == 16
 
 
-def test_unknown_sheeprl_option_is_named():
-    config = make_train_config("dreamerv3", "lidar", steps=100, preset="smoke",
-                               params={"sheeprl": ("algo.world_model.kl_free_nat=0.5", "algo.horizon_x=3")})
-    with pytest.raises(ValueError, match=r"sheeprl does not know \['algo.world_model.kl_free_nat=0.5', "
-                                         r"'algo.horizon_x=3'\]"):  # fmt: skip
-        compose_run(config.params, config.env, steps=100, seed=0, checkpoint_every=50)
+def test_sheeprl_option_off_the_allowlist_is_named():
+    with pytest.raises(ValueError, match=r"'algo.world_model.kl_free_nat' is not on deniednav's allowlist of sheeprl "
+                                         r"keys \(did you mean 'algo.world_model.kl_free_nats'\?\)"):  # fmt: skip
+        make_train_config("dreamerv3", "lidar", steps=100, preset="smoke",
+                          params={"sheeprl": ("algo.world_model.kl_free_nat=0.5", "algo.horizon_x=3")})  # fmt: skip
+
+
+def test_every_allowed_key_is_a_plain_value_of_the_composed_config():
+    _, cfg = composed("smoke", "fusion")
+    for key in ALLOWED:
+        node = OmegaConf.select(cfg, key, throw_on_missing=False)
+        assert not OmegaConf.is_dict(node), key
+        assert OmegaConf.select(cfg, key, default="missing") != "missing", key
+        assert key.rpartition(".")[2] not in ("cls", "_target_") and not key.endswith("_act"), key
+
+
+MARKER = "/tmp/deniednav-pwned"
+INJECTIONS = {
+    "+algo.world_model.optimizer.a={_target_: pathlib.Path.write_text, self: x, data: pwned}": "a node with '_target_'",
+    "+algo.actor.optimizer.a={_partial_: true, _target_: os.system}": "a node with '_partial_'",
+    "++fabric.plugins={_args_: [x], _target_: pandas.read_pickle}": "a node with '_args_'",
+    "+metric.aggregator.metrics.x={_recursive_: false, y: 1}": "a node with '_recursive_'",
+    "algo.world_model.optimizer._convert_=all": "'algo.world_model.optimizer._convert_' is a Hydra instantiation key",
+    "algo.actor.cls=subprocess.Popen": "'algo.actor.cls' is not on deniednav's allowlist",
+    "algo.dense_act=os.system": "'algo.dense_act' is not on deniednav's allowlist",
+    "algo.world_model.kl_free_nats=${oc.env:HOME}": "an interpolation",
+    "algo.world_model.kl_free_nats='${oc.env:HOME}'": "an interpolation",
+    "algo.world_model.optimizer.betas=[0.9,'${my_resolver:x}']": "an interpolation",
+    "+algo.world_model.optimizer.a=1": "(a new node, + or ++, is refused outside it)",
+    "++algo.new_node=1": "(a new node, + or ++, is refused outside it)",
+    "~algo.world_model.optimizer.fused": "it deletes a node",
+    "~algo.world_model.optimizer.fused=true": "it deletes a node",
+    "algo.world_model.kl_free_nats={a: 1}": "its value is a node",
+    "algo.world_model.optimizer=sgd": "'algo.world_model.optimizer' is not on deniednav's allowlist",
+    "optim@algo.world_model.optimizer=sgd": "names a package",
+    "algo.dense_units=choice(16,32)": "a sweep",
+    "hydra.job.chdir=true": "'hydra.job.chdir' is not on deniednav's allowlist",
+    "buffer.memmap_dir=/tmp/x": "'buffer.memmap_dir' is not on deniednav's allowlist",
+}  # fmt: skip
+"""Options that name code for sheeprl to run (or change the configuration's shape), with the refusal's reason."""
+
+
+@pytest.mark.parametrize("option", list(INJECTIONS))
+def test_options_that_could_run_code_are_refused_where_they_enter(option):
+    reason = INJECTIONS[option]
+    with pytest.raises(ValueError, match=r"sheeprl option .* is refused: .*" + re.escape(reason)):
+        check_options([option])
+    if not option.startswith("~") or "=" in option:  # DreamerV3Params refuses a bare deletion as not KEY=VALUE
+        with pytest.raises(ValueError, match=re.escape(reason)):
+            make_train_config("dreamerv3", "lidar", steps=100, preset="smoke", params={"sheeprl": (option,)})
+    config = make_train_config("dreamerv3", "lidar", steps=100, preset="smoke")
+    base = overrides(config.params, config.env, steps=100, seed=0, checkpoint_every=50)
+    with pytest.raises(ValueError, match=re.escape(reason)):  # compose checks them too, whoever calls it
+        compose(base, [option])
+
+
+def test_allowed_options_compose():
+    options = ("algo.world_model.optimizer.betas=[0.8,0.99]", "fabric.precision=bf16-mixed", "metric.log_every=100",
+               "++algo.world_model.kl_free_nats=0.5", "algo.actor.objective_mix=null")  # fmt: skip
+    config = make_train_config("dreamerv3", "lidar", steps=100, preset="smoke", params={"sheeprl": options})
+    cfg = compose_run(config.params, config.env, steps=100, seed=0, checkpoint_every=50)
+    assert list(cfg.algo.world_model.optimizer.betas) == [0.8, 0.99] and cfg.fabric.precision == "bf16-mixed"
+    assert cfg.algo.world_model.kl_free_nats == 0.5 and cfg.algo.actor.objective_mix is None
 
 
 @pytest.mark.parametrize(("option", "hint"), [
@@ -71,19 +132,14 @@ def test_unknown_sheeprl_option_is_named():
     ("algo.normalize_actions=False", "deniednav fixes it"), ("buffer.memmap=True", "deniednav fixes it"),
 ])  # fmt: skip
 def test_options_deniednav_sets_are_refused(option, hint):
-    config = make_train_config("dreamerv3", "lidar", steps=100, preset="smoke", params={"sheeprl": (option,)})
     with pytest.raises(ValueError, match=f"deniednav sets .*{hint}"):
-        compose_run(config.params, config.env, steps=100, seed=0, checkpoint_every=50)
+        make_train_config("dreamerv3", "lidar", steps=100, preset="smoke", params={"sheeprl": (option,)})
 
 
 def test_values_sheeprl_refuses_are_errors_before_anything_runs():
     config = make_train_config("dreamerv3", "lidar", steps=100, preset="smoke",
                                params={"sheeprl": ("float32_matmul_precision=low",)})  # fmt: skip
     with pytest.raises(ValueError, match="Invalid value 'low'"):
-        resolve(compose_run(config.params, config.env, steps=100, seed=0, checkpoint_every=50))
-    config = make_train_config("dreamerv3", "lidar", steps=100, preset="smoke",
-                               params={"sheeprl": ("algo.world_model.kl_free_nats=${algo.no_such_key}",)})  # fmt: skip
-    with pytest.raises(ValueError, match="does not resolve"):
         resolve(compose_run(config.params, config.env, steps=100, seed=0, checkpoint_every=50))
 
 
@@ -120,3 +176,42 @@ def test_missing_sheeprl_says_what_to_install(monkeypatch):
     monkeypatch.setattr(requirement.metadata, "version", missing)
     with pytest.raises(SheeprlMissing, match=r"pip install 'sheeprl==0\.8\.4' 'torch==2\.13\.0'"):
         sheeprl_version()
+
+
+def _payload(marker):
+    """An option whose node Hydra instantiates when sheeprl builds its Fabric: it writes ``marker``."""
+    return (f"++fabric.plugins={{_target_: pathlib.Path.write_text, data: pwned, "
+            f"self: {{_target_: pathlib.Path, _args_: ['{marker}']}}}}")  # fmt: skip
+
+
+def test_train_with_an_option_that_runs_code_is_refused_before_anything_is_written(tmp_path, capsys):
+    from deniednav.cli import main
+
+    marker, out = tmp_path / "marker", tmp_path / "run"
+    args = ["train", "--algo", "dreamerv3", "--modality", "lidar", "--preset", "smoke", "--steps", "100",
+            "--out", str(out), "--no-progress", "--eval-every", "0", "--threads", "1"]  # fmt: skip
+    assert main([*args, "--sheeprl", _payload(marker)]) == 2
+    assert "its value is a node with '_target_', which makes sheeprl run code" in capsys.readouterr().err
+    assert not marker.exists() and not out.exists()
+
+
+def test_resume_of_a_config_yaml_with_an_option_that_runs_code_is_refused(tmp_path, capsys):
+    import yaml
+
+    from deniednav.cli import main
+    from deniednav.experiments.run_dir import RunDir
+    from deniednav.experiments.train import train
+
+    run = RunDir(train(make_train_config("dreamerv3", "lidar", steps=200, preset="smoke", out=str(tmp_path / "r"),
+                                         checkpoint_every=100, eval_every=0), progress=False), "dreamerv3")  # fmt: skip
+    state = run.read_state()
+    run.write_state(replace(state, status="running", steps=100))
+    marker = tmp_path / "marker"
+    saved = yaml.safe_load(run.config.read_text())
+    saved["params"]["sheeprl"] = [*saved["params"]["sheeprl"], _payload(marker)]
+    run.config.write_text(yaml.safe_dump(saved))
+    before = run.state_file.read_text(), run.episodes.read_text()
+    assert main(["train", "--resume", str(run.path), "--no-progress", "--threads", "1"]) == 2
+    assert "its value is a node with '_target_', which makes sheeprl run code" in capsys.readouterr().err
+    assert not marker.exists()
+    assert (run.state_file.read_text(), run.episodes.read_text()) == before

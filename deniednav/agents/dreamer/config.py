@@ -2,9 +2,9 @@
 
 The user never writes a sheeprl config: :func:`overrides` turns :class:`DreamerV3Params` and the task into
 Hydra overrides of sheeprl's ``exp=dreamer_v3``, and :func:`compose` composes them with sheeprl's own config
-files. Extra sheeprl options (``DreamerV3Params.sheeprl``) are composed the same way, so that a key sheeprl does
-not know is an error naming it before anything runs; keys deniednav sets itself are refused with the field to
-use instead.
+files. Extra sheeprl options (``DreamerV3Params.sheeprl``) must pass :func:`check_options` (an allowlist of keys
+with plain values, :mod:`deniednav.agents.dreamer.options`: no option names code to run), and are composed the same
+way, so that a value sheeprl refuses is an error naming it before anything runs.
 """
 
 from __future__ import annotations
@@ -13,6 +13,7 @@ import copy
 from collections.abc import Sequence
 from typing import Any
 
+from deniednav.agents.dreamer.options import check_options
 from deniednav.agents.dreamer.requirement import sheeprl_version
 from deniednav.agents.params import DreamerV3Params
 from deniednav.envs.config import EnvConfig
@@ -23,20 +24,6 @@ SHEEPRL_ALGO = "dreamer_v3"
 SHEEPRL_EXP = "dreamer_v3"
 """The sheeprl experiment the configuration starts from: its default DreamerV3 recipe."""
 
-OWNED = {
-    "seed": "--seed", "algo.total_steps": "--steps", "algo.per_rank_batch_size": "batch_size",
-    "algo.per_rank_sequence_length": "sequence_length", "algo.replay_ratio": "replay_ratio",
-    "algo.learning_starts": "learning_starts", "algo.gamma": "gamma", "algo.horizon": "horizon",
-    "algo.world_model.optimizer.lr": "learning_rate", "algo.actor.optimizer.lr": "actor_lr",
-    "algo.critic.optimizer.lr": "critic_lr", "algo.cnn_keys": "--modality", "algo.mlp_keys": "--modality",
-    "algo.name": "--algo", "algo.run_test": None, "algo.normalize_actions": None, "buffer.size": "buffer_size",
-    "buffer.checkpoint": None, "buffer.memmap": None, "fabric._target_": None,
-    "env": "the environment flags", "checkpoint": "--checkpoint-every", "fabric.accelerator": "--device",
-    "fabric.devices": "--device", "fabric.callbacks": None, "log_root": "--out", "root_dir": "--out",
-    "run_name": "--out", "exp": None, "model_manager": None,
-}  # fmt: skip
-"""sheeprl keys deniednav sets, with the deniednav option that sets each (``None``: fixed by deniednav)."""
-
 
 def observation_keys(modality: str) -> tuple[list[str], list[str]]:
     """The CNN keys and the MLP keys of a modality's observation ``Dict``: the camera image under
@@ -46,7 +33,6 @@ def observation_keys(modality: str) -> tuple[list[str], list[str]]:
 
 def compose_run(params: DreamerV3Params, env: EnvConfig, *, steps: int, seed: int, checkpoint_every: int) -> Any:
     """sheeprl's configuration of a run: deniednav's overrides, then the extra options ``params.sheeprl``."""
-    check_options(params.sheeprl)
     return compose(overrides(params, env, steps=steps, seed=seed, checkpoint_every=checkpoint_every), params.sheeprl)
 
 
@@ -77,20 +63,11 @@ def overrides(params: DreamerV3Params, env: EnvConfig, *, steps: int, seed: int,
     ]  # fmt: skip
 
 
-def check_options(options: Sequence[str]) -> None:
-    """Refuse extra sheeprl options that set what deniednav sets, naming the deniednav option to use."""
-    for option in options:
-        key = option.partition("=")[0].strip().lstrip("+~")
-        for owned, instead in OWNED.items():
-            if key == owned or key.startswith(owned + "."):
-                how = ("deniednav fixes it" if instead is None else f"set it with {instead}"
-                       if instead.startswith(("-", "the")) else f"set it with --hp {instead}=VALUE")  # fmt: skip
-                raise ValueError(f"sheeprl option {option!r}: deniednav sets {owned!r} itself ({how})")
-
-
 def compose(options: Sequence[str], extra: Sequence[str] = ()) -> Any:
-    """sheeprl's configuration with ``options`` and then ``extra`` applied; an ``extra`` option sheeprl does not know
-    is a ``ValueError`` naming it. Values are checked by :func:`resolve`."""
+    """sheeprl's configuration with ``options`` and then ``extra`` applied; an ``extra`` option that
+    :func:`check_options` refuses, or that sheeprl does not know, is a ``ValueError`` naming it. Values are checked
+    by :func:`resolve`."""
+    check_options(extra)
     sheeprl_version()
     from hydra import compose as hydra_compose
     from hydra import initialize_config_module
