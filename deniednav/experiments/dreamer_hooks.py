@@ -24,11 +24,11 @@ import gymnasium as gym
 import numpy as np
 import yaml
 from lightning import Fabric
-from sheeprl.utils import fs
 from sheeprl.utils.callback import CheckpointCallback
 from tqdm.auto import tqdm
 
 from deniednav.agents.dreamer.env import make_env
+from deniednav.agents.dreamer.files import load_buffer, load_checkpoint, save_buffer
 from deniednav.agents.dreamer.policy import LAYOUT_KEY, observation_layout, policy_from_state
 from deniednav.envs.config import EnvConfig
 from deniednav.envs.task import Outcome
@@ -112,7 +112,27 @@ def make_train_env(env: dict[str, Any], seed: int, rank: int, run_dir: str, num_
 
 
 class QuietFabric(Fabric):
-    """Lightning's Fabric whose ``print`` (sheeprl's per-episode lines, its key listings) goes to the log."""
+    """Lightning's Fabric whose ``print`` (sheeprl's per-episode lines, its key listings) goes to the log, and whose
+    ``load`` (sheeprl's resume, which asks for ``weights_only=False``) loads a run's checkpoint and replay buffer as
+    data (:mod:`deniednav.agents.dreamer.files`), as pickles only if ``trusted``."""
+
+    def __init__(self, *args: Any, trusted: bool = False, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self.trusted = trusted
+
+    def load(self, path: Any, state: Any = None, strict: bool = True, *, weights_only: bool | None = None) -> Any:
+        """The checkpoint at ``path`` (``checkpoints/step_N/model.ckpt``) with its replay buffer as ``rb``, the
+        list of one buffer per process that sheeprl's resume expects."""
+        del weights_only  # sheeprl's False: what it would unpickle is read here as data
+        if state is not None:
+            return super().load(path, state, strict=strict, weights_only=True)
+        path = Path(path)
+        checkpoint = load_checkpoint(path, trusted=self.trusted)
+        buffer = RunDir(path.parent.parent.parent, "dreamerv3").sheeprl_buffer(path.parent.name)
+        checkpoint.pop("rb", None)  # the paths of an earlier deniednav's checkpoint: the buffer is found by name
+        if buffer.is_file():
+            checkpoint["rb"] = [load_buffer(buffer, trusted=self.trusted)]
+        return checkpoint
 
     def print(self, *args: Any, **kwargs: Any) -> None:
         if self.local_rank == 0:
@@ -164,19 +184,16 @@ class RunCheckpoint(CheckpointCallback):
     def _checkpoint(self, fabric: Fabric, step: int, state: dict[str, Any], replay_buffer: Any) -> None:
         """``checkpoints/step_N/model.ckpt`` (sheeprl's checkpoint, loadable by ``checkpoint.resume_from``) with the
         replay buffer in ``checkpoints/checkpoint_buffers/``; older buffers are deleted once it is written."""
-        import torch
-
         name = f"step_{step:09d}"
         folder, tmp = self.run.checkpoints / name, self.run.checkpoints / f".{name}.tmp"
         shutil.rmtree(tmp, ignore_errors=True)
         tmp.mkdir(parents=True)
         buffer_file = self.run.sheeprl_buffer(name)
         buffer_file.parent.mkdir(exist_ok=True)
-        if replay_buffer is not None:
+        if replay_buffer is not None:  # as data, not a pickle (files.save_buffer); QuietFabric.load finds it by name
             saved = self._ckpt_rb(replay_buffer)
-            self.run.save_file(lambda path: torch.save(replay_buffer, path), buffer_file)
+            self.run.save_file(lambda path: save_buffer(replay_buffer, path), buffer_file)
             self._experiment_consistent_rb(replay_buffer, saved)
-            state["rb"] = fs.BufferFiles([str(buffer_file.resolve())])
         fabric.save(tmp / "model.ckpt", state)
         shutil.rmtree(folder, ignore_errors=True)
         os.replace(tmp, folder)
@@ -200,7 +217,8 @@ class RunCheckpoint(CheckpointCallback):
             fabric.log_dict({f"eval/{k}": float(row[k]) for k in ("success", "collision", "timeout", "mean_return")},
                             step)  # fmt: skip
         Monitor.of(str(self.run.path), total=self.total, initial=step, desc="", enabled=False).write(
-            evaluation_message(row, self.state))
+            evaluation_message(row, self.state)
+        )
 
 
 def _save_weights(state: dict[str, Any], path: Path) -> None:

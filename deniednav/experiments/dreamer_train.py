@@ -10,6 +10,7 @@ from typing import Any
 import yaml
 
 from deniednav.agents.dreamer.config import compose_run, resolve
+from deniednav.agents.dreamer.files import check_buffer
 from deniednav.agents.dreamer.policy import read_checkpoint
 from deniednav.agents.dreamer.requirement import sheeprl_version
 from deniednav.agents.params import DreamerV3Params
@@ -22,8 +23,9 @@ TB_NAME = "dreamer_v3"
 
 
 def sheeprl_config(config: TrainConfig, run: RunDir, *, step_offset: int = 0, resume_from: str = "",
-                   progress: bool = True) -> Any:  # fmt: skip
-    """The composed sheeprl configuration of a run (an ``OmegaConf`` ``DictConfig``), with deniednav's hooks."""
+                   progress: bool = True, trusted: bool = False) -> Any:  # fmt: skip
+    """The composed sheeprl configuration of a run (an ``OmegaConf`` ``DictConfig``), with deniednav's hooks;
+    ``trusted``: the checkpoint and replay buffer it resumes from may be loaded as pickles."""
     from omegaconf import open_dict
 
     params = config.params
@@ -43,6 +45,7 @@ def sheeprl_config(config: TrainConfig, run: RunDir, *, step_offset: int = 0, re
             "progress": progress,
         }  # fmt: skip
         cfg.fabric._target_ = "deniednav.experiments.dreamer_hooks.QuietFabric"
+        cfg.fabric.trusted = trusted
         cfg.fabric.callbacks = [{"_target_": "deniednav.experiments.dreamer_hooks.RunCheckpoint", "run_dir": root,
                                  "step_offset": step_offset}]  # fmt: skip
         cfg.log_root, cfg.root_dir, cfg.run_name = root, run.tensorboard.name, TB_NAME
@@ -50,9 +53,12 @@ def sheeprl_config(config: TrainConfig, run: RunDir, *, step_offset: int = 0, re
     return cfg
 
 
-def train_dreamer(config: TrainConfig, *, resume: bool = False, force: bool = False, progress: bool = True) -> Path:
+def train_dreamer(config: TrainConfig, *, resume: bool = False, force: bool = False, progress: bool = True,
+                  trusted: bool = False) -> Path:  # fmt: skip
     """:func:`deniednav.train` for ``dreamerv3``: the sheeprl configuration is composed (and so checked) before the
-    run directory is touched; then sheeprl trains in this process, its hooks writing the run directory."""
+    run directory is touched; then sheeprl trains in this process, its hooks writing the run directory. The
+    checkpoint and replay buffer of a resume load as data; as pickles (an earlier deniednav's buffer) only if
+    ``trusted`` (docs/security.md)."""
     sheeprl_version()
     run = RunDir(config.run_dir, config.algo)
     resolve(sheeprl_config(config, run, progress=False))  # an unknown, forbidden or broken sheeprl option fails here
@@ -63,11 +69,14 @@ def train_dreamer(config: TrainConfig, *, resume: bool = False, force: bool = Fa
     resume_from = ""
     if state.checkpoint:
         model, _ = run.checkpoint_files(state)
-        read_checkpoint(model, config.env)  # a corrupt or foreign checkpoint is an error before anything is written
-        if not run.sheeprl_buffer(model.parent.name).is_file():
-            raise FileNotFoundError(f"the replay buffer of {model} is missing: {run.sheeprl_buffer(model.parent.name)}")
+        read_checkpoint(model, config.env, trusted=trusted)  # corrupt, foreign or unsafe: an error before any write
+        buffer = run.sheeprl_buffer(model.parent.name)
+        if not buffer.is_file():
+            raise FileNotFoundError(f"the replay buffer of {model} is missing: {buffer}")
+        check_buffer(buffer, trusted=trusted)
         resume_from = str(model.resolve())
-    cfg = sheeprl_config(config, run, step_offset=state.steps, resume_from=resume_from, progress=progress)
+    cfg = sheeprl_config(config, run, step_offset=state.steps, resume_from=resume_from, progress=progress,
+                         trusted=trusted)  # fmt: skip
     _launch(cfg, run, state.steps)
     if not run.final_model.is_file():
         raise RuntimeError(f"sheeprl returned without saving {run.final_model}")

@@ -2,6 +2,7 @@
 with the protocol, a killed run resumes, and a checkpoint of another observation layout is refused."""
 
 import csv
+import pathlib
 import shutil
 import subprocess
 import sys
@@ -18,6 +19,7 @@ from deniednav.experiments.config import TrainConfig, make_train_config
 from deniednav.experiments.evaluate import evaluate, load_run_policy
 from deniednav.experiments.run_dir import EPISODE_COLUMNS, RunDir
 from deniednav.experiments.train import train
+from deniednav.trust import UntrustedFileError
 
 from .killing import kill_after_checkpoint
 
@@ -115,12 +117,77 @@ def test_corrupt_checkpoint_on_resume_is_a_clear_error(camera_run, tmp_path):
     assert (copy.state_file.read_text(), copy.episodes.read_text()) == before
 
 
-def test_refuses_unknown_sheeprl_option_before_writing(tmp_path):
-    config = make_train_config("dreamerv3", "lidar", steps=100, preset="smoke", out=str(tmp_path / "r"),
-                               params={"sheeprl": ("algo.not_an_option=1",)})  # fmt: skip
-    with pytest.raises(ValueError, match=r"sheeprl does not know \['algo.not_an_option=1'\]"):
+def test_refuses_sheeprl_option_off_the_allowlist_before_writing(tmp_path):
+    with pytest.raises(ValueError, match=r"'algo.not_an_option' is not on deniednav's allowlist"):
+        config = make_train_config("dreamerv3", "lidar", steps=100, preset="smoke", out=str(tmp_path / "r"),
+                                   params={"sheeprl": ("algo.not_an_option=1",)})  # fmt: skip
         train(config, progress=False)
     assert not (tmp_path / "r").exists()
+
+
+class Payload:
+    """Unpickled, it writes a marker file: what a crafted checkpoint or buffer would do."""
+
+    def __init__(self, marker):
+        self.marker = str(marker)
+
+    def __reduce__(self):
+        return (pathlib.Path.write_text, (pathlib.Path(self.marker), "pwned"))
+
+
+def test_crafted_checkpoint_runs_no_code(camera_run, tmp_path, capsys):
+    import torch
+
+    from deniednav.cli import main
+
+    marker, crafted = tmp_path / "marker", tmp_path / "crafted.ckpt"
+    state = torch.load(camera_run.final_model, weights_only=True)
+    torch.save({**state, "extra": Payload(marker)}, crafted)
+    config = TrainConfig.load(camera_run.config)
+    with pytest.raises(UntrustedFileError, match=r"crafted\.ckpt holds pickled Python objects .*--trust-model"):
+        load_policy(crafted, config.env, camera_run.sheeprl_config)
+    assert not marker.exists()
+    out = tmp_path / "res"
+    code = main(["evaluate", str(camera_run.path), "--model", str(crafted), "--out", str(out), "--zones", "0",
+                 "--episodes", "1", "--repeats", "1", "--no-progress"])  # fmt: skip
+    assert code == 2 and "holds pickled Python objects" in capsys.readouterr().err
+    assert not marker.exists() and not out.exists()
+    load_policy(crafted, config.env, camera_run.sheeprl_config, trusted=True)  # the user says it is trusted
+    assert marker.exists()
+
+
+def test_sheeprl_yaml_naming_other_classes_is_refused(camera_run, tmp_path):
+    import yaml
+
+    config = TrainConfig.load(camera_run.config)
+    cfg = yaml.safe_load(camera_run.sheeprl_config.read_text())
+    cfg["algo"]["actor"]["cls"] = "subprocess.Popen"
+    crafted = tmp_path / "sheeprl.yaml"
+    crafted.write_text(yaml.safe_dump(cfg))
+    with pytest.raises(UntrustedFileError, match=r"algo\.actor\.cls: 'subprocess.Popen', a class to build"):
+        load_policy(camera_run.final_model, config.env, crafted)
+
+
+def test_resume_loads_checkpoint_and_buffer_as_data(camera_run, tmp_path):
+    from deniednav.agents.dreamer.files import pickled_globals
+
+    model = camera_run.path / camera_run.read_state().checkpoint / "model.ckpt"
+    buffer = camera_run.sheeprl_buffer(model.parent.name)
+    for path in (model, buffer, camera_run.final_model, camera_run.best_model):  # tensors only: no class is named
+        assert {name.split()[0] for name in pickled_globals(path)} <= {"torch", "torch._utils", "collections"}, path
+    copy = RunDir(shutil.copytree(camera_run.path, tmp_path / "copy"), "dreamerv3")
+    copy.write_state(replace(copy.read_state(), status="running", steps=200))
+    marker = tmp_path / "marker"
+    crafted = copy.sheeprl_buffer(model.parent.name)
+    import torch
+
+    torch.save(Payload(marker), crafted)  # a replay buffer pickled as objects, as sheeprl (and deniednav) saved them
+    before = copy.state_file.read_text(), copy.episodes.read_text()
+    config = replace(TrainConfig.load(copy.config), out=str(copy.path))
+    with pytest.raises(UntrustedFileError, match=r"buffer_rank_0\.pt holds a pickled replay buffer"):
+        train(config, resume=True, progress=False)
+    assert not marker.exists()
+    assert (copy.state_file.read_text(), copy.episodes.read_text()) == before
 
 
 def test_resume_after_sigkill(tmp_path):
@@ -155,7 +222,7 @@ def test_cli_errors_before_anything_is_written(tmp_path, monkeypatch, capsys):
     out = tmp_path / "never"
     base = ["train", "--algo", "dreamerv3", "--preset", "smoke", "--steps", "100", "--out", str(out)]
     assert main([*base, "--sheeprl", "algo.horizon_typo=3"]) == 2
-    assert "sheeprl does not know ['algo.horizon_typo=3']" in capsys.readouterr().err
+    assert "'algo.horizon_typo' is not on deniednav's allowlist" in capsys.readouterr().err
     if not torch.cuda.is_available():
         assert main([*base, "--device", "cuda"]) == 2
         assert "sees no CUDA GPU" in capsys.readouterr().err

@@ -22,12 +22,20 @@ import yaml
 
 from deniednav.agents.dreamer.config import observation_keys
 from deniednav.agents.dreamer.env import DictObservation, make_env, sheeprl_observation_space
+from deniednav.agents.dreamer.files import load_checkpoint
 from deniednav.agents.dreamer.requirement import sheeprl_version
 from deniednav.agents.vec_env import channels_first
 from deniednav.envs.config import EnvConfig
 from deniednav.envs.observations import observation_space
 from deniednav.envs.vector_env import ACTION_LOW
+from deniednav.trust import UntrustedFileError
 
+CODE_REFERENCES = frozenset({
+    "torch.nn.SiLU", "torch.optim.Adam", "sheeprl.models.models.LayerNorm",
+    "sheeprl.models.models.LayerNormChannelLast", "sheeprl.algos.dreamer_v3.agent.Actor",
+})  # fmt: skip
+"""The classes a run's ``sheeprl.yaml`` may name for its networks: those of sheeprl's DreamerV3 recipe, which
+:data:`~deniednav.agents.dreamer.options.ALLOWED` does not let an option change."""
 LAYOUT_KEY = "deniednav"
 """The entry of a checkpoint that names the observation layout it was trained on."""
 
@@ -126,26 +134,50 @@ def policy_from_state(state: dict[str, Any], sheeprl_config: dict[str, Any], con
     return DreamerV3Policy(player, fabric, config)
 
 
-def load_policy(path: Path | str, config: EnvConfig, sheeprl_config: Path | str, device: str = "auto"
-                ) -> DreamerV3Policy:  # fmt: skip
+def load_policy(path: Path | str, config: EnvConfig, sheeprl_config: Path | str, device: str = "auto", *,
+                trusted: bool = False) -> DreamerV3Policy:  # fmt: skip
     """Load a DreamerV3 checkpoint (``model.ckpt``, ``best_model.ckpt`` or ``final_model.ckpt``) trained on
-    ``config``'s observations, with the run's composed sheeprl configuration (``sheeprl.yaml``)."""
-    state = read_checkpoint(path, config)
+    ``config``'s observations, with the run's composed sheeprl configuration (``sheeprl.yaml``). Neither runs code
+    from its file unless ``trusted`` (:func:`read_checkpoint`, :func:`check_code_references`)."""
+    state = read_checkpoint(path, config, trusted=trusted)
     cfg = yaml.safe_load(Path(sheeprl_config).read_text())
+    if not trusted:
+        check_code_references(cfg, sheeprl_config)
     return policy_from_state(state, cfg, config, device)
 
 
-def read_checkpoint(path: Path | str, config: EnvConfig) -> dict[str, Any]:
-    """A DreamerV3 checkpoint's contents, with a clear error when the file is missing, corrupt, not a DreamerV3
-    checkpoint, or trained on observations other than ``config``'s."""
-    import torch
+def check_code_references(cfg: Any, path: Path | str) -> None:
+    """Refuse a ``sheeprl.yaml`` whose networks name classes deniednav's configuration never names: sheeprl's
+    ``build_agent`` locates every ``cls``, ``_target_`` and ``*_act`` of ``algo`` and calls it with the file's
+    arguments (:class:`~deniednav.trust.UntrustedFileError`)."""
+    algo = cfg.get("algo") if isinstance(cfg, dict) else None
+    if not isinstance(algo, dict):
+        raise ValueError(f"{path} is not a sheeprl configuration: it has no algo section")
+    stack: list[tuple[str, Any]] = [("algo", algo)]
+    while stack:
+        where, node = stack.pop()
+        items = node.items() if isinstance(node, dict) else enumerate(node) if isinstance(node, list) else ()
+        for key, value in items:
+            name = f"{where}.{key}"
+            if isinstance(value, (dict, list)):
+                stack.append((name, value))
+            elif (key in ("cls", "_target_") or str(key).endswith("_act")) and value not in CODE_REFERENCES:
+                raise UntrustedFileError(path, f"{name}: {value!r}, a class to build that deniednav does not name")
 
+
+def read_checkpoint(path: Path | str, config: EnvConfig, *, trusted: bool = False) -> dict[str, Any]:
+    """A DreamerV3 checkpoint's contents, loaded with ``weights_only=True``, with a clear error when the file is
+    missing, corrupt, not a DreamerV3 checkpoint, or trained on observations other than ``config``'s. A file that
+    names other Python objects than tensors is an :class:`~deniednav.trust.UntrustedFileError`, loaded as a pickle
+    only if ``trusted``."""
     sheeprl_version()
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"no DreamerV3 checkpoint at {path}")
     try:
-        state = torch.load(path, map_location="cpu", weights_only=False)
+        state = load_checkpoint(path, trusted=trusted)
+    except UntrustedFileError:
+        raise
     except Exception as exc:  # torch.load raises many kinds on a corrupt or foreign file
         raise ValueError(f"{path} is not a DreamerV3 checkpoint (it cannot be read: {exc})") from exc
     if not isinstance(state, dict) or not {"world_model", "actor"} <= set(state):
