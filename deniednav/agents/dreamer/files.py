@@ -14,6 +14,7 @@ import pickle
 import pickletools
 import re
 import zipfile
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -33,7 +34,9 @@ class _LegacyBufferFiles:
         return []
 
 
-LEGACY_GLOBALS = [(_LegacyBufferFiles, "sheeprl.utils.fs.BufferFiles")]
+LEGACY_GLOBALS: list[Callable[..., Any] | tuple[Callable[..., Any], str]] = [
+    (_LegacyBufferFiles, "sheeprl.utils.fs.BufferFiles")
+]
 """What ``weights_only`` loading needs beyond tensors, for the checkpoints of earlier deniednav runs."""
 
 
@@ -55,8 +58,10 @@ def load_checkpoint(path: Path, *, trusted: bool = False) -> Any:
 
 def _culprit(exc: Exception) -> str:
     """What ``weights_only`` loading refused, as torch names it."""
-    found = re.search(r"GLOBAL ([\w.]+)|global: ([\w.]+)|unrecognized function ([^\s]+)|but got (<[^>]+>)", str(exc))
-    return next((g for g in found.groups() if g), "an object") if found else "objects weights_only refuses"
+    for pattern in (r"GLOBAL ([\w.]+)", r"unrecognized function (\S+)", r"but got (<[^>]+>)"):
+        if found := re.search(pattern, str(exc)):
+            return found.group(1)
+    return "objects that weights_only loading refuses"
 
 
 def pickled_globals(path: Path) -> set[str]:
@@ -64,7 +69,8 @@ def pickled_globals(path: Path) -> set[str]:
     with zipfile.ZipFile(path) as archive:
         (name,) = [n for n in archive.namelist() if n.endswith("/data.pkl") or n == "data.pkl"]
         data = archive.read(name)
-    found, strings = set(), []
+    found: set[str] = set()
+    strings: list[str] = []
     for op, arg, _ in pickletools.genops(data):
         if op.name == "GLOBAL":
             found.add(str(arg))
