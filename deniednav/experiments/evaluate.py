@@ -46,7 +46,7 @@ def load_run_policy(
     if config.algo == "dreamerv3":
         from deniednav.agents.dreamer.policy import load_policy
 
-        policy: Any = load_policy(path, config.env, run.sheeprl_config, device=device)
+        policy: Any = load_policy(path, config.env, run.sheeprl_config, device=device, trusted=trusted)
     else:
         policy = load_model(config, path, device=device, trusted=trusted)
     info = PolicyInfo(policy_id or run.path.resolve().name, config.env, config.to_dict())

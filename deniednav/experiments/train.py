@@ -33,7 +33,7 @@ def train(
     if config.algo == "dreamerv3":
         from deniednav.experiments.dreamer_train import train_dreamer
 
-        return train_dreamer(config, resume=resume, force=force, progress=progress)
+        return train_dreamer(config, resume=resume, force=force, progress=progress, trusted=trusted)
     run = RunDir(config.run_dir, config.algo)
     state = prepare_run(run, config, resume=resume, force=force)
     if state.status == "done":
