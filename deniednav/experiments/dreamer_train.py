@@ -14,7 +14,7 @@ from deniednav.agents.dreamer.policy import read_checkpoint
 from deniednav.agents.dreamer.requirement import sheeprl_version
 from deniednav.agents.params import DreamerV3Params
 from deniednav.experiments.config import TrainConfig
-from deniednav.experiments.prepare import prepare_run
+from deniednav.experiments.prepare import RunSession
 from deniednav.experiments.run_dir import RunDir
 
 TB_NAME = "dreamer_v3"
@@ -50,13 +50,15 @@ def sheeprl_config(config: TrainConfig, run: RunDir, *, step_offset: int = 0, re
     return cfg
 
 
-def train_dreamer(config: TrainConfig, *, resume: bool = False, force: bool = False, progress: bool = True) -> Path:
-    """:func:`deniednav.train` for ``dreamerv3``: the sheeprl configuration is composed (and so checked) before the
-    run directory is touched; then sheeprl trains in this process, its hooks writing the run directory."""
+def train_dreamer(config: TrainConfig, session: RunSession, *, resume: bool = False, force: bool = False,
+                  progress: bool = True) -> Path:  # fmt: skip
+    """:func:`deniednav.train` for ``dreamerv3``, in its locked ``session``: the sheeprl configuration is composed
+    (and so checked) before the run directory is written; then sheeprl trains in this process, its hooks writing
+    the run directory."""
     sheeprl_version()
-    run = RunDir(config.run_dir, config.algo)
+    run = session.run
     resolve(sheeprl_config(config, run, progress=False))  # an unknown, forbidden or broken sheeprl option fails here
-    state = prepare_run(run, config, resume=resume, force=force)
+    state = session.prepare(config, resume=resume, force=force)
     if state.status == "done":
         print(f"{run.path} is already trained to {state.steps} steps; nothing to do")
         return run.path

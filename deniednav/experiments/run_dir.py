@@ -3,6 +3,8 @@
 ::
 
     RUN/
+      manifest.json       what the run writes: its files and the folders it created, all that --force deletes
+      .lock               locked by the process that trains the run
       config.yaml         the resolved TrainConfig
       state.json          running | done, steps at the last checkpoint, best evaluation, wall time
       episodes.csv        one row per finished training episode: step, env, return, length, outcome
@@ -31,6 +33,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
 from deniednav.evaluation.records import write_text_atomic
+from deniednav.experiments.manifest import LOCK_FILE, MANIFEST_FILE
 
 MODEL_SUFFIX = {"dreamerv3": ".ckpt"}
 """The model file suffix of the algorithms that do not save SB3 ``.zip`` files."""
@@ -63,6 +66,10 @@ class RunDir:
         self.path = Path(path)
         self.model_suffix = MODEL_SUFFIX.get(algo or "", ".zip")
         """``.zip`` (SB3) or ``.ckpt`` (sheeprl): the suffix of every model file of the run."""
+        self.manifest = self.path / MANIFEST_FILE
+        """What the run wrote (:mod:`~deniednav.experiments.manifest`): all that ``--force`` may delete."""
+        self.lock_file = self.path / LOCK_FILE
+        """Locked by the process training the run."""
         self.config = self.path / "config.yaml"
         self.state_file = self.path / "state.json"
         self.episodes = self.path / "episodes.csv"
@@ -89,14 +96,12 @@ class RunDir:
     def write_state(self, state: RunState) -> None:
         write_text_atomic(json.dumps(asdict(state), indent=2), self.state_file)
 
-    def clear(self) -> None:
-        """Remove what a run writes (``--force``), leaving files deniednav does not know alone."""
-        for path in (self.config, self.state_file, self.episodes, self.evaluations, self.sheeprl_config,
-                     *(self.path / f"{name}{suffix}" for name in ("best_model", "final_model")
-                       for suffix in {".zip", *MODEL_SUFFIX.values()})):  # fmt: skip
-            path.unlink(missing_ok=True)
-        for folder in (self.tensorboard, self.checkpoints):
-            shutil.rmtree(folder, ignore_errors=True)
+    def own_files(self) -> tuple[str, ...]:
+        """The names of the files this run writes at the top of its directory (what its manifest lists)."""
+        files = [self.config, self.state_file, self.episodes, self.evaluations, self.best_model, self.final_model]
+        if self.model_suffix == MODEL_SUFFIX["dreamerv3"]:
+            files.append(self.sheeprl_config)
+        return tuple(path.name for path in files)
 
     # ----------------------------------------------------------- checkpoints
 

@@ -12,7 +12,7 @@ from deniednav.agents.builders import build_model, load_model
 from deniednav.agents.vec_env import DeniedNavSB3VecEnv
 from deniednav.experiments.callback import RunCallback
 from deniednav.experiments.config import TrainConfig
-from deniednav.experiments.prepare import check_device, prepare_run
+from deniednav.experiments.prepare import RunSession, check_device
 from deniednav.experiments.run_dir import RunDir, RunState
 
 TB_NAME = "train"
@@ -23,39 +23,57 @@ def train(config: TrainConfig, *, resume: bool = False, force: bool = False, pro
 
     A directory that already holds a run is refused, unless ``resume`` (continue the same run from its last
     checkpoint to the same total; a finished run is returned as it is) or ``force`` (delete that run's files and
-    start over). Nothing is overwritten before these checks pass.
+    start over: deletes what that run's manifest lists, nothing else). The run directory is locked while training:
+    a second process training the same directory is refused. The environments and the model are built before
+    anything is written, and a new run that fails before its first checkpoint is undone, so the corrected command
+    starts afresh.
     """
     check_device(config.params.device)
-    if config.algo == "dreamerv3":
-        from deniednav.experiments.dreamer_train import train_dreamer
-
-        return train_dreamer(config, resume=resume, force=force, progress=progress)
     run = RunDir(config.run_dir, config.algo)
-    state = prepare_run(run, config, resume=resume, force=force)
-    if state.status == "done":
-        print(f"{run.path} is already trained to {state.steps} steps; nothing to do")
-        return run.path
-    env = DeniedNavSB3VecEnv(config.env, config.params.n_envs)
+    with RunSession(run) as session:  # locked; a new run that fails before its first checkpoint is undone
+        if config.algo == "dreamerv3":
+            from deniednav.experiments.dreamer_train import train_dreamer
+
+            return train_dreamer(config, session, resume=resume, force=force, progress=progress)
+        start = session.check(config, resume=resume, force=force)
+        if start.state.status == "done":
+            print(f"{run.path} is already trained to {start.state.steps} steps; nothing to do")
+            return run.path
+        env = DeniedNavSB3VecEnv(config.env, config.params.n_envs)
+        try:
+            # the model is built (or the checkpoint loaded) before anything is written: a config error or a
+            # corrupt checkpoint raises here
+            try:
+                model = _model(config, run, start.state, env)
+            except AssertionError as exc:  # SB3 checks some hyper-parameter combinations with assert
+                if start.state.checkpoint:
+                    raise
+                raise ValueError(f"Stable-Baselines3 refuses the {config.algo} hyper-parameters: {exc}") from exc
+            state = session.begin(config, start)
+            _learn(config, run, state, model, env, progress)
+        finally:
+            env.close()
+    return run.path
+
+
+def _learn(config: TrainConfig, run: RunDir, state: RunState, model: BaseAlgorithm, env: DeniedNavSB3VecEnv,
+           progress: bool) -> None:  # fmt: skip
+    """Train ``model`` to the run's total, writing the run directory as it goes; ``state.json`` says done at the end."""
     if config.curriculum_steps:  # the zones' size from the first reset on, which learn() does before any callback
         env.env_method("set_zone_scale", config.zone_scale(state.steps))
+    run.truncate_logs(state.steps)
+    callback = RunCallback(config, run, state, progress=progress)
+    remaining = config.steps - model.num_timesteps
     try:
-        model = _model(config, run, state, env)  # a corrupt checkpoint raises here, before any write
-        run.truncate_logs(state.steps)
-        callback = RunCallback(config, run, state, progress=progress)
-        remaining = config.steps - model.num_timesteps
-        try:
-            model.learn(remaining, callback=callback, tb_log_name=TB_NAME, reset_num_timesteps=not state.checkpoint)
-        except KeyboardInterrupt:
-            callback.flush()
-            print(f"\ninterrupted; continue with: deniednav train --resume {run.path}")
-            raise
-        if config.eval_every and callback.last_eval_step != model.num_timesteps:
-            callback.evaluate()
-        run.save_model(model, run.final_model)
-        run.write_state(replace(callback.state, status="done", steps=model.num_timesteps, wall_s=callback.wall_s()))
-    finally:
-        env.close()
-    return run.path
+        model.learn(remaining, callback=callback, tb_log_name=TB_NAME, reset_num_timesteps=not state.checkpoint)
+    except KeyboardInterrupt:
+        callback.flush()
+        print(f"\ninterrupted; continue with: deniednav train --resume {run.path}")
+        raise
+    if config.eval_every and callback.last_eval_step != model.num_timesteps:
+        callback.evaluate()
+    run.save_model(model, run.final_model)
+    run.write_state(replace(callback.state, status="done", steps=model.num_timesteps, wall_s=callback.wall_s()))
 
 
 def _model(config: TrainConfig, run: RunDir, state: RunState, env: DeniedNavSB3VecEnv) -> BaseAlgorithm:
