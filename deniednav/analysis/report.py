@@ -5,6 +5,8 @@ path plots and the configurations.
 
 from __future__ import annotations
 
+import os
+import shutil
 from collections.abc import Collection, Sequence
 from pathlib import Path
 from typing import Any
@@ -17,21 +19,18 @@ from deniednav.analysis.bars import success_bars
 from deniednav.analysis.curves import lr_curves, training_curves
 from deniednav.analysis.page import Page, Table
 from deniednav.analysis.paths import CONDITION, path_panels
+from deniednav.analysis.report_files import ReportFiles
+from deniednav.analysis.report_files import figures_dir as figures_dir  # where callers have always found it
 from deniednav.analysis.results import Results, load_results
 from deniednav.analysis.robustness import format_robustness, relative_success_curves
 from deniednav.analysis.seeds import seed_groups, seed_labels, seed_table, with_seed_means
 from deniednav.analysis.studies import DENIED_NAMES, effect_words, lr_studies, lr_title, study_groups
 from deniednav.analysis.tables import lr_table, overview_table, success_table
-from deniednav.evaluation.records import parse_json, write_text_atomic
+from deniednav.evaluation.records import parse_json
 from deniednav.evaluation.robustness import RECOVERY_M, robustness_table
 
 DEFAULT_WINDOW = 100
 """Episodes in the rolling mean of the training curves."""
-
-
-def figures_dir(out: Path) -> Path:
-    """Where the report at ``out`` keeps its figure files: ``<out stem>_figures/`` beside it."""
-    return out.parent / f"{out.stem}_figures"
 
 
 def write_report(
@@ -43,8 +42,10 @@ def write_report(
 
     ``out`` (must end in ``.html``) is one self-contained page, figures embedded as base64 PNG, each
     ``<img>`` tagged ``data-figure="<name>"``. Its twin ``out.with_suffix(".md")`` links the figure files,
-    written as ``<name>.svg`` and ``<name>.png`` to :func:`figures_dir`; SVG and PNG files left there by an
-    earlier report are removed first, so the folder holds exactly what the report shows. Errors about the
+    written as ``<name>.svg`` and ``<name>.png`` to :func:`figures_dir`; the figures of an earlier report that
+    this one does not show are removed. The report overwrites or deletes only files it wrote, unchanged since
+    (:mod:`~deniednav.analysis.report_files`): another file of those names is a
+    :class:`~deniednav.analysis.report_files.ForeignFileError` naming it, before anything is written. Errors about the
     results come from :func:`~deniednav.analysis.results.load_results`. ``progress`` shows a bar over the path
     figures, the slow part (about a second each). ``sources`` limits the report to those results directories;
     ``path_policies`` limits the path plots to those policy ids (None = every policy). ``jobs``, a caption and a
@@ -54,26 +55,30 @@ def write_report(
     if out.suffix != ".html":
         raise ValueError(f"the report must be an .html file, got {out}")
     results = load_results(Path(results_dir), sources)
-    folder = figures_dir(out)
-    for stale in [*folder.glob("*.svg"), *folder.glob("*.png")]:
-        stale.unlink()
-    page = Page(folder, md_prefix=folder.name)
-    if jobs is not None:
-        page.heading(2, "Studies")
-        page.text(jobs[0])
-        page.table(jobs[1])
-    _overview(page, results, Path(results_dir))
-    _success_sections(page, results)
-    _robustness_section(page, results)
-    _training_section(page, results, window)
-    _lr_section(page, results, window)
-    _paths_section(page, results, progress, path_policies)
-    _configurations(page, results)
-    title = "deniednav report"
-    md = out.with_suffix(".md")
-    write_text_atomic(page.render_html(title), out)
-    write_text_atomic(page.render_markdown(title), md)
-    return out, md
+    files = ReportFiles(out)
+    files.check([files.html, files.markdown])  # before the slow part; the figures once drawn, before any is moved
+    created = not files.folder.exists()
+    build = files.folder / f".tmp{os.getpid()}"
+    try:
+        page = Page(build, md_prefix=files.folder.name)
+        if jobs is not None:
+            page.heading(2, "Studies")
+            page.text(jobs[0])
+            page.table(jobs[1])
+        _overview(page, results, Path(results_dir))
+        _success_sections(page, results)
+        _robustness_section(page, results)
+        _training_section(page, results, window)
+        _lr_section(page, results, window)
+        _paths_section(page, results, progress, path_policies)
+        _configurations(page, results)
+        title = "deniednav report"
+        files.replace(page.render_html(title), page.render_markdown(title), page.written)
+    finally:
+        shutil.rmtree(build, ignore_errors=True)
+        if created and files.folder.is_dir() and not any(files.folder.iterdir()):
+            files.folder.rmdir()
+    return files.html, files.markdown
 
 
 def _overview(page: Page, results: Results, root: Path) -> None:

@@ -17,7 +17,7 @@ def full_report(full_root, tmp_path_factory):
 
 
 def figure_files(html_path):
-    return sorted(figures_dir(html_path).iterdir())
+    return sorted(p for p in figures_dir(html_path).iterdir() if p.suffix in (".svg", ".png"))
 
 
 def test_both_pages_exist_and_every_figure_is_svg_and_png(full_report):
@@ -74,13 +74,55 @@ def test_text_is_escaped(tmp_path):
     assert "ppo&lt;b&gt;&amp;co" in html and "ppo<b>" not in html
 
 
-def test_a_rerun_removes_stale_figures(lidar_root, tmp_path):
+def test_a_rerun_removes_its_own_stale_figures_and_keeps_foreign_ones(lidar_root, tmp_path):
     out = tmp_path / "r.html"
-    stale = figures_dir(out) / "old_figure.png"
-    stale.parent.mkdir(parents=True)
-    stale.write_bytes(b"old")
     write_report(lidar_root, out)
-    assert not stale.exists()
+    own = [p for p in figure_files(out) if p.name.startswith("paths_")]
+    assert own
+    foreign = [figures_dir(out) / "old_figure.png", figures_dir(out) / "mine.svg"]
+    for path in foreign:
+        path.write_bytes(b"not the report's")
+    write_report(lidar_root, out, path_policies=())  # no path plots this time
+    assert not any(p.exists() for p in own)
+    assert all(p.read_bytes() == b"not the report's" for p in foreign)
+    assert not [p for p in figures_dir(out).iterdir() if p.name.startswith(".tmp")]
+
+
+def test_refuses_to_overwrite_what_it_did_not_write(lidar_root, tmp_path):
+    out = tmp_path / "r.html"
+    md = out.with_suffix(".md")
+    md.write_text("my notes")
+    with pytest.raises(FileExistsError, match=r"r\.md was not written by deniednav report"):
+        write_report(lidar_root, out)
+    assert md.read_text() == "my notes" and not out.exists() and not figures_dir(out).exists()
+    md.unlink()
+    write_report(lidar_root, out)  # then a rerun may replace its own files
+    write_report(lidar_root, out)
+    md.write_text(md.read_text() + "\nmy edit")
+    with pytest.raises(FileExistsError, match=r"r\.md was edited since"):
+        write_report(lidar_root, out)
+    assert md.read_text().endswith("my edit")
+
+
+def test_refuses_to_overwrite_a_foreign_figure_of_the_same_name(lidar_root, tmp_path):
+    out = tmp_path / "r.html"
+    figure = figures_dir(out) / "training_curves.png"
+    figure.parent.mkdir()
+    figure.write_bytes(b"mine")
+    with pytest.raises(FileExistsError, match=r"training_curves\.png was not written"):
+        write_report(lidar_root, out)
+    assert figure.read_bytes() == b"mine" and not out.exists() and not out.with_suffix(".md").exists()
+    assert sorted(p.name for p in figure.parent.iterdir()) == ["training_curves.png"]
+
+
+def test_cli_refuses_a_foreign_html(lidar_root, tmp_path, capsys):
+    from deniednav.cli import main
+
+    out = tmp_path / "x.html"
+    out.write_text("<p>mine</p>")
+    assert main(["report", str(lidar_root), "--out", str(out)]) == 2
+    assert f"{out} was not written by deniednav report" in capsys.readouterr().err
+    assert out.read_text() == "<p>mine</p>"
 
 
 def test_errors(tmp_path, lidar_root):
