@@ -140,7 +140,8 @@ def _add_train_parser(sub: Any) -> None:
         "--eval-episodes", type=int, help=f"episodes of each evaluation (default: {default['eval_episodes']})"
     )
     p.add_argument("--resume", metavar="RUN_DIR", help="continue the run in RUN_DIR from its last checkpoint")
-    p.add_argument("--force", action="store_true", help="delete the run already in --out and start over")
+    p.add_argument("--force", action="store_true",
+                   help="delete the run in --out (only what its manifest.json lists) and start over")  # fmt: skip
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--threads", type=int, default=None, help="PyTorch CPU threads (default: PyTorch's choice)")
     add_dataclass_arguments(p, EnvConfig)
@@ -242,7 +243,8 @@ def _add_report_parser(sub: Any) -> None:
                                    "like the paper's studies, with the configs that produced them.")  # fmt: skip
     p.add_argument("results_dir", help="a results directory, a folder holding several, or a suite's store")
     p.add_argument("--out", help="the HTML page to write (default: report.html, STORE/report.html for a store); the "
-                   "Markdown twin and a <name>_figures/ folder of SVG and PNG files go beside it")  # fmt: skip
+                   "Markdown twin and a <name>_figures/ folder of SVG and PNG files go beside it; files of those names "
+                   "that no earlier report wrote are refused")  # fmt: skip
     p.add_argument("--window", type=int, default=100,
                    help="training episodes in the rolling mean of the training curves (default: 100)")  # fmt: skip
     p.add_argument("--no-progress", action="store_true", help="no progress bar")

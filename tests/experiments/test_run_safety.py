@@ -131,3 +131,23 @@ def test_a_failure_after_a_checkpoint_keeps_the_run_to_resume(tmp_path, monkeypa
     monkeypatch.undo()
     train(config, resume=True, progress=False)
     assert run.read_state().status == "done"
+
+
+def test_force_over_a_dreamer_run_deletes_only_what_its_manifest_lists(tmp_path):
+    pytest.importorskip("sheeprl")
+    from deniednav.experiments.config import make_train_config
+
+    out = tmp_path / "r"
+    dreamer = make_train_config("dreamerv3", "lidar", steps=100, preset="smoke", out=str(out), checkpoint_every=100,
+                                eval_every=0)  # fmt: skip
+    train(dreamer, progress=False)
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert {"sheeprl.yaml", "final_model.ckpt", "best_model.ckpt"} <= set(manifest["files"])
+    assert manifest["folders"] == ["tb", "checkpoints"]
+    foreign = ["tb/mine.txt", "checkpoints/mine.txt", "notes.txt"]
+    write_foreign(out, foreign)
+    train(tiny_config("ppo", steps=128, out=out), force=True, progress=False)  # another run in its place
+    assert_foreign(out, foreign)
+    assert not (out / "sheeprl.yaml").exists() and not (out / "final_model.ckpt").exists()
+    assert not (out / "tb" / "dreamer_v3").exists() and not (out / "checkpoints" / "checkpoint_buffers").exists()
+    assert RunDir(out).read_state().status == "done"
