@@ -1,6 +1,8 @@
 """The report of an experiment suite's results store, read from its files: ``store.yaml`` (the suite, its job ids)
-and ``jobs.parquet`` (each job's state and directory). It covers the suite's finished evaluations, opens with its
-studies and the state of their jobs, and draws path plots for the policies of the studies that ask for them.
+and ``jobs.parquet`` (each job's state and directory). It covers the finished evaluations of the suite's current
+jobs, and only directories whose ``job.json`` holds that job's id (never an earlier definition's records), opens
+with its studies and the state of their jobs, and draws path plots for the policies of the studies that ask for
+them.
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ import pandas as pd
 
 from deniednav.analysis.page import Table
 from deniednav.analysis.report import DEFAULT_WINDOW, write_report
+from deniednav.experiments.identity import stored_id
 from deniednav.experiments.store import IDENTITY_FILE, ResultsStore
 
 
@@ -31,6 +34,7 @@ def write_store_report(
     store = Path(store)
     identity, jobs = _read(store)
     done = jobs[(jobs["kind"] == "evaluate") & (jobs["state"] == "done")]
+    done = done[[stored_id(store / p) == i for p, i in zip(done["output"], done["job_id"], strict=True)]]
     if done.empty:
         raise FileNotFoundError(f"{store} holds no finished evaluation yet: nothing to report")
     definition = identity.get("definition") or {}

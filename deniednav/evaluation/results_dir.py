@@ -19,7 +19,9 @@ from deniednav.evaluation.records import write_atomic, write_text_atomic
 from deniednav.evaluation.robustness import robustness_table
 
 RESULT_FILES = ("episodes.parquet", "steps.parquet", "repeats.csv", "summary.csv", "robustness.csv",
-                "evaluation.yaml", "training_episodes.csv")  # fmt: skip
+                "evaluation.yaml", "training_episodes.csv", "job.json")  # fmt: skip
+"""The files of a results directory (``job.json``: the identity of the suite's job that wrote it, written beside
+the others by :mod:`deniednav.experiments.worker`)."""
 
 
 def check_out(out: Path, force: bool) -> None:

@@ -1,15 +1,16 @@
 """A suite at a budget, expanded into jobs: training runs and the evaluations of their policies.
 
-Every job's id is the content hash of its resolved config (:func:`job_id`): the full :class:`TrainConfig` for a
-training job (its output directory aside), and the training job's id plus the full :class:`EvalSpec` for an
-evaluation job. A run that several studies ask for is therefore one job, and a store recognises, run after run,
-which jobs it already holds.
+Every job's id is the content hash of its identity (:mod:`deniednav.experiments.identity`): the values of its
+resolved config that differ from their defaults, a map file's content hash in place of its path, and
+:data:`~deniednav.experiments.identity.BEHAVIOUR_VERSION`. For a training job that is its :class:`TrainConfig`
+(its output directory aside), for an evaluation job its training job's id, policy id, model and
+:class:`EvalSpec`. A run that several studies ask for is therefore one job, a store recognises, run after run,
+which jobs it already holds, and a field added with a default that keeps today's behaviour changes no id.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import hashlib
 import itertools
 import json
 from collections.abc import Iterator, Mapping
@@ -20,11 +21,11 @@ from deniednav.envs.config import EnvConfig
 from deniednav.evaluation.spec import MODALITY_DENIED
 from deniednav.experiments.budgets import Budget
 from deniednav.experiments.config import TrainConfig, make_train_config
+from deniednav.experiments.identity import ID_LENGTH, eval_identity, job_id, map_identity, train_identity
 from deniednav.experiments.suite import Evaluation, Suite, TrainGrid
 
+__all__ = ["ID_LENGTH", "Job", "Outcome", "count_by_study", "expand", "job_id", "train_name"]
 KINDS = ("train", "evaluate")
-ID_LENGTH = 16
-"""Hex digits of a job id (64 bits of the SHA-256)."""
 EVAL_NUM_ENVS = 100
 """Environments side by side in an evaluation job (the records do not depend on it)."""
 
@@ -34,7 +35,7 @@ class Job:
     """One unit of work of a suite, run in its own process."""
 
     id: str
-    """Content hash of ``config`` (see :func:`job_id`)."""
+    """Content hash of ``identity`` (see :func:`job_id`)."""
     kind: str
     """``train`` or ``evaluate``."""
     name: str
@@ -50,14 +51,18 @@ class Job:
     """CPU cores it asks for (and PyTorch threads it uses)."""
     gpus: int = 0
     """GPUs it asks for: 1 for jobs on a CUDA device."""
+    identity: Mapping[str, Any] = dataclasses.field(default_factory=dict)
+    """What ``id`` hashes (:mod:`deniednav.experiments.identity`): ``config`` without its defaults, map files by
+    content."""
 
     @property
     def output(self) -> str:
-        """Where it writes, relative to the store: ``runs/<name>-<id8>`` or ``results/<policy>-<id8>/<evaluation>``."""
+        """Where it writes, relative to the store: ``runs/<name>-<id8>``, or
+        ``results/<policy>-<train id8>/<evaluation>-<id8>`` (two definitions of an evaluation never share one)."""
         if self.kind == "train":
             return f"runs/{self.name}-{self.id[:8]}"
         policy, evaluation = self.name.split("/")
-        return f"results/{policy}-{self.config['train'][:8]}/{evaluation}"
+        return f"results/{policy}-{self.config['train'][:8]}/{evaluation}-{self.id[:8]}"
 
     @property
     def run_output(self) -> str:
@@ -79,12 +84,6 @@ class Outcome:
     """The traceback, when it failed."""
 
 
-def job_id(kind: str, content: Mapping[str, Any]) -> str:
-    """The content hash of a job: SHA-256 of its kind and config as canonical JSON (sorted keys, no spaces)."""
-    text = json.dumps({"kind": kind, "config": content}, sort_keys=True, separators=(",", ":"), allow_nan=False)
-    return hashlib.sha256(text.encode()).hexdigest()[:ID_LENGTH]
-
-
 def expand(suite: Suite, budget_name: str) -> list[Job]:
     """Every job of ``suite`` at the budget ``budget_name``: training jobs first (in study order), then evaluations.
 
@@ -97,8 +96,8 @@ def expand(suite: Suite, budget_name: str) -> list[Job]:
     wanted: list[tuple[str, str, Evaluation]] = []  # (training job id, study, evaluation)
     for study in suite.studies:
         for index, grid in enumerate(study.train):
-            for config, name in _grid_configs(grid, budget, f"study {study.name!r}, train[{index}]"):
-                train = _merge(trains, _train_job(config, name, study.name))
+            for config, name, content in _grid_configs(grid, budget, f"study {study.name!r}, train[{index}]"):
+                train = _merge(trains, _train_job(config, name, content, study.name))
                 wanted += [(train.id, study.name, e) for e in suite.evaluations_of(study)
                            if config.env.modality in e.modalities]  # fmt: skip
     _check_tasks(trains, wanted)
@@ -110,8 +109,8 @@ def expand(suite: Suite, budget_name: str) -> list[Job]:
     return jobs
 
 
-def _grid_configs(grid: TrainGrid, budget: Budget, where: str) -> Iterator[tuple[TrainConfig, str]]:
-    """Each run of the grid, with its name."""
+def _grid_configs(grid: TrainGrid, budget: Budget, where: str) -> Iterator[tuple[TrainConfig, str, dict[str, Any]]]:
+    """Each run of the grid, with its name and identity."""
     combos = itertools.product(grid.algos, grid.modalities, grid.goals or (None,), grid.zones,
                                grid.learning_rates or (None,), grid.seeds)  # fmt: skip
     for algo, modality, goal, zone, rate, seed in combos:
@@ -137,9 +136,13 @@ def _grid_configs(grid: TrainGrid, budget: Budget, where: str) -> Iterator[tuple
             plain_params.setdefault("device", "cuda" if on_gpu else "cpu")
             base = make_train_config(algo, modality, steps=steps, preset=budget.preset, seed=seed, env=plain_env,
                                      params=plain_params, **run)  # fmt: skip
-        except (TypeError, ValueError, AttributeError) as exc:
+            overrides = _difference(base.to_dict(), config.to_dict())
+            if "map" in overrides["env"]:  # by content, as in the id: the name does not depend on where it lies
+                overrides["env"]["map"] = map_identity(overrides["env"]["map"])
+            content = train_identity(config.to_dict())
+        except (TypeError, ValueError, AttributeError, OSError) as exc:
             raise ValueError(f"{where} ({algo}, {modality}, zone {zone:g}): {exc}") from exc
-        yield config, train_name(config, rate, _difference(base.to_dict(), config.to_dict()))
+        yield config, train_name(config, rate, overrides), content
 
 
 def _difference(base: dict[str, Any], config: dict[str, Any]) -> dict[str, Any]:
@@ -173,24 +176,29 @@ def _check_tasks(trains: dict[str, Job], wanted: list[tuple[str, str, Evaluation
 
 
 def _build(config: EnvConfig, built: set[str], what: str, studies: tuple[str, ...]) -> str:
-    """Build the task once (``built`` holds the keys of those already built); return its key."""
+    """Build the task once and reset it, so that its spawn and goal sampling runs (``built`` holds the keys of
+    those already built); return its key. A map on which no spawn and goal can be placed fails here."""
     from deniednav.envs.vector_env import DeniedNavVectorEnv
 
     key = json.dumps(dataclasses.asdict(config), sort_keys=True)
     if key not in built:
         try:
-            DeniedNavVectorEnv(1, **dataclasses.asdict(config)).close()
-        except (TypeError, ValueError, OSError) as exc:
+            env = DeniedNavVectorEnv(1, **dataclasses.asdict(config))
+            try:
+                env.reset(seed=0)
+            finally:
+                env.close()
+        except (TypeError, ValueError, RuntimeError, OSError) as exc:
             raise ValueError(f"{what} (studies {list(studies)}): {exc}") from exc
         built.add(key)
     return key
 
 
-def _train_job(config: TrainConfig, name: str, study: str) -> Job:
-    content = config.to_dict()
-    content.pop("out")
+def _train_job(config: TrainConfig, name: str, content: dict[str, Any], study: str) -> Job:
+    resolved = config.to_dict()
+    resolved.pop("out")
     gpus = 1 if config.params.device.startswith("cuda") else 0
-    return Job(job_id("train", content), "train", name, (study,), content, gpus=gpus)
+    return Job(job_id("train", content), "train", name, (study,), resolved, gpus=gpus, identity=content)
 
 
 def train_name(
@@ -223,9 +231,11 @@ def train_name(
 
 def _eval_job(train: Job, evaluation: Evaluation, budget: Budget, study: str) -> Job:
     spec = dataclasses.replace(evaluation.spec, episodes=budget.episodes, repeats=budget.repeats)
-    content = {"train": train.id, "policy_id": train.name, "spec": spec.to_dict(), "model": "final"}
-    return Job(job_id("evaluate", content), "evaluate", f"{train.name}/{evaluation.name}", (study,), content,
-               needs=train.id, gpus=train.gpus)  # fmt: skip
+    values = spec.to_dict()
+    config = {"train": train.id, "policy_id": train.name, "spec": values, "model": "final"}
+    content = eval_identity(train.id, train.name, values, "final")
+    return Job(job_id("evaluate", content), "evaluate", f"{train.name}/{evaluation.name}", (study,), config,
+               needs=train.id, gpus=train.gpus, identity=content)  # fmt: skip
 
 
 def _merge(jobs: dict[str, Job], job: Job) -> Job:

@@ -2,7 +2,9 @@
 
 Re-running the same command skips the jobs that are done, resumes the ones a dead process left running (a
 training run continues from its last checkpoint), and retries the ones that failed, once per run: a job that
-fails is recorded with its traceback and reported, while the others go on.
+fails is recorded with its traceback and reported, while the others go on. A job is done only if its directory
+holds its finished output and its own id (``job.json``); a store's directories without one (a store written
+before job identity files) are first taken over by the jobs they hold (:mod:`deniednav.experiments.migrate`).
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ from tqdm.auto import tqdm
 
 from deniednav.experiments.executors import Executor, make_executor
 from deniednav.experiments.jobs import Job, Outcome, expand
+from deniednav.experiments.migrate import adopt
 from deniednav.experiments.store import JobIndex, ResultsStore
 from deniednav.experiments.suite import Suite
 from deniednav.experiments.worker import is_complete
@@ -34,6 +37,8 @@ class SuiteRun:
     """Done at the end, the skipped ones included."""
     failed: tuple[tuple[str, str], ...]
     """``(job name, last line of its error)`` of every job that failed."""
+    adopted: int = 0
+    """Finished jobs found in directories without ``job.json`` (a store written before them), and kept."""
 
 
 def run_suite(
@@ -53,6 +58,7 @@ def run_suite(
     try:
         with store.open(suite, budget, [j.id for j in jobs]):
             index = JobIndex(store)
+            adopted = adopt(store.root, jobs)
             states = index.sync(jobs, _complete(jobs, store.root))
             skipped = sum(s == "done" for s in states.values())
             scheduler = _Scheduler(jobs, states, index, runner)
@@ -63,7 +69,7 @@ def run_suite(
     finally:
         runner.close()
     failed = tuple((j.name, _last_line(str(index.rows[j.id]["error"]))) for j in jobs if j.id in scheduler.failed)
-    return SuiteRun(len(jobs), skipped, len(scheduler.done), failed)
+    return SuiteRun(len(jobs), skipped, len(scheduler.done), failed, len(adopted))
 
 
 def _complete(jobs: list[Job], root: Path) -> dict[str, bool]:

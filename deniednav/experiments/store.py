@@ -3,16 +3,23 @@
 ::
 
     STORE/
-      store.yaml          the suite and budget this store belongs to, the suite as it was last run and its job ids
+      store.yaml          the suite and budget this store belongs to, the suite as it was last run, its job ids,
+                          and the store's format (FORMAT_VERSION)
       jobs.parquet        the index: one row per job (INDEX_COLUMNS), rewritten atomically on every change
-      runs/<policy>-<id8>/                     a training job's run directory (deniednav train's layout)
-      results/<policy>-<id8>/<evaluation>/     an evaluation job's results directory (deniednav evaluate's)
+      runs/<policy>-<id8>/                            a training job's run directory (deniednav train's layout)
+      results/<policy>-<train id8>/<evaluation>-<id8>/  an evaluation job's results directory (deniednav evaluate's)
       logs/<job id>.log   what a job printed
       report.html         the report of every evaluation of the suite (with report.md and report_figures/)
 
-Only the process that runs the suite writes the index and ``store.yaml``; jobs write their own directories,
-each atomically or resumably, so a store on shared storage can be written by jobs on many machines. One lock
-file keeps two suite processes off one store.
+Every run and results directory holds its job's ``job.json`` (:mod:`deniednav.experiments.identity`), so what is
+done is known from the directories alone. Only the process that runs the suite writes the index and
+``store.yaml``; jobs write their own directories, each atomically or resumably, so a store on shared storage can
+be written by jobs on many machines. One lock file keeps two suite processes off one store.
+
+A store whose ``store.yaml`` is lost or moved away (a corrupt one is an error saying so) is taken over by the
+next ``deniednav run`` if it still holds a readable ``jobs.parquet``: the finished jobs are recognised by their
+``job.json``. The directories of a store written before job identity files (no ``format`` in ``store.yaml``)
+are migrated by :mod:`deniednav.experiments.migrate`.
 """
 
 from __future__ import annotations
@@ -31,6 +38,7 @@ import pandas as pd
 import yaml
 
 from deniednav.evaluation.records import write_atomic, write_text_atomic
+from deniednav.experiments.identity import FORMAT_VERSION
 from deniednav.experiments.jobs import Job
 from deniednav.experiments.suite import Suite
 
@@ -84,8 +92,10 @@ class ResultsStore:
             raise StoreError(f"--store {self.root} is a file, not a store directory")
         if not self.identity.is_file():
             if self.root.is_dir() and any(p.name not in (LOCK_FILE, JOBS_LOCK_FILE) for p in self.root.iterdir()):
-                raise StoreError(f"{self.root} is not empty and is not a deniednav store (no {IDENTITY_FILE}); "
-                                 "pick another --store")  # fmt: skip
+                if not self.index_file.is_file():
+                    raise StoreError(f"{self.root} is not empty and is not a deniednav store (no {IDENTITY_FILE}, "
+                                     f"no {INDEX_FILE}); pick another --store")  # fmt: skip
+                self.read_index()  # a store whose store.yaml was moved away: taken over if its index reads
             return
         data = self.read_identity()
         owner, at = data["suite"], data["budget"]
@@ -94,23 +104,29 @@ class ResultsStore:
                              f"{budget!r}: pick another --store (a store holds one suite at one budget)")  # fmt: skip
 
     def read_identity(self) -> dict[str, Any]:
-        """``store.yaml``: ``suite``, ``budget``, ``jobs`` (the current job ids) and ``definition``."""
+        """``store.yaml``: ``suite``, ``budget``, ``jobs`` (the current job ids), ``definition`` and ``format``
+        (absent in stores written before job identity files)."""
         try:
             data = yaml.safe_load(self.identity.read_text())
             if not isinstance(data, dict) or not {"suite", "budget", "jobs"} <= set(data):
-                raise KeyError("suite, budget and jobs")
+                raise KeyError("it needs the keys suite, budget and jobs")
             if not isinstance(data["jobs"], list):
                 raise KeyError("jobs must be a list of job ids")
-        except (OSError, yaml.YAMLError, KeyError) as exc:
-            raise StoreError(f"{self.identity} is not a valid store file ({exc!r}); pick another --store") from exc
+            if not isinstance(data["suite"], str) or not isinstance(data["budget"], str):
+                raise KeyError("suite and budget must be names")
+        except (OSError, UnicodeDecodeError, yaml.YAMLError, KeyError) as exc:
+            raise StoreError(f"{self.identity} is not a valid store file ({exc}). To recover the store, move it "
+                             f"away (mv {self.identity} {self.identity}.broken) and run the same deniednav run "
+                             f"command again: it writes a new {IDENTITY_FILE} and keeps every finished job (each "
+                             "directory's job.json says which job it holds)") from exc  # fmt: skip
         return data
 
     @contextmanager
     def open(self, suite: Suite, budget: str, job_ids: list[str]) -> Iterator[None]:
         """Create the store if needed and hold its lock; a ``StoreError`` if another process holds it.
 
-        ``store.yaml`` records the suite's definition and its ``job_ids``: the jobs of the suite as it is now (the
-        index also keeps the rows of jobs that an earlier version of the suite had)."""
+        ``store.yaml`` records the suite's definition, its ``job_ids`` (the jobs of the suite as it is now: the
+        index also keeps the rows of jobs that an earlier version of the suite had) and the store's format."""
         self.check(suite, budget)
         try:
             self.root.mkdir(parents=True, exist_ok=True)
@@ -130,7 +146,8 @@ class ResultsStore:
             lock.flush()
             self.check(suite, budget)  # again, now that no other suite process can write it
             self._wait_for_old_jobs()
-            identity = {"suite": suite.name, "budget": budget, "jobs": job_ids, "definition": suite.to_dict()}
+            identity = {"suite": suite.name, "budget": budget, "format": FORMAT_VERSION, "jobs": job_ids,
+                        "definition": suite.to_dict()}  # fmt: skip
             write_text_atomic(yaml.safe_dump(identity, sort_keys=False), self.identity)
             try:
                 yield

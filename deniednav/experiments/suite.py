@@ -30,6 +30,7 @@ A suite file, in TOML::
 from __future__ import annotations
 
 import dataclasses
+import os
 import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -42,6 +43,7 @@ from deniednav.agents.params import ALGORITHMS
 from deniednav.envs.config import MODALITIES
 from deniednav.evaluation.spec import EvalSpec
 from deniednav.experiments.budgets import BUDGETS, Budget
+from deniednav.sim.maps import builtin_maps
 from deniednav.validation import check_fields, check_integer, check_members, is_number, plain
 
 BUDGET_FIELDS_FROM_EVAL = ("episodes", "repeats")
@@ -205,14 +207,20 @@ class Suite:
         return tuple(e for e in self.evaluations if wanted is None or e.name in wanted)
 
     @classmethod
-    def from_dict(cls, data: Any, source: str = "suite") -> Suite:
-        """Build from plain data (a parsed file), naming any unknown key and where it is."""
+    def from_dict(cls, data: Any, source: str = "suite", folder: Path | str | None = None) -> Suite:
+        """Build from plain data (a parsed file), naming any unknown key and where it is.
+
+        A relative map file path (a grid's ``env.map``, an evaluation's ``map``) is taken relative to ``folder``
+        (the suite file's), and made absolute; built-in map names stay names. Without ``folder``, relative to the
+        working directory."""
         if not isinstance(data, dict):
             raise ValueError(f"{source} must be a mapping, got {type(data).__name__}")
         check_fields(cls, data, f"key(s) in {source}")
         values = dict(data)
-        values["studies"] = tuple(_study(s, f"{source}: studies[{i}]") for i, s in enumerate(_list(data, "studies")))
-        values["evaluations"] = tuple(_evaluation(e, f"{source}: evaluations[{i}]")
+        base = Path(folder if folder is not None else ".").absolute()
+        values["studies"] = tuple(_study(s, f"{source}: studies[{i}]", base)
+                                  for i, s in enumerate(_list(data, "studies")))  # fmt: skip
+        values["evaluations"] = tuple(_evaluation(e, f"{source}: evaluations[{i}]", base)
                                       for i, e in enumerate(_list(data, "evaluations")))  # fmt: skip
         budgets = data.get("budgets") or {}
         if not isinstance(budgets, dict):
@@ -270,24 +278,31 @@ def load_suite_file(path: Path | str) -> Suite:
         raise ValueError(f"cannot read the suite file {path}: {exc}") from exc
     except (tomllib.TOMLDecodeError, yaml.YAMLError, UnicodeDecodeError) as exc:
         raise ValueError(f"{path} is not a valid {path.suffix[1:].upper()} file: {exc}") from exc
-    return Suite.from_dict(data, str(path))
+    return Suite.from_dict(data, str(path), path.parent)
 
 
 # ------------------------------------------------------------------------------------------------ parsing
 
 
-def _study(data: Any, source: str) -> Study:
+def _map_path(ref: Any, base: Path) -> Any:
+    """A map file path made absolute against ``base``; a built-in map name (or anything else) as it is."""
+    if not isinstance(ref, str) or ref in builtin_maps() or Path(ref).suffix not in (".toml", ".yaml", ".yml"):
+        return ref
+    return os.path.normpath(base / Path(ref).expanduser())
+
+
+def _study(data: Any, source: str, base: Path) -> Study:
     if not isinstance(data, dict):
         raise ValueError(f"{source} must be a table, got {type(data).__name__}")
     check_fields(Study, data, f"key(s) in {source}")
     values = dict(data)
-    values["train"] = tuple(_grid(g, f"{source}.train[{i}]") for i, g in enumerate(_list(data, "train")))
+    values["train"] = tuple(_grid(g, f"{source}.train[{i}]", base) for i, g in enumerate(_list(data, "train")))
     if values.get("evaluations") is not None:
         values["evaluations"] = tuple(_list(data, "evaluations"))
     return _build(Study, values, source)
 
 
-def _grid(data: Any, source: str) -> TrainGrid:
+def _grid(data: Any, source: str, base: Path) -> TrainGrid:
     if not isinstance(data, dict):
         raise ValueError(f"{source} must be a table, got {type(data).__name__}")
     check_fields(TrainGrid, data, f"key(s) in {source}")
@@ -300,16 +315,21 @@ def _grid(data: Any, source: str) -> TrainGrid:
     for key in ("env", "params"):
         if not isinstance(values.get(key, {}), dict):
             raise ValueError(f"{source}: {key} must be a table, got {values[key]!r}")
+    env: dict[str, Any] = dict(values.get("env", {}))
+    if "map" in env:
+        values["env"] = {**env, "map": _map_path(env["map"], base)}
     return _build(TrainGrid, values, source)
 
 
-def _evaluation(data: Any, source: str) -> Evaluation:
+def _evaluation(data: Any, source: str, base: Path) -> Evaluation:
     if not isinstance(data, dict):
         raise ValueError(f"{source} must be a table, got {type(data).__name__}")
     values = dict(data)
     name, modalities = values.pop("name", None), values.pop("modalities", MODALITIES)
     if name is None:
         raise ValueError(f"{source} needs a name")
+    if "map" in values:
+        values["map"] = _map_path(values["map"], base)
     fixed = sorted(set(values) & set(BUDGET_FIELDS_FROM_EVAL))
     if fixed:
         raise ValueError(f"{source} sets {fixed}: the budget decides the episodes and repeats of every evaluation")

@@ -3,6 +3,11 @@
 The same :func:`execute` runs under both executors, a local process or a Ray task: it writes only the job's own
 directory (and its log) in the store, and returns an :class:`Outcome` instead of raising, with the traceback of
 a failure, so that the process running the suite records it and carries on with the other jobs.
+
+Once its output is whole a job writes ``job.json`` (:mod:`deniednav.experiments.identity`) into its directory:
+a directory is the job's output only if the id there is the job's (:func:`is_complete`). Anything else is never
+reused: a training run there is continued only if it holds this job's config and no other job's id, and is
+otherwise started over (deleting only the files a run writes); an evaluation is replaced as a whole.
 """
 
 from __future__ import annotations
@@ -17,6 +22,7 @@ from pathlib import Path
 
 from deniednav.evaluation.spec import EvalSpec
 from deniednav.experiments.config import TrainConfig
+from deniednav.experiments.identity import IDENTITY_FILE, stored_id, write_identity
 from deniednav.experiments.jobs import EVAL_NUM_ENVS, Job, Outcome
 from deniednav.experiments.run_dir import RunDir
 from deniednav.experiments.store import ResultsStore
@@ -46,24 +52,46 @@ def execute(job: Job, root: str) -> Outcome:
 
 
 def run_job(job: Job, root: Path) -> Path:
-    """Train or evaluate, in this process; return the job's directory."""
+    """Train or evaluate, in this process, then write the job's identity file; return the job's directory."""
     from deniednav.experiments.evaluate import evaluate
     from deniednav.experiments.train import train
 
     out = root / job.output
     if job.kind == "train":
         config = TrainConfig.from_dict({**job.config, "out": str(out)})
-        resume = RunDir(out).is_run()  # an interrupted run continues from its last checkpoint
-        return train(config, resume=resume, force=not resume, progress=False)
-    spec = EvalSpec.from_kwargs(**job.config["spec"])
-    return evaluate(root / job.run_output, spec, out, model=job.config["model"], policy_id=job.config["policy_id"],
-                    num_envs=EVAL_NUM_ENVS, device="cuda" if job.gpus else "cpu", force=True,
-                    progress=False)  # fmt: skip
+        resume = _resumable(job, config, RunDir(out, config.algo))  # an interrupted run continues
+        if not resume and stored_id(out) is not None:
+            (out / IDENTITY_FILE).unlink()  # another job's (ours is written once the run is done)
+        train(config, resume=resume, force=not resume, progress=False)
+    else:
+        spec = EvalSpec.from_kwargs(**job.config["spec"])
+        evaluate(root / job.run_output, spec, out, model=job.config["model"], policy_id=job.config["policy_id"],
+                 num_envs=EVAL_NUM_ENVS, device="cuda" if job.gpus else "cpu", force=True,
+                 progress=False)  # fmt: skip
+    write_identity(out, job.id, job.kind, job.name, job.identity, job.config)
+    return out
+
+
+def _resumable(job: Job, config: TrainConfig, run: RunDir) -> bool:
+    """Whether ``run`` holds this job's run, unfinished or finished: its config, and no other job's id."""
+    if not run.is_run() or stored_id(run.path) not in (None, job.id):
+        return False
+    try:
+        return TrainConfig.load(run.config).same_run(config)
+    except (OSError, ValueError):
+        return False
 
 
 def is_complete(job: Job, root: Path) -> bool:
-    """Whether the job's directory holds its finished output: a run trained to the end, a whole evaluation."""
+    """Whether the job's directory holds its finished output: its own id in ``job.json``, and a run trained to the
+    end or a whole evaluation."""
     out = root / job.output
+    return stored_id(out) == job.id and holds_output(job, out)
+
+
+def holds_output(job: Job, out: Path) -> bool:
+    """Whether ``out`` holds the job's whole output, whoever wrote it: a run trained to the end with its final
+    model, an evaluation's records."""
     if job.kind == "evaluate":
         return (out / "episodes.parquet").is_file() and (out / "evaluation.yaml").is_file()
     run = RunDir(out, str(job.config["algo"]))
