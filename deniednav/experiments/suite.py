@@ -1,6 +1,7 @@
 """An experiment suite as typed, frozen data: studies of training grids, the evaluations run on their policies, and
 the budgets that scale them. A suite is read from a TOML or YAML file (or is the shipped ``paper`` suite) and
-expanded into jobs by :mod:`deniednav.experiments.jobs`.
+expanded into jobs by :mod:`deniednav.experiments.jobs`. A relative map file path in a suite file (a grid's
+``env.map``, an evaluation's ``map``) is relative to the suite file's folder.
 
 A suite file, in TOML::
 
