@@ -158,13 +158,15 @@ def test_a_map_file_is_found_from_the_suite_file_and_known_by_its_content(tmp_pa
 
 
 def test_dry_run_builds_every_environment_and_names_the_study_of_an_impossible_map(tmp_path, capsys):
-    (tmp_path / "small.toml").write_text('name = "small"\nspawn_bounds = [-1.0, 1.0, -1.0, 1.0]\nkeepout = []\n')
+    (tmp_path / "small.toml").write_text(
+        'name = "small"\nspawn_bounds = [-1.0, 1.0, -1.0, 1.0]\nkeepout = []\nclearance = 0.0\n'
+    )  # it loads: its free space is all of it
     suite = tmp_path / "tiny.toml"  # no spawn and goal 4 m apart fit in a 2 m square
-    suite.write_text(OLD_SUITE.replace('name = "one"', 'name = "cramped"').replace(
-        "steps = 300", 'steps = 300\nenv = { map = "small.toml" }'))  # fmt: skip
+    suite.write_text(OLD_SUITE.replace('name = "one"', 'name = "cramped"').replace("[0, 3]", "[0]").replace(
+        "steps = 300", f'steps = 300\nenv = {{ map = "{tmp_path / "small.toml"}" }}'))  # fmt: skip
     assert main(["run", str(suite), "--budget", "tiny", "--dry-run"]) == 2
     err = capsys.readouterr().err
-    assert "(studies ['cramped'])" in err and "small" in err and "Traceback" not in err
+    assert "(studies ['cramped'])" in err and "spawn" in err and "Traceback" not in err
 
 
 # ---------------------------------------------------------------------------------------- old stores
