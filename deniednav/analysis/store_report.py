@@ -34,7 +34,8 @@ def write_store_report(
     store = Path(store)
     identity, jobs = _read(store)
     done = jobs[(jobs["kind"] == "evaluate") & (jobs["state"] == "done")]
-    done = done[[stored_id(store / p) == i for p, i in zip(done["output"], done["job_id"], strict=True)]]
+    if "format" in identity:  # a store written before job.json files (not run since) is reported as it is
+        done = done[[stored_id(store / p) == i for p, i in zip(done["output"], done["job_id"], strict=True)]]
     if done.empty:
         raise FileNotFoundError(f"{store} holds no finished evaluation yet: nothing to report")
     definition = identity.get("definition") or {}

@@ -52,6 +52,10 @@ def map_identity(ref: str) -> str:
     """A built-in map's name, or ``sha256:<hex>`` of a map file's bytes (a ``MapError`` if it cannot be read)."""
     if ref in builtin_maps():
         return ref
+    if Path(ref).suffix not in (".toml", ".yaml", ".yml"):  # as load_map words it
+        raise MapError(f"map={ref!r} is neither a built-in map {builtin_maps()} nor a .toml/.yaml/.yml file path")
+    if not Path(ref).is_file():
+        raise MapError(f"map file {ref} does not exist")
     try:
         data = Path(ref).read_bytes()
     except OSError as exc:

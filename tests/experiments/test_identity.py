@@ -176,6 +176,8 @@ def test_a_store_of_the_base_commit_reuses_exactly_the_unchanged_jobs(tmp_path):
     suite, store = tmp_path / "suite.toml", tmp_path / "store"
     shutil.copytree(OLD_STORE, store)
     before = store_records(store)
+    write_store_report(store)  # before it is run again, the old store reads as it is
+    assert "| trained clean | 3x3 |" in (store / "report.md").read_text()
     suite.write_text(OLD_SUITE)
     result = run(suite, store)
     assert (result.adopted, result.skipped, result.done) == (2, 2, 2)
