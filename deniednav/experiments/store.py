@@ -44,7 +44,7 @@ from deniednav.experiments.suite import Suite
 
 STATES = ("pending", "running", "done", "failed")
 INDEX_COLUMNS = {
-    "job_id": "content hash of the job's resolved config",
+    "job_id": "content hash of the job's identity (its resolved config less defaults)",
     "kind": "train or evaluate",
     "name": "the policy id, or <policy>/<evaluation>",
     "studies": "the studies that ask for it, comma-separated",
