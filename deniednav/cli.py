@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import errno
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -18,12 +19,39 @@ import numpy as np
 from deniednav.agents.dreamer.requirement import SheeprlMissing
 from deniednav.cli_flags import add_dataclass_arguments, dataclass_from_args, given_fields, parse_assignments
 from deniednav.envs.config import EnvConfig
+from deniednav.validation import MAX_SEED, check_writable
 from deniednav.viz.play import PlayUnavailable
+
+MAX_THREADS = 4096
+"""Most PyTorch CPU threads ``--threads`` takes."""
+MAX_ENVS = 10_000
+"""Most environments side by side (``--num-envs``, ``--n-envs``: the batched environment's bound)."""
+
+
+def integer_in(minimum: int, maximum: int) -> Any:
+    """An argparse ``type``: an integer in ``[minimum, maximum]``, else argparse's error naming the flag and the
+    range (exit status 2, no traceback)."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be an integer in [{minimum}, {maximum}], got {text!r}") from None
+        if not minimum <= value <= maximum:
+            raise argparse.ArgumentTypeError(f"must be an integer in [{minimum}, {maximum}], got {text}")
+        return value
+
+    parse.__name__ = "integer"  # argparse's "invalid integer value" wording, should the type be named
+    return parse
+
+
+SEED = integer_in(0, MAX_SEED)
+"""The type of every ``--seed``: what NumPy's global seeding (and so Stable-Baselines3) takes."""
 
 
 def _set_threads(threads: int | None) -> None:
     """PyTorch's CPU threads, when ``--threads`` was given (imports torch only then)."""
-    if threads:
+    if threads is not None:
         import torch
 
         torch.set_num_threads(threads)
@@ -37,6 +65,7 @@ def render(config: EnvConfig, out: Path, seed: int = 0, steps: int = 0, env_inde
     from deniednav.envs.vector_env import DeniedNavVectorEnv
     from deniednav.viz.topdown import render_overview
 
+    check_writable(Path(out).parent, "--out")
     env = DeniedNavVectorEnv(num_envs=env_index + 1, **dataclasses.asdict(config))
     env.reset(seed=seed)
     drive = np.tile([0.6, 0.0], (env.num_envs, 1))
@@ -92,6 +121,8 @@ def _train_command(ns: argparse.Namespace) -> None:
             preset="cpu" if ns.preset is None else ns.preset, seed=0 if ns.seed is None else ns.seed, env=env,
             params=params, **run_fields,
         )  # fmt: skip
+    ns.interrupted = (f"{config.run_dir} keeps its last checkpoint; continue with: deniednav train --resume "
+                      f"{config.run_dir}")  # fmt: skip
     _set_threads(ns.threads)
     path = train(config, resume=bool(ns.resume), force=ns.force, progress=not ns.no_progress)
     print(f"run directory: {path}")
@@ -108,11 +139,13 @@ def _add_train_parser(sub: Any) -> None:
                        description="Train one algorithm on one task. Every environment argument is a flag; "
                                    "hyper-parameters come from --preset, overridden by --lr and --hp.")  # fmt: skip
     p.add_argument("--algo", choices=sorted(ALGORITHMS), help="the algorithm (required unless --resume)")
-    p.add_argument("--steps", type=int, help="environment steps to train for (default: 100000)")
+    p.add_argument("--steps", type=integer_in(1, 10**12), help="environment steps to train for (default: 100000)")
     p.add_argument("--preset", help="; ".join(f"{k}: {v}" for k, v in PRESET_NOTES.items()) + " (default: cpu)")
-    p.add_argument("--seed", type=int, help="seed of environments, networks and exploration (default: 0)")
+    p.add_argument("--seed", type=SEED, help=f"seed of environments, networks and exploration, 0 to {MAX_SEED} "
+                   "(default: 0)")  # fmt: skip
     p.add_argument("--lr", type=float, help="learning rate, overriding the preset's (the learning-rate study)")
-    p.add_argument("--n-envs", type=int, help="environments side by side, overriding the preset's")
+    p.add_argument("--n-envs", type=integer_in(1, MAX_ENVS),
+                   help=f"environments side by side, 1 to {MAX_ENVS}, overriding the preset's")  # fmt: skip
     p.add_argument("--device", help="PyTorch device: auto, cpu, cuda (default: auto)")
     p.add_argument(
         "--hp",
@@ -142,9 +175,14 @@ def _add_train_parser(sub: Any) -> None:
     p.add_argument("--resume", metavar="RUN_DIR", help="continue the run in RUN_DIR from its last checkpoint")
     p.add_argument("--force", action="store_true", help="delete the run already in --out and start over")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    p.add_argument("--threads", type=int, default=None, help="PyTorch CPU threads (default: PyTorch's choice)")
+    _add_threads(p)
     add_dataclass_arguments(p, EnvConfig)
     p.set_defaults(func=_train_command)
+
+
+def _add_threads(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--threads", type=integer_in(1, MAX_THREADS), default=None,
+                   help=f"PyTorch CPU threads, 1 to {MAX_THREADS} (default: PyTorch's choice)")  # fmt: skip
 
 
 # ----------------------------------------------------------------------------------------------- evaluate
@@ -157,6 +195,7 @@ def _evaluate_command(ns: argparse.Namespace) -> None:
     from deniednav.experiments.evaluate import evaluate
 
     spec = dataclass_from_args(EvalSpec, ns)
+    ns.interrupted = "nothing was written (an evaluation already in --out is kept as it was); run the command again"
     _set_threads(ns.threads)
     out = evaluate(ns.run_dir, spec, ns.out, model=ns.model, modality=ns.modality, policy_id=ns.policy_id,
                    num_envs=ns.num_envs, device=ns.device, force=ns.force, progress=not ns.no_progress)  # fmt: skip
@@ -182,14 +221,14 @@ def _add_evaluate_parser(sub: Any) -> None:
     p.add_argument("--policy-id", help="the policy's name in the records (default: the run directory's name)")
     p.add_argument(
         "--num-envs",
-        type=int,
+        type=integer_in(1, MAX_ENVS),
         default=100,
-        help="environments run side by side; the records do not depend on it (default: 100)",
+        help=f"environments run side by side, 1 to {MAX_ENVS}; the records do not depend on it (default: 100)",
     )
     p.add_argument("--device", default="auto", help="PyTorch device for the model (default: auto)")
     p.add_argument("--force", action="store_true", help="replace an evaluation already in --out")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    p.add_argument("--threads", type=int, default=None, help="PyTorch CPU threads (default: PyTorch's choice)")
+    _add_threads(p)
     add_dataclass_arguments(p, EvalSpec)
     p.set_defaults(func=_evaluate_command)
 
@@ -212,7 +251,7 @@ def _add_record_parser(sub: Any) -> None:
                                    "the map from above, zones, path, Lidar rays, beside the camera image.")  # fmt: skip
     p.add_argument("run_dir", help="the run directory (written by deniednav train)")
     p.add_argument("--out", default="episodes.gif", help="GIF file to write (default: episodes.gif)")
-    p.add_argument("--episodes", type=int, default=3, help="episodes to record (default: 3)")
+    p.add_argument("--episodes", type=integer_in(1, 1000), default=3, help="episodes to record, 1 to 1000 (default: 3)")
     p.add_argument("--zone", type=float, default=3.0, help="side of the denial zone [m]; 0 = clean (default: 3)")
     p.add_argument("--model", default="final", help=MODEL_HELP)
     p.add_argument("--device", default="auto", help="PyTorch device for the model (default: auto)")
@@ -265,7 +304,7 @@ def _add_play_parser(sub: Any) -> None:
     p = sub.add_parser("play", help="drive the robot with the keyboard in a window, seeing what the agent sees",
                        description=f"Drive one robot yourself ({KEYS}). Every environment argument is a flag: "
                                    "drive into any zone and effect. Needs a display, and pygame.")  # fmt: skip
-    p.add_argument("--seed", type=int, default=0, help="seed of the first episode (default: 0)")
+    p.add_argument("--seed", type=SEED, default=0, help=f"seed of the first episode, 0 to {MAX_SEED} (default: 0)")
     p.add_argument("--speed", type=float, default=1.0, help="simulated time per real time (default: 1)")
     add_dataclass_arguments(p, EnvConfig)
     p.set_defaults(func=_play_command)
@@ -281,6 +320,7 @@ def _run_command(ns: argparse.Namespace) -> int:
 
     suite = load_suite(ns.suite)
     store = ns.store or f"stores/{suite.name}-{ns.budget}"
+    ns.interrupted = f"the finished jobs are kept in the store {store}; run the same command to continue"
     if ns.dry_run:
         jobs = expand(suite, ns.budget)
         counts_of = count_by_study(jobs)
@@ -340,9 +380,11 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("render", help="write a PNG of the world from above beside the camera image")
     p.add_argument("--out", default="render.png", help="PNG file to write (default: render.png)")
-    p.add_argument("--seed", type=int, default=0, help="episode seed: spawn, goal and zones (default: 0)")
-    p.add_argument("--steps", type=int, default=0, help="steps of a forward drive before the picture (default: 0)")
-    p.add_argument("--env-index", type=int, default=0,
+    p.add_argument("--seed", type=SEED, default=0, help=f"episode seed: spawn, goal and zones, 0 to {MAX_SEED} "
+                   "(default: 0)")  # fmt: skip
+    p.add_argument("--steps", type=integer_in(0, 1_000_000), default=0,
+                   help="steps of a forward drive before the picture, 0 to 1000000 (default: 0)")  # fmt: skip
+    p.add_argument("--env-index", type=integer_in(0, MAX_ENVS - 1), default=0,
                    help="which environment of a batch seeded --seed to draw (default: 0)")  # fmt: skip
     add_dataclass_arguments(p, EnvConfig)
     p.set_defaults(func=_render_command)
@@ -356,16 +398,39 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run one command. Its errors are one line on stderr, never a traceback, and return 2: a refused request (a bad
+    value, a missing or existing file) and a failure of the operating system (permission, disk full, not a
+    directory: what failed, the path and the system's reason). An interruption (Ctrl-C) says what was kept and
+    returns 130."""
     parser = build_parser()
     ns = parser.parse_args(argv)
     try:
         code = ns.func(ns)
-    except (ValueError, TypeError, FileNotFoundError, FileExistsError, SheeprlMissing, PlayUnavailable) as exc:
+    except OSError as exc:  # deniednav's own FileNotFoundError / FileExistsError carry a message and no errno
+        print(f"deniednav {ns.command}: error: {describe_os_error(exc)}", file=sys.stderr)
+        return 2
+    except (ValueError, TypeError, SheeprlMissing, PlayUnavailable) as exc:
         print(f"deniednav {ns.command}: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        return 130  # what was written is kept; train --resume and run continue from it
+        kept = getattr(ns, "interrupted", "what was written so far is kept")
+        print(f"deniednav {ns.command}: interrupted; {kept}", file=sys.stderr)
+        return 130
     return code if isinstance(code, int) else 0
+
+
+_WRITING = {errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EFBIG}
+
+
+def describe_os_error(exc: OSError) -> str:
+    """``<what failed> (<path>): <strerror>`` for an error of the operating system, the message for deniednav's
+    own (which carry no errno)."""
+    if exc.errno is None or exc.strerror is None:
+        return str(exc)
+    what = "could not write" if exc.errno in _WRITING else "could not access"
+    paths = " -> ".join(str(p) for p in (exc.filename, exc.filename2) if p is not None)
+    hint = "; free some space and run the command again" if exc.errno in (errno.ENOSPC, errno.EDQUOT) else ""
+    return f"{what} ({paths}): {exc.strerror}{hint}" if paths else f"{what}: {exc.strerror}{hint}"
 
 
 if __name__ == "__main__":

@@ -1,14 +1,25 @@
-"""Checks shared by every typed config: a mapping's keys against a dataclass's fields, numbers, integers; plain
-data."""
+"""Checks shared by every typed config: a mapping's keys against a dataclass's fields, numbers, integers, output
+directories; plain data.
+
+Numbers are accepted as any real (:class:`numbers.Real`) or integral (:class:`numbers.Integral`) type, numpy's
+included, never a bool; :func:`plain_scalar` turns numpy scalars into Python ones so that configs stay plain data.
+"""
 
 from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
+import os
+import tempfile
 from collections.abc import Iterable, Mapping
+from pathlib import Path
 from typing import Any, TypeGuard
 
 import numpy as np
+
+MAX_SEED = 2**32 - 1
+"""The largest seed: what NumPy's global seeding takes (Stable-Baselines3 seeds it, ``np.random.seed``)."""
 
 
 def check_fields(cls: type, keys: Iterable[str], what: str, error: type[Exception] = ValueError) -> None:
@@ -22,15 +33,26 @@ def check_fields(cls: type, keys: Iterable[str], what: str, error: type[Exceptio
 
 def is_number(value: object) -> TypeGuard[float]:
     """Whether ``value`` is a finite real number: an int or float (numpy's too), not a bool, not NaN or inf."""
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
         return False
     return math.isfinite(value)
 
 
-def check_integer(name: str, value: object, minimum: int) -> None:
-    """A ``ValueError`` unless ``value`` is an integer (not a bool) >= ``minimum``."""
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
-        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+def is_integer(value: object) -> TypeGuard[int]:
+    """Whether ``value`` is an integer: a Python or numpy integer, not a bool."""
+    return isinstance(value, numbers.Integral) and not isinstance(value, (bool, np.bool_))
+
+
+def plain_scalar(value: Any) -> Any:
+    """A numpy scalar as the Python number it holds (``np.int64(3)`` -> ``3``); anything else as it is."""
+    return value.item() if isinstance(value, np.generic) else value
+
+
+def check_integer(name: str, value: object, minimum: int, maximum: int | None = None) -> None:
+    """A ``ValueError`` unless ``value`` is an integer (not a bool) in ``[minimum, maximum]``."""
+    if not is_integer(value) or value < minimum or (maximum is not None and value > maximum):
+        allowed = f">= {minimum}" if maximum is None else f"in [{minimum}, {maximum}]"
+        raise ValueError(f"{name} must be an integer {allowed}, got {value!r}")
 
 
 def check_members(name: str, values: object, allowed: Iterable[str], empty: bool = False) -> None:
@@ -50,3 +72,31 @@ def plain(value: Any) -> Any:
     if isinstance(value, (tuple, list)):
         return [plain(v) for v in value]
     return value
+
+
+class NotWritableError(ValueError):
+    """An output directory that cannot be written, found before any work starts; the message names the flag."""
+
+
+def check_writable(directory: Path | str, flag: str) -> None:
+    """Refuse, before any work, a ``directory`` that files cannot be created in: the directory itself when it
+    exists, else the nearest ancestor that exists (the one it will be created in). That ancestor must be a
+    directory, writable by ``os.access``, and must take a real probe file (a read-only mount or a full quota
+    fails there), which is removed at once. ``flag`` names the option the path came from, e.g. ``--out``."""
+    given = Path(directory)
+    existing = given.absolute()
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    where = str(given) if existing == given.absolute() else f"{given}, to be created in {existing}"
+    if not existing.is_dir():
+        raise NotWritableError(f"{flag} {where}: {existing} is a file, not a directory; pick another {flag}")
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise NotWritableError(f"{flag} {where}: {existing} is not writable (permission denied); "
+                               f"pick another {flag}")  # fmt: skip
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".deniednav-probe-", dir=existing)
+    except OSError as exc:
+        raise NotWritableError(f"{flag} {where}: cannot create a file in {existing} ({exc.strerror}); "
+                               f"pick another {flag}") from exc  # fmt: skip
+    os.close(fd)
+    os.unlink(probe)

@@ -6,11 +6,28 @@ by name, and an unknown name is an error that lists the allowed ones.
 
 from __future__ import annotations
 
-import math
+import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
-from deniednav.validation import check_fields, is_number
+from deniednav.validation import check_fields, is_integer, is_number, plain_scalar
+
+MAX_ENVS = 10_000
+"""Most environments side by side (the batched environment's own bound)."""
+MAX_WIDTH = 16_384
+"""Widest hidden layer, and most LSTM units."""
+MAX_LAYERS = 16
+"""Most hidden layers, and most stacked LSTM layers."""
+MAX_COUNT = 1_000_000
+"""Most steps per rollout, transitions per minibatch, passes, and steps between updates."""
+MAX_BUFFER = 100_000_000
+"""Largest replay buffer [transitions or steps]."""
+MAX_LEARNING_STARTS = 1_000_000_000
+"""Most steps of random actions before learning starts."""
+MAX_SEQUENCE = 10_000
+"""Most sequences per batch, steps per sequence and imagined steps (DreamerV3)."""
+MAX_REPLAY_RATIO = 1_000.0
+"""Most gradient steps per environment step (DreamerV3)."""
 
 
 @dataclass(frozen=True)
@@ -20,15 +37,19 @@ class AlgoParams:
     learning_rate: float = 3e-4
     """Adam step size, constant over training."""
     n_envs: int = 1
-    """Robots simulated side by side in the one batched environment."""
+    """Robots simulated side by side in the one batched environment, 1 to 10000."""
     gamma: float = 0.99
     """Discount factor per step."""
     device: str = "auto"
     """PyTorch device: ``auto`` (CUDA when present), ``cpu`` or ``cuda``."""
 
     def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):  # numpy scalars as Python numbers: params stay plain data
+            value = getattr(self, f.name)
+            plain = tuple(map(plain_scalar, value)) if isinstance(value, tuple) else plain_scalar(value)
+            object.__setattr__(self, f.name, plain)
         _positive(self, "learning_rate", float)
-        _positive(self, "n_envs", int)
+        _positive(self, "n_envs", int, MAX_ENVS)
         if not 0.0 < self.gamma <= 1.0:
             raise ValueError(f"gamma must be in (0, 1], got {self.gamma!r}")
         if self.device not in ("auto", "cpu", "cuda") and not self.device.startswith("cuda:"):
@@ -40,12 +61,16 @@ class SB3Params(AlgoParams):
     """What the Stable-Baselines3 algorithms have."""
 
     net_arch: tuple[int, ...] = (64, 64)
-    """Hidden layer widths of the actor and of the critic MLPs (after the CNN for images)."""
+    """Hidden layer widths of the actor and of the critic MLPs (after the CNN for images): 1 to 16 layers of 1 to
+    16384 units."""
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        if not self.net_arch or any(isinstance(n, bool) or not isinstance(n, int) or n < 1 for n in self.net_arch):
-            raise ValueError(f"net_arch must be a non-empty tuple of positive ints, got {self.net_arch!r}")
+        arch = self.net_arch
+        if not isinstance(arch, tuple) or not 1 <= len(arch) <= MAX_LAYERS or \
+                any(not is_integer(n) or not 1 <= n <= MAX_WIDTH for n in arch):  # fmt: skip
+            raise ValueError(f"net_arch must be 1 to {MAX_LAYERS} layer widths, each an integer in [1, {MAX_WIDTH}], "
+                             f"got {arch!r}")  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -53,11 +78,11 @@ class PPOParams(SB3Params):
     """Stable-Baselines3 ``PPO``."""
 
     n_steps: int = 2048
-    """Steps per environment in each rollout; a rollout is ``n_steps * n_envs`` transitions."""
+    """Steps per environment in each rollout, up to 1000000; a rollout is ``n_steps * n_envs`` transitions."""
     batch_size: int = 64
-    """Minibatch size [transitions]."""
+    """Minibatch size [transitions], up to 1000000."""
     n_epochs: int = 10
-    """Passes over each rollout."""
+    """Passes over each rollout, up to 1000000."""
     gae_lambda: float = 0.95
     """GAE bias-variance trade-off."""
     clip_range: float = 0.2
@@ -72,7 +97,7 @@ class PPOParams(SB3Params):
     def __post_init__(self) -> None:
         super().__post_init__()
         for name in ("n_steps", "batch_size", "n_epochs"):
-            _positive(self, name, int)
+            _positive(self, name, int, MAX_COUNT)
         for name in ("gae_lambda", "clip_range", "max_grad_norm"):
             _positive(self, name, float)
         for name in ("ent_coef", "vf_coef"):
@@ -84,16 +109,16 @@ class RecurrentPPOParams(PPOParams):
     """sb3-contrib ``RecurrentPPO``: PPO with an LSTM before the actor-critic MLP."""
 
     lstm_hidden_size: int = 256
-    """Units of each LSTM layer."""
+    """Units of each LSTM layer, up to 16384."""
     n_lstm_layers: int = 1
-    """Stacked LSTM layers."""
+    """Stacked LSTM layers, up to 16."""
     enable_critic_lstm: bool = True
     """The critic has its own LSTM (otherwise it sees the features without memory)."""
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        _positive(self, "lstm_hidden_size", int)
-        _positive(self, "n_lstm_layers", int)
+        _positive(self, "lstm_hidden_size", int, MAX_WIDTH)
+        _positive(self, "n_lstm_layers", int, MAX_LAYERS)
 
 
 @dataclass(frozen=True)
@@ -105,21 +130,21 @@ class TD3Params(SB3Params):
     net_arch: tuple[int, ...] = (400, 300)
     """Hidden layer widths of the actor and of each critic (after the CNN for images)."""
     buffer_size: int = 1_000_000
-    """Replay buffer capacity [transitions]."""
+    """Replay buffer capacity [transitions], up to 100000000."""
     learning_starts: int = 100
-    """Transitions collected with random actions before learning starts."""
+    """Transitions collected with random actions before learning starts, up to 1000000000."""
     batch_size: int = 256
-    """Minibatch size [transitions]."""
+    """Minibatch size [transitions], up to 1000000."""
     tau: float = 0.005
     """Polyak coefficient of the target networks."""
     train_freq: int = 1
-    """Collect this many steps of every environment between updates."""
+    """Collect this many steps of every environment between updates, up to 1000000."""
     gradient_steps: int = 1
-    """Gradient steps per update; -1 does as many as transitions were collected."""
+    """Gradient steps per update, up to 1000000; -1 does as many as transitions were collected."""
     action_noise_sigma: float = 0.1
     """Std of the Gaussian exploration noise on each action [action units] (SB3 has none by default)."""
     policy_delay: int = 2
-    """Critic updates per actor update."""
+    """Critic updates per actor update, up to 1000000."""
     target_policy_noise: float = 0.2
     """Std of the target policy smoothing noise."""
     target_noise_clip: float = 0.5
@@ -127,12 +152,13 @@ class TD3Params(SB3Params):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        for name in ("buffer_size", "batch_size", "train_freq", "policy_delay"):
-            _positive(self, name, int)
-        if isinstance(self.gradient_steps, bool) or not isinstance(self.gradient_steps, int) or \
-                not (self.gradient_steps >= 1 or self.gradient_steps == -1):  # fmt: skip
-            raise ValueError(f"gradient_steps must be an integer >= 1 or -1, got {self.gradient_steps!r}")
-        _non_negative(self, "learning_starts")
+        _positive(self, "buffer_size", int, MAX_BUFFER)
+        for name in ("batch_size", "train_freq", "policy_delay"):
+            _positive(self, name, int, MAX_COUNT)
+        steps = self.gradient_steps
+        if not is_integer(steps) or not (1 <= steps <= MAX_COUNT or steps == -1):
+            raise ValueError(f"gradient_steps must be an integer in [1, {MAX_COUNT}] or -1, got {steps!r}")
+        _count(self, "learning_starts", MAX_LEARNING_STARTS)
         _positive(self, "tau", float)
         for name in ("action_noise_sigma", "target_policy_noise", "target_noise_clip"):
             _non_negative(self, name)
@@ -159,17 +185,17 @@ class DreamerV3Params(AlgoParams):
     critic_lr: float = 3e-5
     """Adam step size of the critic (``algo.critic.optimizer.lr``)."""
     replay_ratio: float = 1.0
-    """Gradient steps per environment step (``algo.replay_ratio``)."""
+    """Gradient steps per environment step (``algo.replay_ratio``), in (0, 1000]."""
     batch_size: int = 16
-    """Sequences in each gradient step (``algo.per_rank_batch_size``)."""
+    """Sequences in each gradient step (``algo.per_rank_batch_size``), up to 10000."""
     sequence_length: int = 64
-    """Steps in each sequence (``algo.per_rank_sequence_length``)."""
+    """Steps in each sequence (``algo.per_rank_sequence_length``), up to 10000."""
     learning_starts: int = 1024
-    """Environment steps of random actions before training starts (``algo.learning_starts``)."""
+    """Environment steps of random actions before training starts (``algo.learning_starts``), up to 1000000000."""
     buffer_size: int = 1_000_000
-    """Replay buffer capacity [steps] (``buffer.size``)."""
+    """Replay buffer capacity [steps] (``buffer.size``), up to 100000000."""
     horizon: int = 15
-    """Imagination horizon of actor and critic [steps] (``algo.horizon``)."""
+    """Imagination horizon of actor and critic [steps] (``algo.horizon``), up to 10000."""
     sheeprl: tuple[str, ...] = ()
     """More sheeprl options as Hydra overrides, e.g. ``algo.world_model.kl_free_nats=0.5``."""
 
@@ -177,11 +203,13 @@ class DreamerV3Params(AlgoParams):
         super().__post_init__()
         if self.size not in DREAMER_SIZES:
             raise ValueError(f"size={self.size!r} is not a sheeprl DreamerV3 size; choose one of {list(DREAMER_SIZES)}")
-        for name in ("actor_lr", "critic_lr", "replay_ratio"):
+        for name in ("actor_lr", "critic_lr"):
             _positive(self, name, float)
-        for name in ("batch_size", "sequence_length", "buffer_size", "horizon"):
-            _positive(self, name, int)
-        _non_negative(self, "learning_starts")
+        _positive(self, "replay_ratio", float, MAX_REPLAY_RATIO)
+        for name in ("batch_size", "sequence_length", "horizon"):
+            _positive(self, name, int, MAX_SEQUENCE)
+        _positive(self, "buffer_size", int, MAX_BUFFER)
+        _count(self, "learning_starts", MAX_LEARNING_STARTS)
         if isinstance(self.sheeprl, str) or any(not isinstance(o, str) or "=" not in o for o in self.sheeprl):
             raise ValueError(f"sheeprl must be a list of KEY=VALUE overrides, got {self.sheeprl!r}")
 
@@ -209,12 +237,21 @@ def build_params(algo: str, values: dict[str, Any]) -> AlgoParams:
     return cls(**values)
 
 
-def _positive(obj: object, name: str, kind: type) -> None:
+def _positive(obj: object, name: str, kind: type, maximum: float | None = None) -> None:
+    """``obj.name`` must be a positive integer (``kind`` int) or a positive finite number, at most ``maximum``."""
     value = getattr(obj, name)
-    ok = not isinstance(value, bool) and isinstance(value, (int, float) if kind is float else int)
-    if not ok or not math.isfinite(value) or value <= 0:
+    ok = is_integer(value) if kind is int else is_number(value)
+    if not ok or value <= 0 or (maximum is not None and value > maximum):
         what = "a positive integer" if kind is int else "a positive finite number"
-        raise ValueError(f"{name} must be {what}, got {value!r}")
+        limit = "" if maximum is None else f" <= {maximum:g}" if kind is float else f" <= {maximum}"
+        raise ValueError(f"{name} must be {what}{limit}, got {value!r}")
+
+
+def _count(obj: object, name: str, maximum: int) -> None:
+    """``obj.name`` must be an integer in ``[0, maximum]``."""
+    value = getattr(obj, name)
+    if not is_integer(value) or not 0 <= value <= maximum:
+        raise ValueError(f"{name} must be an integer in [0, {maximum}], got {value!r}")
 
 
 def _non_negative(obj: object, name: str) -> None:

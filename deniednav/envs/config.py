@@ -10,13 +10,22 @@ from typing import Any, ClassVar
 from deniednav.denial.effect_params import parse_effect, preset
 from deniednav.denial.shapes import Zone
 from deniednav.envs.profiles import DEFAULT_PROFILE, PROFILES, profile_of, profile_values
-from deniednav.validation import check_fields, is_number
+from deniednav.validation import check_fields, check_integer, is_integer, is_number, plain_scalar
 
 MODALITIES = ("lidar", "camera", "fusion")
 GOAL_MODES = ("random", "static")
 GOAL_REFERENCES = ("spawn", "previous_pose")
 ZONE_PLACEMENTS = ("random", "static")
 MIN_IMAGE_SIZE = 8
+MAX_IMAGE_SIZE = 1024
+"""Largest side of the camera image [px]."""
+MAX_DT = 1.0
+"""Longest control step [s]: the swept collision checks a step in chords of at most 0.05 rad of heading, so a
+step of hours would never end (the profiles use 0.2 and 0.4 s)."""
+MAX_STEPS = 1_000_000
+"""Longest episode [steps] (the kernels count steps in 64-bit integers; the paper's is 50)."""
+MAX_LIDAR_RAYS = 3600
+"""Most Lidar rays over 180 degrees (0.05 degree apart)."""
 
 
 @dataclass(frozen=True)
@@ -82,18 +91,19 @@ class EnvConfig:
     lidar_noise_std: float = 0.0
     """Everyday range noise on every sector, outside zones too [m]; the reference option is 0.008."""
     image_size: int | tuple[int, int] = 160
-    """Camera image ``size`` or ``(height, width)`` [px]."""
+    """Camera image ``size`` or ``(height, width)`` [px], 8 to 1024 on each side."""
     max_steps: int = 50
-    """Steps after which an episode is truncated (TIMEOUT)."""
+    """Steps after which an episode is truncated (TIMEOUT), 1 to 1000000."""
     dt: float = PROFILES[DEFAULT_PROFILE]["dt"]
-    """Simulated time of one control step [s] (the ``reference`` profile's is calibrated from the reference's
-    episode lengths; docs/fidelity.md)."""
+    """Simulated time of one control step [s], in (0, 1] (the ``reference`` profile's is calibrated from the
+    reference's episode lengths; docs/fidelity.md)."""
     wheel_ramp: bool = True
     """Limit each wheel's acceleration to 1.8 m/s^2."""
     lidar_rays: int = 360
-    """Rays cast over the Lidar's 180 degrees, a multiple of 20."""
+    """Rays cast over the Lidar's 180 degrees, a multiple of 20 from 20 to 3600."""
 
     def __post_init__(self) -> None:
+        self._plain_numbers()
         _choice("modality", self.modality, MODALITIES)
         _choice("goal", self.goal, GOAL_MODES)
         _choice("goal_reference", self.goal_reference, GOAL_REFERENCES)
@@ -123,17 +133,25 @@ class EnvConfig:
         if not isinstance(self.denial_preset, str):
             raise ValueError(f"denial_preset must be a preset name, got {self.denial_preset!r}")
         self.effects  # noqa: B018 (parses and checks the preset and every effect)
-        _positive("dt", self.dt)
-        if isinstance(self.max_steps, bool) or not isinstance(self.max_steps, int) or self.max_steps < 1:
-            raise ValueError(f"max_steps must be an integer >= 1, got {self.max_steps!r}")
-        if isinstance(self.lidar_rays, bool) or not isinstance(self.lidar_rays, int) or self.lidar_rays < 20 \
-                or self.lidar_rays % 20:  # fmt: skip
-            raise ValueError(f"lidar_rays must be a positive multiple of 20, got {self.lidar_rays!r}")
+        if _number("dt", self.dt) <= 0 or self.dt > MAX_DT:
+            raise ValueError(f"dt must be in (0, {MAX_DT:g}] s, got {self.dt!r}")
+        check_integer("max_steps", self.max_steps, 1, MAX_STEPS)
+        if not is_integer(self.lidar_rays) or not 20 <= self.lidar_rays <= MAX_LIDAR_RAYS or self.lidar_rays % 20:
+            raise ValueError(f"lidar_rays must be a multiple of 20 in [20, {MAX_LIDAR_RAYS}], got {self.lidar_rays!r}")
         h, w = self.image_shape
-        if h < MIN_IMAGE_SIZE or w < MIN_IMAGE_SIZE:
-            raise ValueError(
-                f"image_size must be at least {MIN_IMAGE_SIZE} pixels on each side, got {self.image_size!r}"
-            )
+        if not (MIN_IMAGE_SIZE <= h <= MAX_IMAGE_SIZE and MIN_IMAGE_SIZE <= w <= MAX_IMAGE_SIZE):
+            raise ValueError(f"image_size must be in [{MIN_IMAGE_SIZE}, {MAX_IMAGE_SIZE}] pixels on each side, got "
+                             f"{self.image_size!r}")  # fmt: skip
+
+    def _plain_numbers(self) -> None:
+        """numpy scalars given as numbers (``np.int64(3)``, ``np.float32(0.2)``) become the Python numbers they
+        hold, in tuples too, so that a config is plain data (YAML, TOML, JSON) whatever built it."""
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, tuple) and f.name != "zones":
+                object.__setattr__(self, f.name, tuple(plain_scalar(v) for v in value))
+            else:
+                object.__setattr__(self, f.name, plain_scalar(value))
 
     def effect(self, sensor: str) -> tuple[str, Any]:
         """``(name, parameters)`` of ``sensor``'s zone effect (see :attr:`effects`)."""
@@ -170,9 +188,9 @@ class EnvConfig:
     def image_shape(self) -> tuple[int, int]:
         """``(height, width)`` of the camera image [px]."""
         size = self.image_size
-        if isinstance(size, int) and not isinstance(size, bool):
-            return size, size
-        if isinstance(size, (tuple, list)) and len(size) == 2 and all(isinstance(v, int) for v in size):
+        if is_integer(size):
+            return int(size), int(size)
+        if isinstance(size, (tuple, list)) and len(size) == 2 and all(is_integer(v) for v in size):
             return int(size[0]), int(size[1])
         raise ValueError(f"image_size must be an int or a (height, width) pair of ints, got {size!r}")
 

@@ -6,6 +6,7 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+from gymnasium.error import ResetNeeded
 from gymnasium.vector import AutoresetMode
 
 from deniednav.envs.docs import ENV_DOC
@@ -26,17 +27,26 @@ class DeniedNavEnv(gym.Env):
         self.render_mode = render_mode
         self.observation_space = self.vector.single_observation_space
         self.action_space = self.vector.single_action_space
+        self._needs_reset = True
+        """Before the first reset and after an episode ended: :meth:`step` raises ``ResetNeeded``."""
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[Any, dict[str, Any]]:
         super().reset(seed=seed)
         obs, info = self.vector.reset(seed=seed, options=options)
+        self._needs_reset = False
         return _first(obs), _first_info(info)
 
     def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
+        """Advance one control step. Stepping before the first :meth:`reset`, or after a step that terminated or
+        truncated the episode, raises ``gymnasium.error.ResetNeeded``."""
+        if self._needs_reset:
+            raise ResetNeeded("call reset() before step(): the episode has ended" if self.vector._seeded else
+                              "call reset() before the first step()")  # fmt: skip
         a = np.asarray(action, dtype=np.float64)
         if a.shape != (2,):
             raise ValueError(f"action must have shape (2,) = [v, w], got {a.shape}")
         obs, reward, terminated, truncated, info = self.vector.step(a[None])
+        self._needs_reset = bool(terminated[0] or truncated[0])
         return _first(obs), float(reward[0]), bool(terminated[0]), bool(truncated[0]), _first_info(info)
 
     def render(self) -> np.ndarray | None:

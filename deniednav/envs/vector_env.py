@@ -16,11 +16,12 @@ from deniednav.envs.config import EnvConfig
 from deniednav.envs.docs import ENV_DOC
 from deniednav.envs.observations import Denied, Sensors, observation_space
 from deniednav.envs.task import goal_vector, judge_step, sample_episodes
-from deniednav.sim.geometry import compile_map
+from deniednav.sim.geometry import compile_map, distance_to_geometry
 from deniednav.sim.maps import load_map
 from deniednav.sim.rng import seed_streams
 from deniednav.sim.robot import RobotParams, advance_robots
-from deniednav.sim.sampling import SamplingRegion
+from deniednav.sim.sampling import MAX_TRIES, SamplingError, SamplingRegion
+from deniednav.validation import check_integer
 
 ACTION_LOW = np.array([0.0, -1.0], dtype=np.float32)
 ACTION_HIGH = np.array([1.0, 1.0], dtype=np.float32)
@@ -30,6 +31,8 @@ SENSORS = ("lidar", "camera", "goal")
 INFO_KEYS = ("outcome", "position", "yaw", "goal", "dist_to_goal", "angle_to_goal", "in_lidar_zone",
              "in_camera_zone", "in_goal_zone", "steps", "lidar_denied_by", "camera_denied_by",
              "goal_denied_by")  # fmt: skip
+MAX_NUM_ENVS = 10_000
+"""Most environments in one batch."""
 
 
 class DeniedNavVectorEnv(VectorEnv):
@@ -45,8 +48,7 @@ class DeniedNavVectorEnv(VectorEnv):
         autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
         **kwargs: Any,
     ) -> None:
-        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
-            raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
+        check_integer("num_envs", num_envs, 1, MAX_NUM_ENVS)
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode={render_mode!r} is not allowed; choose None or 'rgb_array'")
         self.config = EnvConfig.from_kwargs(**kwargs)
@@ -79,6 +81,30 @@ class DeniedNavVectorEnv(VectorEnv):
         self._check_inside_map("zone_center", self.config.zone_center)
         if self.config.spawn_pose is not None:
             self._check_inside_map("spawn_pose", self.config.spawn_pose[:2])
+        self._check_free_places()
+
+    def _check_free_places(self) -> None:
+        """A static goal lies outside every obstacle; a static spawn leaves the robot's body clear of every
+        obstacle it can meet, and away from a static goal (else every episode would start ended)."""
+        c, body = self.config, self.body
+        gx, gy = c.goal_position
+        if c.goal == "static" and distance_to_geometry(body, np.array(gx), np.array(gy)) <= 0.0:
+            raise ValueError(f"goal_position={(gx, gy)} lies inside an obstacle of map {self.map.name!r}: the goal "
+                             "could never be reached; pick a free point")  # fmt: skip
+        if c.spawn_pose is None:
+            return
+        x, y, yaw = c.spawn_pose
+        bx, by = x - self.robot.body_offset * np.cos(yaw), y - self.robot.body_offset * np.sin(yaw)
+        clear = float(distance_to_geometry(body, np.array(bx), np.array(by)))
+        if clear < self.robot.body_radius:
+            raise ValueError(f"spawn_pose={(x, y, yaw)} puts the robot's body (a disk of radius "
+                             f"{self.robot.body_radius:g} m) {'inside' if clear <= 0 else 'against'} an obstacle of "
+                             f"map {self.map.name!r} ({clear:.3f} m from it): every episode would start in a "
+                             "collision; pick a free point")  # fmt: skip
+        if c.goal == "static" and np.hypot(x - gx, y - gy) < c.goal_radius:
+            raise ValueError(f"spawn_pose={(x, y, yaw)} lies within goal_radius={c.goal_radius:g} m of "
+                             f"goal_position={(gx, gy)}: every episode would start at the goal; move one of "
+                             "them")  # fmt: skip
 
     def _allocate_state(self, n: int) -> None:
         """The robots' and episodes' state, and the constant masks a step hands out."""
@@ -215,10 +241,16 @@ class DeniedNavVectorEnv(VectorEnv):
         )  # fmt: skip
         self._has_previous[mask] = True
         if not ok:
-            raise RuntimeError(
-                f"no free spawn or goal point found on map {self.map.name!r} (goal_min_distance="
-                f"{c.goal_min_distance} m); the map's free space is too small for these settings"
+            anchor = "spawn" if c.goal_reference == "spawn" else "previous episode's end (or the spawn)"
+            need = (
+                f"free spawn and goal points at least goal_min_distance={c.goal_min_distance:g} m apart (from the "
+                f"{anchor})"
+                if c.goal == "random"
+                else f"free spawn point at least goal_radius={c.goal_radius:g} m from the static goal"
             )
+            raise SamplingError(f"map {self.map.name!r}: no {need} found in {MAX_TRIES} random draws; the map's free "
+                                "space is too small for these settings: lower goal_min_distance or use a map with "
+                                "more free space")  # fmt: skip
         placed = ((self.lidar_zone, self.lidar_centers), (self.camera_zone, self.camera_centers),
                   (self.goal_zone, self.goal_centers))  # fmt: skip
         for spec, centers in placed:

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -11,13 +10,17 @@ import numpy as np
 
 from deniednav.denial.effect_params import preset
 from deniednav.envs.config import EnvConfig, parse_sensor_effect
-from deniednav.validation import check_fields, check_integer
+from deniednav.validation import MAX_SEED, check_fields, check_integer, is_number, plain_scalar
 
 DENIED = ("auto", "lidar", "camera", "both", "goal")
 MODALITY_DENIED = {"lidar": "lidar", "camera": "camera", "fusion": "both"}
 """The sensor an evaluation zone denies by default: the one the policy sees."""
 EFFECT_SENSORS = ("lidar", "camera", "goal")
 """The sensors whose zone effect an evaluation may set (``<sensor>_effect``)."""
+MAX_EPISODES = 1_000_000
+"""Most episodes per repeat."""
+MAX_REPEATS = 10_000
+"""Most repeats (episode sets)."""
 
 
 @dataclass(frozen=True)
@@ -46,20 +49,25 @@ class EvalSpec:
     goal_effect: str | None = None
     """What the goal zone does (``goal_noise``, ``goal_freeze``, with parameters); None = as in training."""
     episodes: int = 100
-    """Episodes per repeat."""
+    """Episodes per repeat, 1 to 1000000."""
     repeats: int = 5
-    """Episode sets, each seeded differently; rates are averaged across them."""
+    """Episode sets, each seeded differently, 1 to 10000; rates are averaged across them."""
     seed: int = 0
-    """Seed of the episode sets: episode ``j`` of repeat ``r`` is reset from ``(seed, r, j)`` alone."""
+    """Seed of the episode sets, 0 to 4294967295: episode ``j`` of repeat ``r`` is reset from ``(seed, r, j)``
+    alone."""
     deterministic: bool = True
     """Deterministic actions (the protocol); False samples from the policy."""
 
     def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):  # numpy scalars as Python numbers: the spec stays plain data
+            value = getattr(self, f.name)
+            object.__setattr__(self, f.name, tuple(map(plain_scalar, value)) if isinstance(value, tuple)
+                               else plain_scalar(value))  # fmt: skip
         zones = self.zones
         if not isinstance(zones, tuple) or not zones:
             raise ValueError(f"zones must be a non-empty tuple of zone sides [m], got {zones!r}")
         for z in zones:
-            if isinstance(z, bool) or not isinstance(z, (int, float)) or not math.isfinite(z) or z < 0:
+            if not is_number(z) or z < 0:
                 raise ValueError(f"zones must be finite numbers >= 0 [m], got {z!r} in {zones!r}")
         if len(set(zones)) != len(zones):
             raise ValueError(f"zones must not repeat a size, got {zones!r}")
@@ -67,9 +75,9 @@ class EvalSpec:
             raise ValueError(f"denied={self.denied!r} is not allowed; choose one of {list(DENIED)}")
         for sensor in EFFECT_SENSORS:
             _check_effect(sensor, getattr(self, f"{sensor}_effect"))
-        for name in ("episodes", "repeats"):
-            check_integer(name, getattr(self, name), 1)
-        check_integer("seed", self.seed, 0)
+        check_integer("episodes", self.episodes, 1, MAX_EPISODES)
+        check_integer("repeats", self.repeats, 1, MAX_REPEATS)
+        check_integer("seed", self.seed, 0, MAX_SEED)
         if not isinstance(self.deterministic, bool):
             raise ValueError(f"deterministic must be true or false, got {self.deterministic!r}")
 

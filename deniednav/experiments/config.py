@@ -12,7 +12,7 @@ import yaml
 from deniednav.agents.params import AlgoParams, build_params, params_class
 from deniednav.envs.config import MODALITIES, EnvConfig
 from deniednav.experiments.presets import preset_overlay
-from deniednav.validation import check_fields, check_integer, plain
+from deniednav.validation import MAX_SEED, check_fields, check_integer, plain
 
 _ENV_FIELDS = {f.name for f in dataclasses.fields(EnvConfig)}
 PAPER_GOAL = {"lidar": "random", "camera": "static", "fusion": "random"}
@@ -67,7 +67,7 @@ class TrainConfig:
                              "not scale further zones (env.zones): drop one of them")  # fmt: skip
         if self.curriculum_steps and self.algo == "dreamerv3":
             raise ValueError("curriculum_steps is for the SB3 algorithms (td3, ppo, recurrent_ppo), not dreamerv3")
-        check_integer("seed", self.seed, 0)
+        check_integer("seed", self.seed, 0, MAX_SEED)
 
     def zone_scale(self, step: int) -> float:
         """The curriculum's zone scale at ``step``: 0 until ``curriculum_start``, then growing linearly to 1 over

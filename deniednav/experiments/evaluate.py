@@ -8,12 +8,15 @@ from typing import Any
 
 from deniednav.agents.builders import load_model
 from deniednav.envs.config import EnvConfig
+from deniednav.envs.vector_env import MAX_NUM_ENVS
 from deniednav.evaluation.protocol import PolicyInfo, evaluate_policy
 from deniednav.evaluation.results_dir import check_out, write_results
 from deniednav.evaluation.rollout import Policy
 from deniednav.evaluation.spec import EvalSpec
 from deniednav.experiments.config import TrainConfig
+from deniednav.experiments.prepare import check_device
 from deniednav.experiments.run_dir import RunDir
+from deniednav.validation import check_integer, check_writable
 
 MODELS = ("final", "best")
 """Which model of a run directory to evaluate, besides a path to a checkpoint's ``model.zip`` (``model.ckpt``)."""
@@ -78,9 +81,13 @@ def evaluate(
     ``source`` is a run directory (its ``model``, ``final`` by default, is loaded) or any policy object with
     SB3's ``predict``; a policy object needs ``env``, the task it was trained on. ``out`` defaults to
     ``results/<policy id>``, the policy id to the run directory's name (``policy`` for an object). An existing
-    evaluation in ``out`` is kept unless ``force``; it is replaced only once the new one is complete.
+    evaluation in ``out`` is kept unless ``force``; it is replaced only once the new one is complete. Before any
+    episode runs, ``num_envs`` (1 to ``MAX_NUM_ENVS``), the ``device`` and that ``out``'s parent takes files (the
+    new evaluation is written beside ``out``, then swapped in) are checked.
     """
     spec = spec or EvalSpec()
+    check_integer("num_envs", num_envs, 1, MAX_NUM_ENVS)
+    _check_device(device)
     run = RunDir(source) if isinstance(source, (str, Path)) else None
     if run is not None:
         name = policy_id or run.path.resolve().name
@@ -93,6 +100,7 @@ def evaluate(
         object_info = PolicyInfo(name, env)
     out_path = Path(out) if out is not None else Path("results") / name
     check_out(out_path, force)
+    check_writable(out_path.parent, "--out")
     if run is not None:
         policy, info, model_path = load_run_policy(run.path, model, modality, device, name)
     else:
@@ -108,6 +116,14 @@ def evaluate(
     return write_results(out_path, records.episodes, records.steps, meta, None if run is None else run.episodes)
 
 
+def _check_device(device: str) -> None:
+    """The PyTorch device the model is loaded on: ``auto``, ``cpu``, ``cuda`` or ``cuda:N``, and a CUDA one only
+    where PyTorch sees a GPU (as ``deniednav train`` refuses it)."""
+    if not isinstance(device, str) or (device not in ("auto", "cpu", "cuda") and not device.startswith("cuda:")):
+        raise ValueError(f"device={device!r} is not allowed; choose 'auto', 'cpu', 'cuda' or 'cuda:N'")
+    check_device(device)
+
+
 def _version() -> str:
     from deniednav import __version__
 
@@ -121,5 +137,8 @@ def record(
     """Write a GIF of the first ``episodes`` evaluation episodes of the run's model at zone size ``zone``."""
     from deniednav.evaluation.recording import record_episodes
 
+    check_integer("episodes", episodes, 1)
+    _check_device(device)
+    check_writable(Path(out).parent, "--out")
     policy, info, _ = load_run_policy(run_dir, model, device=device)
     return record_episodes(policy, info, spec or EvalSpec(), out, episodes=episodes, zone=zone, progress=progress)

@@ -80,7 +80,12 @@ def _compile_cached(m: Map) -> Geometry:
 
 def distance_to_obstacles(m: Map, x: np.ndarray, y: np.ndarray) -> np.ndarray:
     """Distance from each point to the nearest obstacle footprint (0 inside one) [m]."""
-    g = compile_map(m)
+    return distance_to_geometry(compile_map(m), x, y)
+
+
+def distance_to_geometry(g: Geometry, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Distance from each point to the nearest footprint of ``g``'s boxes and circles (0 inside one) [m]: with
+    :meth:`Geometry.at_height`, what a body at that height keeps from the obstacles it can meet."""
     d = np.full(np.shape(x), np.inf)
     for cx, cy, c, s, hl, ht, _, _ in g.boxes:
         lx = (x - cx) * c + (y - cy) * s

@@ -19,6 +19,11 @@ from deniednav.sim.rng import uniform
 MAX_TRIES = 100_000
 
 
+class SamplingError(ValueError):
+    """No spawn or goal point that keeps the task's distances was found on a map in ``MAX_TRIES`` draws; the
+    message names the map and the requirement."""
+
+
 @dataclass(frozen=True, eq=False)
 class SamplingRegion:
     """Where points may be drawn, as arrays: ``bounds`` and ``keep_in`` are ``xmin, xmax, ymin, ymax``."""

@@ -8,6 +8,7 @@ from gymnasium.utils.env_checker import check_env
 
 import deniednav
 from deniednav import DeniedNavEnv, DeniedNavVectorEnv, Outcome
+from deniednav.sim.robot import advance_robots
 
 SMALL = {"image_size": 16}
 
@@ -94,10 +95,12 @@ def test_collision_terminates():
 
 
 def test_success_is_checked_before_collision():
-    # A goal right at the wall: the step that reaches it also touches the wall.
-    env = DeniedNavEnv(map="empty", goal="static", goal_position=(4.6, 0.0), spawn_pose=(4.3, 0.0, 0.0),
-                       wheel_ramp=False)  # fmt: skip
+    # A goal right at the wall: the step that reaches it also touches the wall (the spawn keeps goal_radius from it).
+    env = DeniedNavEnv(map="empty", goal="static", goal_position=(4.72, 0.0), goal_radius=0.2,
+                       spawn_pose=(4.5, 0.0, 0.0), wheel_ramp=False)  # fmt: skip
     env.reset(seed=0)
+    poses, wheels = env.vector.poses.copy(), env.vector.wheels.copy()
+    assert advance_robots(poses, wheels, np.array([[1.0, 0.0]]), env.config.dt, env.vector.robot, env.vector.body)[0]
     _, reward, _, _, info = env.step([1.0, 0.0])
     assert info["outcome"] is Outcome.SUCCESS and reward == 1.0
 
@@ -181,11 +184,22 @@ def test_render_rgb_array():
         ({"camera_zone": 11}, r"camera_zone=11.* \[0, 10\]"),
         ({"lidar_effect": "smoke"}, "lidar_effect='smoke'.*gaussian"),
         ({"camera_effect": "fog"}, "camera_effect='fog'.*blackout"),
-        ({"image_size": 7}, "image_size must be at least 8"),
+        ({"image_size": 7}, r"image_size must be in \[8, 1024\]"),
+        ({"image_size": 100_000}, r"image_size must be in \[8, 1024\] pixels on each side, got 100000"),
+        ({"image_size": (16, 2048)}, r"image_size must be in \[8, 1024\]"),
+        ({"max_steps": 10**30}, r"max_steps must be an integer in \[1, 1000000\]"),
+        ({"dt": 1e9}, r"dt must be in \(0, 1\] s, got 1000000000.0"),
+        ({"lidar_rays": 20_000}, r"lidar_rays must be a multiple of 20 in \[20, 3600\]"),
+        ({"map": "empty", "spawn_pose": (5.0, 0.0, 0.0)}, r"spawn_pose=\(5.0, 0.0, 0.0\) puts the robot's body .*inside"),
+        ({"map": "empty", "spawn_pose": (4.8, 0.0, 0.0)}, r"spawn_pose=\(4.8, 0.0, 0.0\) .* against an obstacle"),
+        ({"goal": "static", "goal_position": (3.0, 3.0), "spawn_pose": (3.2, 3.0, 0.0), "map": "empty"},
+         r"spawn_pose=\(3.2, 3.0, 0.0\) lies within goal_radius=0.5 m of goal_position=\(3.0, 3.0\)"),
+        ({"goal": "static", "goal_position": (0.0, 4.98), "map": "empty"},
+         r"goal_position=\(0.0, 4.98\) lies inside an obstacle of map 'empty'"),
         ({"goal": "moving"}, "goal='moving'"),
         ({"zone_placement": "everywhere"}, "zone_placement"),
         ({"max_steps": 0}, "max_steps"),
-        ({"dt": -0.1}, "dt must be > 0"),
+        ({"dt": -0.1}, r"dt must be in \(0, 1\] s"),
         ({"render_mode": "human"}, "render_mode='human'"),
         ({"spawn_pose": (7.0, 0.0, 0.0)}, r"spawn_pose=\(7.0, 0.0\) lies outside map 'td3'"),
         ({"goal_position": (0.0, -6.0)}, "goal_position"),
@@ -199,3 +213,53 @@ def test_bad_arguments_raise_value_error_naming_them(kwargs, message):
 def test_unknown_keyword_is_named():
     with pytest.raises(TypeError, match="lidar_zoen"):
         DeniedNavEnv(lidar_zoen=3)
+
+
+def test_numpy_numbers_are_accepted_and_kept_as_plain_python_numbers():
+    import yaml
+
+    env = DeniedNavEnv(map="empty", max_steps=np.int64(30), lidar_rays=np.int64(40), image_size=(np.int32(16), 24),
+                       dt=np.float32(0.25), lidar_zone=np.float32(2.0), goal_position=(np.float64(1.0), 2))  # fmt: skip
+    c = env.config
+    assert (c.max_steps, c.lidar_rays, c.image_shape, c.dt, c.lidar_zone) == (30, 40, (16, 24), 0.25, 2.0)
+    assert type(c.max_steps) is int and type(c.image_size[0]) is int and type(c.dt) is float
+    yaml.safe_dump({k: v for k, v in c.kwargs().items() if k != "zones"})  # plain data: numpy scalars would fail
+
+
+def test_bool_is_still_not_a_number():
+    for kwargs in ({"max_steps": True}, {"lidar_rays": np.bool_(True)}, {"dt": True}):
+        with pytest.raises(ValueError):
+            DeniedNavEnv(**kwargs)
+
+
+def test_stepping_before_reset_or_after_the_episode_ended_needs_a_reset():
+    from gymnasium.error import ResetNeeded
+
+    env = DeniedNavEnv(map="empty", goal="static", goal_position=(0.65, 0.0), spawn_pose=(0.0, 0.0, 0.0),
+                       wheel_ramp=False)  # fmt: skip
+    with pytest.raises(ResetNeeded, match="reset"):
+        env.step([0.0, 0.0])
+    env.reset(seed=0)
+    assert env.step([1.0, 0.0])[2]  # terminated: the goal is reached
+    with pytest.raises(ResetNeeded, match="episode has ended"):
+        env.step([1.0, 0.0])
+    env.reset()
+    short = DeniedNavEnv(map="empty", max_steps=2)
+    short.reset(seed=0)
+    assert not short.step([0.0, 0.0])[3] and short.step([0.0, 0.0])[3]  # truncated after two steps
+    with pytest.raises(ResetNeeded):
+        short.step([0.0, 0.0])
+    assert env.step([0.0, 0.0])[4]["steps"] == 1  # a reset starts stepping again
+
+
+def test_a_map_too_small_for_the_goal_distance_names_the_map_and_the_requirement(tmp_path):
+    from deniednav.sim.sampling import SamplingError
+
+    room = tmp_path / "closet.toml"
+    room.write_text('name = "closet"\nspawn_bounds = [-1.0, 1.0, -1.0, 1.0]\n')
+    env = DeniedNavEnv(map=str(room))
+    with pytest.raises(SamplingError, match=r"map 'closet': no free spawn and goal points at least "
+                                            r"goal_min_distance=4 m apart"):  # fmt: skip
+        env.reset(seed=0)
+    assert issubclass(SamplingError, ValueError)
+    DeniedNavEnv(map=str(room), goal_min_distance=1.0).reset(seed=0)  # a reachable distance is fine
