@@ -65,7 +65,7 @@ def render(config: EnvConfig, out: Path, seed: int = 0, steps: int = 0, env_inde
     from deniednav.envs.vector_env import DeniedNavVectorEnv
     from deniednav.viz.topdown import render_overview
 
-    check_writable(Path(out).parent, "--out")
+    check_writable(Path(out).parent, "--out", out)
     env = DeniedNavVectorEnv(num_envs=env_index + 1, **dataclasses.asdict(config))
     env.reset(seed=seed)
     drive = np.tile([0.6, 0.0], (env.num_envs, 1))

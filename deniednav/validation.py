@@ -78,25 +78,24 @@ class NotWritableError(ValueError):
     """An output directory that cannot be written, found before any work starts; the message names the flag."""
 
 
-def check_writable(directory: Path | str, flag: str) -> None:
+def check_writable(directory: Path | str, flag: str, value: Path | str | None = None) -> None:
     """Refuse, before any work, a ``directory`` that files cannot be created in: the directory itself when it
     exists, else the nearest ancestor that exists (the one it will be created in). That ancestor must be a
     directory, writable by ``os.access``, and must take a real probe file (a read-only mount or a full quota
-    fails there), which is removed at once. ``flag`` names the option the path came from, e.g. ``--out``."""
-    given = Path(directory)
-    existing = given.absolute()
+    fails there), which is removed at once. ``flag`` names the option the path came from, e.g. ``--out``, and
+    ``value`` what was given to it (default: ``directory``)."""
+    given = f"{flag} {directory if value is None else value}"
+    existing = Path(directory).absolute()
     while not existing.exists() and existing != existing.parent:
         existing = existing.parent
-    where = str(given) if existing == given.absolute() else f"{given}, to be created in {existing}"
     if not existing.is_dir():
-        raise NotWritableError(f"{flag} {where}: {existing} is a file, not a directory; pick another {flag}")
+        raise NotWritableError(f"{given}: {existing} is a file, not a directory; pick another {flag}")
     if not os.access(existing, os.W_OK | os.X_OK):
-        raise NotWritableError(f"{flag} {where}: {existing} is not writable (permission denied); "
-                               f"pick another {flag}")  # fmt: skip
+        raise NotWritableError(f"{given}: {existing} is not writable (permission denied); pick another {flag}")
     try:
         fd, probe = tempfile.mkstemp(prefix=".deniednav-probe-", dir=existing)
     except OSError as exc:
-        raise NotWritableError(f"{flag} {where}: cannot create a file in {existing} ({exc.strerror}); "
+        raise NotWritableError(f"{given}: cannot create a file in {existing} ({exc.strerror}); "
                                f"pick another {flag}") from exc  # fmt: skip
     os.close(fd)
     os.unlink(probe)

@@ -100,7 +100,7 @@ def evaluate(
         object_info = PolicyInfo(name, env)
     out_path = Path(out) if out is not None else Path("results") / name
     check_out(out_path, force)
-    check_writable(out_path.parent, "--out")
+    check_writable(out_path.parent, "--out", out_path)
     if run is not None:
         policy, info, model_path = load_run_policy(run.path, model, modality, device, name)
     else:
@@ -139,6 +139,6 @@ def record(
 
     check_integer("episodes", episodes, 1)
     _check_device(device)
-    check_writable(Path(out).parent, "--out")
+    check_writable(Path(out).parent, "--out", out)
     policy, info, _ = load_run_policy(run_dir, model, device=device)
     return record_episodes(policy, info, spec or EvalSpec(), out, episodes=episodes, zone=zone, progress=progress)

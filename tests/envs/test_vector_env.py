@@ -77,3 +77,11 @@ def test_step_before_reset_and_bad_shapes():
         env.step(np.zeros((3, 2)))
     with pytest.raises(ValueError, match="num_envs"):
         DeniedNavVectorEnv(num_envs=0)
+
+
+def test_num_envs_is_bounded_and_takes_numpy_integers():
+    with pytest.raises(ValueError, match=r"num_envs must be an integer in \[1, 10000\], got 0"):
+        DeniedNavVectorEnv(num_envs=0)
+    with pytest.raises(ValueError, match=r"num_envs must be an integer in \[1, 10000\], got 1000000"):
+        DeniedNavVectorEnv(num_envs=1_000_000)
+    assert DeniedNavVectorEnv(num_envs=np.int64(3)).num_envs == 3

@@ -1,5 +1,7 @@
 """A results directory is written whole or not at all, and never over someone else's files."""
 
+import os
+
 import pandas as pd
 import pytest
 
@@ -44,3 +46,42 @@ def test_check_out_refuses_evaluations_files_and_foreign_folders(tmp_path):
     (tmp_path / "file").write_text("x")
     with pytest.raises(FileExistsError, match="is a file"):
         check_out(tmp_path / "file", force=True)
+
+
+def dead_pid():
+    """The id of a process that has ended."""
+    import subprocess
+    import sys
+
+    proc = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True)
+    return int(proc.stdout)
+
+
+def test_temporaries_of_a_killed_write_are_removed_and_do_not_make_the_directory_foreign(tmp_path):
+    out = tmp_path / "res"
+    write(out, ["SUCCESS"])
+    pid = dead_pid()
+    (tmp_path / f".res.tmp{pid}").mkdir()  # what a killed evaluation leaves beside out ...
+    (tmp_path / f".res.tmp{pid}" / "episodes.parquet").write_bytes(b"half")
+    (out / f".summary.csv.tmp{pid}").write_text("half")  # ... and inside it
+    (tmp_path / f".other.tmp{pid}").mkdir()  # another directory's: not touched
+    live = tmp_path / f".res.tmp{os.getpid()}"  # a write in progress (this process): not touched
+    live.mkdir()
+    check_out(out, force=True)  # no "holds other files"
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([".other.tmp" + str(pid), live.name, "res"])
+    assert f".summary.csv.tmp{pid}" not in {p.name for p in out.iterdir()}
+    live.rmdir()
+    write(out, ["TIMEOUT"])
+    assert sorted(p.name for p in tmp_path.iterdir()) == [f".other.tmp{pid}", "res"]
+
+
+def test_an_evaluation_a_killed_swap_moved_aside_is_put_back(tmp_path):
+    out = tmp_path / "res"
+    write(out, ["SUCCESS", "COLLISION"])
+    pid = dead_pid()
+    os.replace(out, tmp_path / f".res.old{pid}")  # killed between the two renames of write_results
+    (tmp_path / f".res.tmp{pid}").mkdir()
+    with pytest.raises(FileExistsError, match="already holds an evaluation"):
+        check_out(out, force=False)
+    assert pd.read_parquet(out / "episodes.parquet")["outcome"].tolist() == ["SUCCESS", "COLLISION"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["res"]
