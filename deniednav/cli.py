@@ -121,6 +121,7 @@ def _train_command(ns: argparse.Namespace) -> None:
             preset="cpu" if ns.preset is None else ns.preset, seed=0 if ns.seed is None else ns.seed, env=env,
             params=params, **run_fields,
         )  # fmt: skip
+    check_writable(config.run_dir, "--resume" if ns.resume else "--out")
     ns.interrupted = (f"{config.run_dir} keeps its last checkpoint; continue with: deniednav train --resume "
                       f"{config.run_dir}")  # fmt: skip
     _set_threads(ns.threads)

@@ -62,6 +62,13 @@ def test_an_output_below_a_file_is_refused_before_the_work(tmp_path, capsys, mon
                                   "directory; pick another --out")  # fmt: skip
 
 
+def test_train_into_an_unwritable_out_is_refused_before_training(tmp_path, capsys, monkeypatch):
+    (tmp_path / "file").write_text("x")
+    monkeypatch.setattr("deniednav.experiments.train.train", lambda *a, **k: pytest.fail("trained"))
+    assert main(["train", "--algo", "td3", "--out", str(tmp_path / "file" / "run")]) == 2
+    assert error_line(capsys).startswith(f"deniednav train: error: --out {tmp_path / 'file' / 'run'}: ")
+
+
 def test_evaluate_into_an_unwritable_parent_is_refused_before_any_episode(tmp_path, capsys):
     (tmp_path / "file").write_text("x")
     policy = TurnToGoal()

@@ -32,7 +32,7 @@ class TrainConfig:
     steps: int
     """Environment steps to train for, summed over the batch."""
     seed: int = 0
-    """Seed of the environments, the networks and the exploration."""
+    """Seed of the environments, the networks and the exploration, 0 to 4294967295 (NumPy's global seeding)."""
     preset: str = "cpu"
     """The preset the parameters started from (``paper``, ``cpu`` or ``smoke``)."""
     checkpoint_every: int = 50_000

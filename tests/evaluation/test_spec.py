@@ -21,9 +21,10 @@ def test_defaults_are_the_protocol():
         ({"zones": (0.0, -3.0)}, "zones must be finite numbers >= 0"),
         ({"zones": (3.0, 3.0)}, "must not repeat"),
         ({"denied": "radar"}, "denied='radar' is not allowed"),
-        ({"episodes": 0}, "episodes must be an integer >= 1"),
-        ({"repeats": 1.5}, "repeats must be an integer >= 1"),
-        ({"seed": -1}, "seed must be an integer >= 0"),
+        ({"episodes": 0}, r"episodes must be an integer in \[1, 1000000\]"),
+        ({"repeats": 1.5}, r"repeats must be an integer in \[1, 10000\]"),
+        ({"seed": -1}, r"seed must be an integer in \[0, 4294967295\]"),
+        ({"episodes": 10**9}, r"episodes must be an integer in \[1, 1000000\], got 1000000000"),
     ],
 )
 def test_bad_specs_are_named(kwargs, message):
