@@ -8,6 +8,7 @@ load time, naming the offending entry in the error.
 from __future__ import annotations
 
 import math
+import numbers
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -183,7 +184,7 @@ def _check_keys(entry: dict[str, Any], allowed: set[str], where: str) -> None:
 
 
 def _number(value: Any, what: str, where: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):  # numpy's numbers too
         raise MapError(f"{where}: {what} must be a number, got {value!r}")
     return float(value)
 
