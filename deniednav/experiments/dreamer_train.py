@@ -102,9 +102,6 @@ def _launch(cfg: Any, run: RunDir, step_offset: int) -> None:
         logger.setLevel(logging.WARNING)
     try:
         run_algorithm(settings)
-    except KeyboardInterrupt:
-        print(f"\ninterrupted; continue with: deniednav train --resume {run.path}")
-        raise
     finally:
         Monitor.close(str(run.path.resolve()))
         for logger, level in zip(quiet, levels, strict=True):

@@ -33,6 +33,7 @@ from deniednav.experiments.manifest import (
     write_manifest,
 )
 from deniednav.experiments.run_dir import RunDir, RunState
+from deniednav.validation import check_writable
 
 
 @dataclass(frozen=True)
@@ -63,6 +64,7 @@ class RunSession:
         path = self.run.path
         if path.exists() and not path.is_dir():
             raise NotADirectoryError(f"the run directory {path} is a file")
+        check_writable(path, "--out")  # an unwritable place is an error naming the run, before any training
         missing = [p for p in (path, *path.parents) if not p.exists()]
         path.mkdir(parents=True, exist_ok=True)
         self.created = missing[::-1]

@@ -73,7 +73,6 @@ def _learn(config: TrainConfig, run: RunDir, state: RunState, model: BaseAlgorit
         model.learn(remaining, callback=callback, tb_log_name=TB_NAME, reset_num_timesteps=not state.checkpoint)
     except KeyboardInterrupt:
         callback.flush()
-        print(f"\ninterrupted; continue with: deniednav train --resume {run.path}")
         raise
     if config.eval_every and callback.last_eval_step != model.num_timesteps:
         callback.evaluate()
