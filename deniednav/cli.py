@@ -350,6 +350,9 @@ def _run_command(ns: argparse.Namespace) -> int:
     result = run_suite(suite, ns.budget, store, executor=ns.executor, workers=ns.workers, address=ns.address,
                        progress=not ns.no_progress)  # fmt: skip
     print(f"{result.done} of {result.jobs} jobs done ({result.skipped} were done before); store {store}")
+    if result.adopted:
+        print(f"{result.adopted} finished jobs were taken over from directories an earlier deniednav wrote "
+              "(their identity is unchanged; docs/suites.md)")  # fmt: skip
     for name, error in result.failed:
         print(f"  failed: {name}: {error}", file=sys.stderr)
     if result.failed:
@@ -359,7 +362,7 @@ def _run_command(ns: argparse.Namespace) -> int:
         from deniednav.analysis.store_report import write_store_report
 
         try:
-            html, _ = write_store_report(store, progress=not ns.no_progress)
+            html, _ = write_store_report(store, progress=not ns.no_progress, migrated=result.migrated)
             print(f"report: {html}")
         except (OSError, ValueError, TypeError, KeyError) as exc:  # the jobs decide the exit status, not the report
             print(f"no report: {exc}", file=sys.stderr)

@@ -95,6 +95,18 @@ class ReportFiles:
         write_text_atomic(markdown, self.markdown)
         self._write({n: [h] for n, h in new.items()})
 
+    def adopt(self) -> list[Path]:
+        """Take the files of a report written before report manifests (a store's ``report.*`` of an earlier
+        deniednav) as the report's own: with no manifest yet, list the pages and the figures (``*.png``, ``*.svg``)
+        that exist; return them. A report that has a manifest is left as it is."""
+        if self.manifest.is_file():
+            return []
+        figures = sorted(self.folder.glob("*.png")) + sorted(self.folder.glob("*.svg")) if self.folder.is_dir() else []
+        found = [p for p in (self.html, self.markdown, *figures) if p.is_file() and not p.is_symlink()]
+        if found:
+            self._write({self.name(p): [sha256(p)] for p in found})
+        return found
+
     def _read(self) -> dict[str, list[str]]:
         if not self.manifest.is_file():
             return {}

@@ -210,3 +210,23 @@ def test_a_corrupt_store_file_says_how_to_recover_and_the_store_is_kept(tmp_path
     (store / "jobs.parquet").write_bytes(b"not parquet")  # neither file: not taken for a store
     with pytest.raises(StoreError, match=r"jobs\.parquet is not a readable index"):
         run(suite, store)
+
+
+def test_an_old_store_s_own_report_is_replaced_and_other_files_are_kept(tmp_path, capsys):
+    suite, store = tmp_path / "suite.toml", tmp_path / "store"
+    shutil.copytree(OLD_STORE, store)
+    (store / "report.md").write_text("an old deniednav's report, written before report manifests\n")
+    (store / "report_figures").mkdir()
+    (store / "report_figures" / "success_old_study.png").write_bytes(b"old figure")
+    (store / "notes.txt").write_text("mine")
+    suite.write_text(OLD_SUITE)
+    assert main(["run", str(suite), "--budget", "tiny", "--store", str(store), "--no-progress"]) == 0
+    out = capsys.readouterr().out
+    assert "2 finished jobs were taken over" in out and f"report: {store / 'report.html'}" in out
+    assert "| trained clean | 3x3 |" in (store / "report.md").read_text()  # the old report replaced
+    assert not (store / "report_figures" / "success_old_study.png").exists()  # its own stale figure
+    assert (store / "notes.txt").read_text() == "mine"
+    (store / "report.md").write_text("edited by hand")  # now the store is migrated: its report is guarded
+    assert main(["run", str(suite), "--budget", "tiny", "--store", str(store), "--no-progress"]) == 0
+    assert "was edited since deniednav report wrote it" in capsys.readouterr().err
+    assert (store / "report.md").read_text() == "edited by hand"
