@@ -15,6 +15,10 @@ from deniednav.experiments.presets import preset_overlay
 from deniednav.validation import MAX_SEED, check_fields, check_integer, plain
 
 _ENV_FIELDS = {f.name for f in dataclasses.fields(EnvConfig)}
+MAX_STEPS = 10**12
+"""Most training steps, and the most steps between checkpoints or evaluations, or of a curriculum."""
+MAX_EVAL_EPISODES = 1_000_000
+"""Most episodes of a periodic evaluation."""
 PAPER_GOAL = {"lidar": "random", "camera": "static", "fusion": "random"}
 """The goal mode of each modality in the paper's experiments, used when none is given."""
 
@@ -30,17 +34,17 @@ class TrainConfig:
     params: AlgoParams
     """The algorithm's hyper-parameters, preset and overrides resolved."""
     steps: int
-    """Environment steps to train for, summed over the batch."""
+    """Environment steps to train for, summed over the batch, 1 to 10**12."""
     seed: int = 0
     """Seed of the environments, the networks and the exploration, 0 to 4294967295 (NumPy's global seeding)."""
     preset: str = "cpu"
     """The preset the parameters started from (``paper``, ``cpu`` or ``smoke``)."""
     checkpoint_every: int = 50_000
-    """Save a checkpoint (model, and replay buffer for TD3) about every this many steps."""
+    """Save a checkpoint (model, and replay buffer for TD3) about every this many steps, 1 to 10**12."""
     eval_every: int = 50_000
-    """Evaluate deterministically about every this many steps, keeping the best model; 0 = never."""
+    """Evaluate deterministically about every this many steps (up to 10**12), keeping the best model; 0 = never."""
     eval_episodes: int = 50
-    """Episodes of each periodic evaluation (a fixed seeded set, the same every time)."""
+    """Episodes of each periodic evaluation (a fixed seeded set, the same every time), 1 to 1000000."""
     curriculum_steps: int = 0
     """Grow the training zones linearly from nothing to their full side over this many steps; 0 = full size from
     the start (SB3 algorithms)."""
@@ -55,11 +59,11 @@ class TrainConfig:
         if not isinstance(self.params, params_class(self.algo)):
             raise ValueError(f"algo {self.algo!r} needs {params_class(self.algo).__name__}, got "
                              f"{type(self.params).__name__}")  # fmt: skip
-        for name in ("steps", "checkpoint_every", "eval_episodes"):
-            check_integer(name, getattr(self, name), 1)
-        check_integer("eval_every", self.eval_every, 0)
-        check_integer("curriculum_steps", self.curriculum_steps, 0)
-        check_integer("curriculum_start", self.curriculum_start, 0)
+        for name in ("steps", "checkpoint_every"):
+            check_integer(name, getattr(self, name), 1, MAX_STEPS)
+        check_integer("eval_episodes", self.eval_episodes, 1, MAX_EVAL_EPISODES)
+        for name in ("eval_every", "curriculum_steps", "curriculum_start"):
+            check_integer(name, getattr(self, name), 0, MAX_STEPS)
         if self.curriculum_start and not self.curriculum_steps:
             raise ValueError("curriculum_start delays a curriculum: it needs curriculum_steps > 0")
         if self.curriculum_steps and self.env.zones:

@@ -122,3 +122,19 @@ def test_a_config_written_before_goal_reference_keeps_its_spawn_goals(tmp_path):
     assert TrainConfig.from_dict(current).env.goal_reference == "previous_pose"
     partial = {**current, "env": {"modality": "lidar", "dt": 0.4}}  # a partial env takes the defaults
     assert TrainConfig.from_dict(partial).env.goal_reference == "previous_pose"
+
+
+@pytest.mark.parametrize(
+    ("run", "message"),
+    [
+        ({"steps": 10**13}, r"steps must be an integer in \[1, 1000000000000\]"),
+        ({"checkpoint_every": 10**13}, r"checkpoint_every must be an integer in \[1, "),
+        ({"eval_every": 10**30}, r"eval_every must be an integer in \[0, "),
+        ({"eval_episodes": 10**7}, r"eval_episodes must be an integer in \[1, 1000000\]"),
+        ({"curriculum_steps": 10**13}, r"curriculum_steps must be an integer in \[0, "),
+    ],
+)
+def test_counts_of_a_run_have_upper_bounds(run, message):
+    steps = run.pop("steps", 1000)
+    with pytest.raises(ValueError, match=message):
+        make_train_config("ppo", steps=steps, **run)
