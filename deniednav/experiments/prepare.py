@@ -15,6 +15,7 @@ removed if the session created it), so the corrected command starts afresh. A Ct
 
 from __future__ import annotations
 
+import os
 from contextlib import ExitStack
 from dataclasses import dataclass
 from pathlib import Path
@@ -94,6 +95,11 @@ class RunSession:
     def check(self, config: TrainConfig, *, resume: bool, force: bool) -> Start:
         """Check the directory against the request; raise before anything is written if it cannot be served."""
         run = self.run
+        for folder in (run.tensorboard, run.checkpoints):  # a run writes and deletes inside these: never via a link
+            if folder.is_symlink():
+                raise ValueError(f"{folder} is a symbolic link (to {os.readlink(folder)}); a run writes and deletes "
+                                 "inside it, and deniednav does not follow links it did not make: remove the link, or "
+                                 "choose another output directory")  # fmt: skip
         if run.is_run() and not force:
             saved = TrainConfig.load(run.config)
             if not saved.same_run(config):

@@ -3,6 +3,7 @@
 import dataclasses
 import fcntl
 import json
+import shutil
 
 import pytest
 
@@ -58,6 +59,19 @@ def test_force_deletes_only_what_the_manifest_lists(tmp_path):
     assert_foreign(run.path, foreign)
     assert run.read_state().steps == 256 and (run.path / "manifest.json").is_file()
     assert sorted(p.name for p in run.tensorboard.iterdir()) == ["mine.txt", "train_1"]  # the old train_1 went
+
+
+@pytest.mark.parametrize("folder", ["checkpoints", "tb"])
+def test_force_never_deletes_through_a_linked_folder(tmp_path, folder):
+    run = RunDir(train(tiny_config("ppo", steps=128, out=tmp_path / "r"), progress=False))
+    victim = tmp_path / "victim"
+    write_foreign(victim, ["step_000000001/important.txt", "train_1/important.txt"])
+    shutil.rmtree(run.path / folder, ignore_errors=True)
+    (run.path / folder).symlink_to(victim)
+    for resume, force in ((False, True), (True, False)):
+        with pytest.raises(ValueError, match=rf"{folder} is a symbolic link .*remove the link"):
+            train(tiny_config("ppo", steps=256, out=run.path), resume=resume, force=force, progress=False)
+    assert_foreign(victim, ["step_000000001/important.txt", "train_1/important.txt"])
 
 
 def test_a_second_train_on_a_locked_run_is_refused(tmp_path, monkeypatch, capsys):
