@@ -27,10 +27,9 @@ from lightning import Fabric
 from sheeprl.utils.callback import CheckpointCallback
 from tqdm.auto import tqdm
 
-from deniednav.agents.dreamer.env import make_env
+from deniednav.agents.dreamer.env import decode_env, make_env
 from deniednav.agents.dreamer.files import load_buffer, load_checkpoint, save_buffer
 from deniednav.agents.dreamer.policy import LAYOUT_KEY, observation_layout, policy_from_state
-from deniednav.envs.config import EnvConfig
 from deniednav.envs.task import Outcome
 from deniednav.experiments.callback import RECENT_EPISODES, evaluation_message, periodic_evaluation
 from deniednav.experiments.config import TrainConfig
@@ -101,11 +100,12 @@ class EpisodeLog(gym.Wrapper):
         return obs, reward, terminated, truncated, info
 
 
-def make_train_env(env: dict[str, Any], seed: int, rank: int, run_dir: str, num_envs: int, step_offset: int,
+def make_train_env(env: str, seed: int, rank: int, run_dir: str, num_envs: int, step_offset: int,
                    total_steps: int, progress: bool) -> gym.Env:  # fmt: skip
-    """Environment ``rank`` of a run (sheeprl passes ``seed`` and ``rank``; sheeprl seeds it at its reset)."""
+    """Environment ``rank`` of a run (sheeprl passes ``seed`` and ``rank``; sheeprl seeds it at its reset); ``env``
+    is the run's :class:`EnvConfig` as :func:`~deniednav.agents.dreamer.env.encode_env` wrote it."""
     del seed
-    config = EnvConfig.from_kwargs(**env)
+    config = decode_env(env)
     monitor = Monitor.of(run_dir, total=total_steps, initial=step_offset, desc=f"dreamerv3 {config.modality}",
                          enabled=progress)  # fmt: skip
     return EpisodeLog(make_env(config), RunDir(run_dir, "dreamerv3"), rank, num_envs, step_offset, monitor)

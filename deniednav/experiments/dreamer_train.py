@@ -10,6 +10,7 @@ from typing import Any
 import yaml
 
 from deniednav.agents.dreamer.config import compose_run, resolve
+from deniednav.agents.dreamer.env import encode_env, make_env
 from deniednav.agents.dreamer.files import check_buffer
 from deniednav.agents.dreamer.policy import read_checkpoint
 from deniednav.agents.dreamer.requirement import sheeprl_version
@@ -38,9 +39,12 @@ def sheeprl_config(config: TrainConfig, run: RunDir, *, step_offset: int = 0, re
     # a resumed session seeds PyTorch and the environments anew, so it does not replay the first session's streams
     cfg = compose_run(params, config.env, steps=total, seed=config.seed + step_offset, checkpoint_every=every)
     root = str(run.path.resolve())
+    if "$" in root:  # sheeprl's configuration would interpolate it, and OmegaConf's resolvers can build objects
+        raise ValueError(f"a DreamerV3 run directory cannot have a '$' in its path (sheeprl's configuration would "
+                         f"interpolate it): {root}; choose another --out")  # fmt: skip
     with open_dict(cfg):
         cfg.env.wrapper = {
-            "_target_": "deniednav.experiments.dreamer_hooks.make_train_env", "env": config.to_dict()["env"],
+            "_target_": "deniednav.experiments.dreamer_hooks.make_train_env", "env": encode_env(config.env),
             "seed": 0, "rank": 0, "run_dir": root, "num_envs": n, "step_offset": step_offset, "total_steps": total,
             "progress": progress,
         }  # fmt: skip
@@ -62,6 +66,7 @@ def train_dreamer(config: TrainConfig, session: RunSession, *, resume: bool = Fa
     sheeprl_version()
     run = session.run
     resolve(sheeprl_config(config, run, progress=False))  # an unknown, forbidden or broken sheeprl option fails here
+    make_env(config.env).close()  # and a broken map or environment value, before anything is written
     state = session.prepare(config, resume=resume, force=force)
     if state.status == "done":
         print(f"{run.path} is already trained to {state.steps} steps; nothing to do")

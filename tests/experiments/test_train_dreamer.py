@@ -168,6 +168,37 @@ def test_sheeprl_yaml_naming_other_classes_is_refused(camera_run, tmp_path):
         load_policy(camera_run.final_model, config.env, crafted)
 
 
+def test_an_interpolation_in_a_sheeprl_yaml_is_refused(camera_run, tmp_path):
+    import yaml
+
+    config = TrainConfig.load(camera_run.config)
+    cfg = yaml.safe_load(camera_run.sheeprl_config.read_text())
+    cfg["env"]["id"] = "${oc.create:{_target_:pathlib.Path.touch,_args_:[marker]}}"
+    crafted = tmp_path / "sheeprl.yaml"
+    crafted.write_text(yaml.safe_dump(cfg))
+    with pytest.raises(UntrustedFileError, match=r"env\.id: .*an interpolation"):
+        load_policy(camera_run.final_model, config.env, crafted)
+
+
+def test_a_map_path_holding_an_interpolation_runs_no_code(tmp_path, monkeypatch):
+    """The environment's values go to sheeprl's configuration as encoded text: a map file named like an OmegaConf
+    interpolation stays a name (it once made Hydra build ``pathlib.Path.touch`` of a marker), and a broken map is a
+    clear error before the run directory is written."""
+    monkeypatch.chdir(tmp_path)
+    name = "${oc.create:{_target_:pathlib.Path.touch,_args_:[{_target_:pathlib.Path,_args_:[marker]}]}}"
+    shutil.copyfile(pathlib.Path(__file__).parents[2] / "deniednav/sim/maps/empty.toml", tmp_path / name)
+    config = smoke_config("lidar", steps=64, out=tmp_path / "run", checkpoint_every=64, eval_every=0,
+                          env={"map": name})  # fmt: skip
+    with pytest.raises(ValueError, match=r"is neither a built-in map .* nor a \.toml/\.yaml/\.yml file path"):
+        train(config, progress=False)  # the name reaches the map loader as it is, which refuses it
+    assert not (tmp_path / "marker").exists() and not (tmp_path / "run").exists()
+    shutil.copyfile(tmp_path / name, tmp_path / f"{name}.toml")
+    config = replace(config, env=replace(config.env, map=f"{name}.toml"))
+    train(config, progress=False)  # a map file of that name (with its suffix) trains
+    assert not (tmp_path / "marker").exists()
+    assert TrainConfig.load(tmp_path / "run" / "config.yaml").env.map == f"{name}.toml"
+
+
 def test_resume_loads_checkpoint_and_buffer_as_data(camera_run, tmp_path):
     from deniednav.agents.dreamer.files import pickled_globals
 

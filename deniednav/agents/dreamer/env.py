@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import base64
+import dataclasses
+import json
 from typing import Any
 
 import gymnasium as gym
@@ -44,3 +47,16 @@ def sheeprl_observation_space(config: EnvConfig) -> spaces.Dict:
     key = DictObservation.key_of(config.modality)
     assert key is not None
     return spaces.Dict({key: space})
+
+
+def encode_env(config: EnvConfig) -> str:
+    """``config`` as base64 of its JSON, for sheeprl's configuration: OmegaConf interpolates any ``${...}`` in a
+    string it holds (and its resolvers can build objects), so the environment's values, a map path among them,
+    travel as text with no ``$`` or ``{`` in it. :func:`decode_env` is the inverse."""
+    text = json.dumps(dataclasses.asdict(config), sort_keys=True, allow_nan=False)
+    return base64.b64encode(text.encode()).decode()
+
+
+def decode_env(text: str) -> EnvConfig:
+    """The :class:`EnvConfig` that :func:`encode_env` encoded (checked as any config is)."""
+    return EnvConfig.from_kwargs(**json.loads(base64.b64decode(text, validate=True)))

@@ -127,16 +127,28 @@ def load_buffer(path: Path, *, trusted: bool = False) -> Any:
         raise ValueError(f"{path} is not a DreamerV3 replay buffer saved by deniednav (format {BUFFER_FORMAT!r})")
     try:
         replay_buffer = EnvIndependentReplayBuffer.__new__(EnvIndependentReplayBuffer)
-        vars(replay_buffer).update(_decode(data["state"]))
+        state = _decode(data["state"])
+        _check_in_memory(path, state)
+        vars(replay_buffer).update(state)
         buffers = []
         for state in data["buffers"]:
             buffer = SequentialReplayBuffer.__new__(SequentialReplayBuffer)
-            buffer.__setstate__(_decode(state))  # as unpickling does: sheeprl restarts the online queue there
+            state = _decode(state)
+            _check_in_memory(path, state)
+            buffer.__setstate__(state)  # as unpickling does: sheeprl restarts the online queue there
             buffers.append(buffer)
         replay_buffer._buf = buffers
     except (KeyError, TypeError, ValueError, AttributeError) as exc:
         raise ValueError(f"{path} is not a DreamerV3 replay buffer saved by deniednav: {exc}") from exc
     return replay_buffer
+
+
+def _check_in_memory(path: Path, state: Any) -> None:
+    """deniednav's runs keep their buffers in memory (``buffer.memmap=False``): a state that asks for a memory map
+    would open files at paths the buffer file names, so it is refused."""
+    if not isinstance(state, dict) or state.get("_memmap"):
+        raise ValueError(f"{path} is not a DreamerV3 replay buffer saved by deniednav: it asks for a memory-mapped "
+                         "buffer (deniednav's runs keep theirs in memory)")  # fmt: skip
 
 
 def _encode(value: Any) -> Any:

@@ -147,21 +147,26 @@ def load_policy(path: Path | str, config: EnvConfig, sheeprl_config: Path | str,
 
 
 def check_code_references(cfg: Any, path: Path | str) -> None:
-    """Refuse a ``sheeprl.yaml`` whose networks name classes deniednav's configuration never names: sheeprl's
+    """Refuse a ``sheeprl.yaml`` whose networks name classes deniednav's configuration never names (sheeprl's
     ``build_agent`` locates every ``cls``, ``_target_`` and ``*_act`` of ``algo`` and calls it with the file's
-    arguments (:class:`~deniednav.trust.UntrustedFileError`)."""
+    arguments), or that holds an interpolation ``${...}`` anywhere (deniednav writes the file resolved; an
+    OmegaConf resolver such as ``oc.create`` builds ``_target_`` nodes); both are
+    :class:`~deniednav.trust.UntrustedFileError`."""
     algo = cfg.get("algo") if isinstance(cfg, dict) else None
     if not isinstance(algo, dict):
         raise ValueError(f"{path} is not a sheeprl configuration: it has no algo section")
-    stack: list[tuple[str, Any]] = [("algo", algo)]
+    stack: list[tuple[str, Any]] = [("", cfg)]
     while stack:
         where, node = stack.pop()
         items = node.items() if isinstance(node, dict) else enumerate(node) if isinstance(node, list) else ()
         for key, value in items:
-            name = f"{where}.{key}"
+            name = f"{where}.{key}" if where else str(key)
             if isinstance(value, (dict, list)):
                 stack.append((name, value))
-            elif (key in ("cls", "_target_") or str(key).endswith("_act")) and value not in CODE_REFERENCES:
+            elif isinstance(value, str) and "${" in value:  # deniednav writes it resolved: OmegaConf would run it
+                raise UntrustedFileError(path, f"{name}: {value!r}, an interpolation (OmegaConf resolvers run code)")
+            elif name.startswith("algo.") and (key in ("cls", "_target_") or str(key).endswith("_act")) and \
+                    value not in CODE_REFERENCES:  # fmt: skip
                 raise UntrustedFileError(path, f"{name}: {value!r}, a class to build that deniednav does not name")
 
 
