@@ -163,5 +163,23 @@ def _check_overlap(episodes: pd.DataFrame, sources: tuple[Path, ...]) -> None:
     first = dup.iloc[0]
     same = dup[(dup[keys] == first[keys]).all(axis=1)]
     where = [str(sources[i]) for i in sorted(same[SOURCE])]
-    condition = ", ".join(f"{k}={first[k]!r}" for k in keys)
-    raise ValueError(f"{' and '.join(where)} both hold the condition ({condition}); keep one of them")
+    condition = ", ".join(f"{k}={_plain(first[k])!r}" for k in keys)
+    raise ValueError(f"{' and '.join(where)} both hold the condition ({condition}); keep one of them"
+                     f"{_store_hint(sources[int(same[SOURCE].iloc[0])])}")  # fmt: skip
+
+
+def _plain(value: object) -> object:
+    """A numpy scalar as the Python number it holds, for messages."""
+    item = getattr(value, "item", None)
+    return item() if callable(item) else value
+
+
+def _store_hint(source: Path) -> str:
+    """When ``source`` lies in a results store: how to report only the suite's current evaluations."""
+    from deniednav.experiments.store import IDENTITY_FILE
+
+    store = next((p for p in Path(source).absolute().parents if (p / IDENTITY_FILE).is_file()), None)
+    if store is None:
+        return ""
+    return (f". They are in the results store {store}, which keeps the directories of earlier definitions of an "
+            f"evaluation: `deniednav report {store}` reports only the suite's current ones")

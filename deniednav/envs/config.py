@@ -26,6 +26,10 @@ MAX_STEPS = 1_000_000
 """Longest episode [steps] (the kernels count steps in 64-bit integers; the paper's is 50)."""
 MAX_LIDAR_RAYS = 3600
 """Most Lidar rays over 180 degrees (0.05 degree apart)."""
+MAX_LENGTH = 100.0
+"""Most metres a zone side, a goal distance or a noise std takes (the maps are 10 m across)."""
+MAX_GOAL_RADIUS = 5.0
+"""Largest goal radius [m]: half the map."""
 
 
 @dataclass(frozen=True)
@@ -47,13 +51,13 @@ class EnvConfig:
     goal_position: tuple[float, float] = (0.0, 0.0)
     """The static goal [m]."""
     goal_min_distance: float = 4.0
-    """Random goals are at least this far from the point ``goal_reference`` names [m]."""
+    """Random goals are at least this far from the point ``goal_reference`` names [m], up to 100."""
     goal_reference: str = PROFILES[DEFAULT_PROFILE]["goal_reference"]
     """What a random goal keeps ``goal_min_distance`` from: ``spawn`` (the new episode's spawn) or ``previous_pose``
     (the reference's rule: where the environment's previous episode ended, so the new goal may lie near the new
     spawn; an environment's first episode after seeding measures from its spawn)."""
     goal_radius: float = 0.5
-    """Success when the reference point is closer than this to the goal [m]."""
+    """Success when the reference point is closer than this to the goal [m], up to 5."""
     spawn_pose: tuple[float, float, float] | None = None
     """A static spawn ``(x, y, yaw)`` [m, m, rad]; ``None`` samples one every episode."""
     lidar_zone: float = 0.0
@@ -128,8 +132,8 @@ class EnvConfig:
             _point("spawn_pose", self.spawn_pose, 3)
         for name in ("lidar_zone", "camera_zone", "goal_zone", "lidar_effect_std", "lidar_noise_std",
                      "goal_min_distance"):  # fmt: skip
-            _non_negative(name, getattr(self, name))
-        _positive("goal_radius", self.goal_radius)
+            _non_negative(name, getattr(self, name), MAX_LENGTH)
+        _positive("goal_radius", self.goal_radius, MAX_GOAL_RADIUS)
         if not isinstance(self.denial_preset, str):
             raise ValueError(f"denial_preset must be a preset name, got {self.denial_preset!r}")
         self.effects  # noqa: B018 (parses and checks the preset and every effect)
@@ -250,14 +254,20 @@ def _number(name: str, value: object) -> float:
     return float(value)
 
 
-def _non_negative(name: str, value: object) -> None:
-    if _number(name, value) < 0:
+def _non_negative(name: str, value: object, maximum: float) -> None:
+    number = _number(name, value)
+    if number < 0:
         raise ValueError(f"{name} must be >= 0, got {value!r}")
+    if number > maximum:
+        raise ValueError(f"{name} must be in [0, {maximum:g}] m, got {value!r}")
 
 
-def _positive(name: str, value: object) -> None:
-    if _number(name, value) <= 0:
+def _positive(name: str, value: object, maximum: float) -> None:
+    number = _number(name, value)
+    if number <= 0:
         raise ValueError(f"{name} must be > 0, got {value!r}")
+    if number > maximum:
+        raise ValueError(f"{name} must be in (0, {maximum:g}] m, got {value!r}")
 
 
 def _point(name: str, value: object, n: int) -> None:

@@ -7,6 +7,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
+from deniednav.analysis.report import write_report
 from deniednav.analysis.store_report import write_store_report
 from deniednav.cli import main
 from deniednav.denial.shapes import Zone
@@ -118,6 +119,9 @@ def test_an_edited_evaluation_or_budget_runs_again_and_the_report_shows_its_reco
     report = (store / "report.md").read_text()
     assert "| trained clean | 5x5 |" in report and "| trained clean | 3x3 |" not in report
     assert len(store_records(store)) == 2  # the earlier definition's records are kept, out of the report
+    with pytest.raises(ValueError, match=r"both hold the condition \(.*eval_zone=0\.0.*`deniednav report .*store` "
+                                         r"reports only the suite's current ones"):  # fmt: skip
+        write_report(store / "results", tmp_path / "elsewhere.html")  # the folder holds both definitions' records
     for old, new in (("\nepisodes = 4", "\nepisodes = 3"), ("repeats = 2", "repeats = 1")):  # the budget's
         suite.write_text(OLD_SUITE.replace("zones = [0, 3]", "zones = [0, 5]").replace(old, new))
         train, evaluation = expand(load_suite_file(suite), "tiny")
