@@ -16,7 +16,7 @@ from deniednav.envs.config import EnvConfig
 from deniednav.envs.docs import ENV_DOC
 from deniednav.envs.observations import Denied, Sensors, observation_space
 from deniednav.envs.task import goal_vector, judge_step, sample_episodes
-from deniednav.sim.geometry import compile_map, distance_to_geometry
+from deniednav.sim.geometry import compile_map, distance_to_geometry, free_points
 from deniednav.sim.maps import load_map
 from deniednav.sim.rng import seed_streams
 from deniednav.sim.robot import RobotParams, advance_robots
@@ -31,6 +31,8 @@ SENSORS = ("lidar", "camera", "goal")
 INFO_KEYS = ("outcome", "position", "yaw", "goal", "dist_to_goal", "angle_to_goal", "in_lidar_zone",
              "in_camera_zone", "in_goal_zone", "steps", "lidar_denied_by", "camera_denied_by",
              "goal_denied_by")  # fmt: skip
+SAMPLING_GRID = 0.05
+"""Spacing of the grid on which a map's free points are checked to lie outside every obstacle [m]."""
 MAX_NUM_ENVS = 10_000
 """Most environments in one batch."""
 
@@ -91,6 +93,8 @@ class DeniedNavVectorEnv(VectorEnv):
         if c.goal == "static" and distance_to_geometry(body, np.array(gx), np.array(gy)) <= 0.0:
             raise ValueError(f"goal_position={(gx, gy)} lies inside an obstacle of map {self.map.name!r}: the goal "
                              "could never be reached; pick a free point")  # fmt: skip
+        if c.spawn_pose is None or c.goal != "static":
+            self._check_sampled_places()
         if c.spawn_pose is None:
             return
         x, y, yaw = c.spawn_pose
@@ -105,6 +109,21 @@ class DeniedNavVectorEnv(VectorEnv):
             raise ValueError(f"spawn_pose={(x, y, yaw)} lies within goal_radius={c.goal_radius:g} m of "
                              f"goal_position={(gx, gy)}: every episode would start at the goal; move one of "
                              "them")  # fmt: skip
+
+    def _check_sampled_places(self) -> None:
+        """The points the map lets spawns and goals be drawn from (its keep-out list or clearance) lie outside every
+        obstacle: checked on a 5 cm grid of the spawn bounds, so a map whose keep-out list misses an obstacle is an
+        error here, not robots spawned inside it."""
+        b = self.map.spawn_bounds
+        xs, ys = np.meshgrid(np.arange(b.x0, b.x1, SAMPLING_GRID), np.arange(b.y0, b.y1, SAMPLING_GRID))
+        free = free_points(self.map, xs, ys)
+        inside = free & (distance_to_geometry(self.body, xs, ys) <= 0.0)
+        if inside.any():
+            x, y = float(xs[inside][0]), float(ys[inside][0])
+            raise ValueError(f"map {self.map.name!r} lets spawns and goals be drawn inside an obstacle (at "
+                             f"({x:.2f}, {y:.2f}), {int(inside.sum())} points of a {SAMPLING_GRID * 100:g} cm grid): "
+                             "cover its obstacles with keepout rectangles, or drop keepout and give a clearance "
+                             "> 0")  # fmt: skip
 
     def _allocate_state(self, n: int) -> None:
         """The robots' and episodes' state, and the constant masks a step hands out."""

@@ -271,3 +271,28 @@ def test_a_map_too_small_for_the_goal_distance_names_the_map_and_the_requirement
         env.reset(seed=0)
     assert issubclass(SamplingError, ValueError)
     DeniedNavEnv(map=str(room), goal_min_distance=1.0).reset(seed=0)  # a reachable distance is fine
+
+
+@pytest.mark.parametrize("rule", ["keepout = []", "clearance = 0.0"])
+def test_a_map_that_lets_points_be_drawn_inside_an_obstacle_is_refused(tmp_path, rule):
+    """Random spawns and goals once landed inside a box that a map's empty keep-out list (or zero clearance) did
+    not cover: a quarter of the episodes started in a collision."""
+    path = tmp_path / "walled.toml"
+    path.write_text(f"""name = "walled"
+spawn_bounds = [-5.0, 5.0, -5.0, 5.0]
+keep_in = [-4.5, 4.5, -4.5, 4.5]
+{rule}
+[[box]]
+name = "big"
+center = [0.0, 0.0]
+yaw_deg = 0.0
+size = [6.0, 6.0]
+material = "wood"
+z = [0.0, 2.0]
+""")
+    with pytest.raises(ValueError, match=r"map 'walled' lets spawns and goals be drawn inside an obstacle"):
+        DeniedNavVectorEnv(2, map=str(path))
+    path.write_text(path.read_text().replace(rule, "clearance = 0.3"))
+    env = DeniedNavVectorEnv(200, map=str(path))
+    env.reset(seed=0)
+    assert (np.abs(env.poses[:, :2]) > 3.0).any(axis=1).all() and (np.abs(env.goals) > 3.0).any(axis=1).all()
