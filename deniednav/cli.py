@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import errno
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -66,6 +67,8 @@ def render(config: EnvConfig, out: Path, seed: int = 0, steps: int = 0, env_inde
     from deniednav.viz.topdown import render_overview
 
     check_writable(Path(out).parent, "--out", out)
+    if Path(out).is_dir():  # the PNG is written beside it and moved over it: say so before any work
+        raise IsADirectoryError(errno.EISDIR, os.strerror(errno.EISDIR), str(out))
     env = DeniedNavVectorEnv(num_envs=env_index + 1, **dataclasses.asdict(config))
     env.reset(seed=seed)
     drive = np.tile([0.6, 0.0], (env.num_envs, 1))
@@ -132,6 +135,7 @@ def _train_command(ns: argparse.Namespace) -> None:
     check_writable(config.run_dir, "--resume" if ns.resume else "--out")
     ns.interrupted = (f"{config.run_dir} keeps its last checkpoint; continue with: deniednav train --resume "
                       f"{config.run_dir}")  # fmt: skip
+    ns.output = str(config.run_dir)
     _set_threads(ns.threads)
     path = train(config, resume=bool(ns.resume), force=ns.force, progress=not ns.no_progress,
                  trusted=ns.trust_model)  # fmt: skip
@@ -336,6 +340,7 @@ def _run_command(ns: argparse.Namespace) -> int:
 
     suite = load_suite(ns.suite)
     store = ns.store or f"stores/{suite.name}-{ns.budget}"
+    ns.output = store
     ns.interrupted = f"the finished jobs are kept in the store {store}; run the same command to continue"
     if ns.dry_run:
         jobs = expand(suite, ns.budget)
@@ -362,10 +367,18 @@ def _run_command(ns: argparse.Namespace) -> int:
         from deniednav.analysis.store_report import write_store_report
 
         try:
-            html, _ = write_store_report(store, progress=not ns.no_progress, migrated=result.migrated)
+            html, _ = write_store_report(store, progress=not ns.no_progress)
             print(f"report: {html}")
-        except (OSError, ValueError, TypeError, KeyError) as exc:  # the jobs decide the exit status, not the report
-            print(f"no report: {exc}", file=sys.stderr)
+        except FileNotFoundError as exc:
+            print(f"no report: {describe_os_error(exc)}", file=sys.stderr)
+            if exc.errno is None:  # deniednav's "no finished evaluation yet": nothing to report is no failure
+                return 1 if result.failed else 0
+            return 1
+        except (OSError, ValueError, TypeError, KeyError) as exc:
+            error = describe_os_error(exc) if isinstance(exc, OSError) else str(exc)
+            print(f"no report: {error}; the jobs are kept: run `deniednav report {store}` once fixed",
+                  file=sys.stderr)  # fmt: skip
+            return 1
     return 1 if result.failed else 0
 
 
@@ -426,7 +439,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         code = ns.func(ns)
     except OSError as exc:  # deniednav's own FileNotFoundError / FileExistsError carry a message and no errno
-        print(f"deniednav {ns.command}: error: {describe_os_error(exc)}", file=sys.stderr)
+        error = describe_os_error(exc, _output_of(ns), getattr(ns, "interrupted", ""))
+        print(f"deniednav {ns.command}: error: {error}", file=sys.stderr)
         return 2
     except (ValueError, TypeError, SheeprlMissing, PlayUnavailable) as exc:
         print(f"deniednav {ns.command}: error: {exc}", file=sys.stderr)
@@ -441,15 +455,29 @@ def main(argv: Sequence[str] | None = None) -> int:
 _WRITING = {errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EFBIG}
 
 
-def describe_os_error(exc: OSError) -> str:
+def describe_os_error(exc: OSError, output: str | None = None, kept: str = "") -> str:
     """``<what failed> (<path>): <strerror>`` for an error of the operating system, the message for deniednav's
-    own (which carry no errno)."""
+    own (which carry no errno). An error that names no path (a write to an open file) names the command's
+    ``output`` instead; a full disk says how to go on: ``kept``, what the command keeps (its Ctrl-C line), or
+    running it again."""
     if exc.errno is None or exc.strerror is None:
         return str(exc)
     what = "could not write" if exc.errno in _WRITING else "could not access"
     paths = " -> ".join(str(p) for p in (exc.filename, exc.filename2) if p is not None)
-    hint = "; free some space and run the command again" if exc.errno in (errno.ENOSPC, errno.EDQUOT) else ""
-    return f"{what} ({paths}): {exc.strerror}{hint}" if paths else f"{what}: {exc.strerror}{hint}"
+    where = f" ({paths})" if paths else f" (under {output})" if output else ""
+    full = exc.errno in (errno.ENOSPC, errno.EDQUOT)
+    again = f"free some space, then: {kept}" if kept else "free some space and run the command again"
+    hint = f"; {again}" if full else ""
+    return f"{what}{where}: {exc.strerror}{hint}"
+
+
+def _output_of(ns: argparse.Namespace) -> str | None:
+    """Where the command writes: its run directory, ``--out`` or ``--store`` (None if it writes nothing)."""
+    for name in ("output", "out", "store"):
+        value = getattr(ns, name, None)
+        if value:
+            return str(value)
+    return None
 
 
 if __name__ == "__main__":

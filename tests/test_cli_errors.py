@@ -203,3 +203,40 @@ def test_evaluate_on_cuda_without_a_gpu_is_refused_as_train_refuses_it(tmp_path,
         record(tmp_path / "no-run", tmp_path / "e.gif", device="cuda:1")
     assert main(["evaluate", str(tmp_path / "no-run"), "--device", "cuda"]) == 2
     assert "device='cuda' was asked for" in error_line(capsys)
+
+
+def test_a_full_disk_without_a_path_names_the_output_and_how_to_go_on(tmp_path, capsys, monkeypatch):
+    def full(*args, **kwargs):
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))  # a write to an open file names no path
+
+    monkeypatch.setattr("deniednav.experiments.train.train", full)
+    out = tmp_path / "run"
+    assert main(["train", "--algo", "ppo", "--steps", "64", "--preset", "smoke", "--out", str(out)]) == 2
+    assert error_line(capsys) == (f"deniednav train: error: could not write (under {out}): "
+                                  f"{os.strerror(errno.ENOSPC)}; free some space, then: {out} keeps its last "
+                                  f"checkpoint; continue with: deniednav train --resume {out}")  # fmt: skip
+
+
+def test_render_wants_a_png_name_and_leaves_no_partial_file(tmp_path, capsys, monkeypatch):
+    (tmp_path / "afile").write_text("mine")
+    assert main([*RENDER, "--out", str(tmp_path / "afile")]) == 2
+    assert "the file name must end in .png" in error_line(capsys)
+    assert (tmp_path / "afile").read_text() == "mine" and not (tmp_path / "afile.png").exists()
+
+    def full(data, path):
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+    monkeypatch.setattr("deniednav.viz.topdown.write_bytes_atomic", full)
+    assert main([*RENDER, "--out", str(tmp_path / "r.png")]) == 2
+    assert "No space left on device" in error_line(capsys) and not (tmp_path / "r.png").exists()
+
+
+def test_report_into_a_figures_folder_that_is_a_file_is_one_clear_line(tmp_path, capsys):
+    (tmp_path / "d_figures").write_text("mine")
+    assert main(["report", str(tmp_path), "--out", str(tmp_path / "d.html")]) == 2
+    assert error_line(capsys) == (f"deniednav report: error: {tmp_path / 'd_figures'} is a file; the report at "
+                                  f"{tmp_path / 'd.html'} keeps its figures in a folder of that name: move the file "
+                                  "away, or choose another --out")  # fmt: skip
+    (tmp_path / "afile").write_text("mine")
+    assert main(["report", str(tmp_path), "--out", str(tmp_path / "afile" / "x.html")]) == 2
+    assert "is a file, not a directory; pick another --out" in error_line(capsys)

@@ -28,6 +28,7 @@ from deniednav.analysis.studies import DENIED_NAMES, effect_words, lr_studies, l
 from deniednav.analysis.tables import lr_table, overview_table, success_table
 from deniednav.evaluation.records import parse_json
 from deniednav.evaluation.robustness import RECOVERY_M, robustness_table
+from deniednav.validation import check_writable
 
 DEFAULT_WINDOW = 100
 """Episodes in the rolling mean of the training curves."""
@@ -54,6 +55,10 @@ def write_report(
     out = Path(out)
     if out.suffix != ".html":
         raise ValueError(f"the report must be an .html file, got {out}")
+    check_writable(out.parent, "--out", out)
+    if figures_dir(out).exists() and not figures_dir(out).is_dir():
+        raise FileExistsError(f"{figures_dir(out)} is a file; the report at {out} keeps its figures in a folder of "
+                              "that name: move the file away, or choose another --out")  # fmt: skip
     results = load_results(Path(results_dir), sources)
     files = ReportFiles(out)
     files.check([files.html, files.markdown])  # before the slow part; the figures once drawn, before any is moved

@@ -25,13 +25,12 @@ def is_store(path: Path | str) -> bool:
 
 
 def write_store_report(
-    store: Path | str, out: Path | str | None = None, window: int = DEFAULT_WINDOW, progress: bool = False,
-    migrated: bool = False,
-) -> tuple[Path, Path]:  # fmt: skip
+    store: Path | str, out: Path | str | None = None, window: int = DEFAULT_WINDOW, progress: bool = False
+) -> tuple[Path, Path]:
     """Write the report of the store (to ``STORE/report.html`` unless ``out``); return ``(html, markdown)``.
 
-    ``migrated``: the store was just taken over from an earlier deniednav (:attr:`SuiteRun.migrated`), whose
-    ``STORE/report.*`` files predate report manifests; they are taken as the report's own and replaced.
+    The store's own ``report.*`` (the layout reserves those names) written by a deniednav before report manifests
+    is taken as the report's and replaced; once it has a manifest, only files it lists are replaced.
 
     A store with no finished evaluation is a ``FileNotFoundError``; a broken ``store.yaml`` or index a
     ``ValueError`` (:class:`~deniednav.experiments.store.StoreError`) naming it.
@@ -51,7 +50,7 @@ def write_store_report(
     caption = (f"Suite {identity['suite']!r} at budget {identity['budget']!r}: "
                f"{definition.get('description') or 'no description'}. A run that several studies share is trained "
                "and evaluated once.")  # fmt: skip
-    if migrated and not out:
+    if not out:
         ReportFiles(store / "report.html").adopt()
     return write_report(store / "results", Path(out) if out else store / "report.html", window=window,
                         progress=progress, sources=[store / p for p in done["output"]], path_policies=paths,

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numbers
 from typing import Any
 
 import gymnasium as gym
@@ -31,6 +32,8 @@ class DeniedNavEnv(gym.Env):
         """Before the first reset and after an episode ended: :meth:`step` raises ``ResetNeeded``."""
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[Any, dict[str, Any]]:
+        if isinstance(seed, numbers.Integral) and not isinstance(seed, (bool, np.bool_)):
+            seed = int(seed)  # numpy integers as gymnasium's seeding takes them (a Python int)
         super().reset(seed=seed)
         obs, info = self.vector.reset(seed=seed, options=options)
         self._needs_reset = False

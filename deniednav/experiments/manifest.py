@@ -56,8 +56,9 @@ class RunManifest:
         return name in self.listed()
 
 
-def read_manifest(root: Path) -> RunManifest | None:
-    """The manifest of the run in ``root``, or None if it has none; a broken one is a ``ValueError`` naming it."""
+def read_manifest(root: Path, own_files: tuple[str, ...]) -> RunManifest | None:
+    """The manifest of the run in ``root``, or None if it has none; a broken one, or one listing a file other than
+    ``own_files`` (what a run of any algorithm writes: ``run_dir.run_files``), is a ``ValueError`` naming it."""
     path = root / MANIFEST_FILE
     if not path.is_file():
         return None
@@ -71,6 +72,9 @@ def read_manifest(root: Path) -> RunManifest | None:
             raise ValueError("files and folders must be plain names inside the run directory")
         if not set(folders) <= set(FOLDERS):
             raise ValueError(f"folders must be among {list(FOLDERS)}")
+        foreign = sorted(set(files) - set(own_files))
+        if foreign:
+            raise ValueError(f"it lists {foreign}, which a run never writes (its files are {list(own_files)})")
     except (OSError, ValueError, KeyError, TypeError) as exc:
         raise ValueError(f"{path} is not a run manifest deniednav wrote ({exc}); move it away to decide by hand what "
                          "to delete") from exc  # fmt: skip

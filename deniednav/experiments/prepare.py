@@ -33,7 +33,7 @@ from deniednav.experiments.manifest import (
     read_manifest,
     write_manifest,
 )
-from deniednav.experiments.run_dir import RunDir, RunState
+from deniednav.experiments.run_dir import RunDir, RunState, run_files
 from deniednav.validation import check_writable
 
 
@@ -119,7 +119,7 @@ class RunSession:
                     "is not empty and is not a deniednav run")  # fmt: skip
             raise ValueError(f"{run.path} {what}; choose another output directory, or pass --force to start the run "
                              f"there{_force_hint(run, start=True)}")  # fmt: skip
-        manifest = read_manifest(run.path)
+        manifest = read_manifest(run.path, run_files())
         left = leftovers(run.path, run.own_files(), manifest)
         if left:
             why = ("has no manifest.json, so deniednav cannot tell whether it wrote them" if manifest is None else
@@ -172,7 +172,7 @@ def check_device(device: str) -> None:
 
 def _force_hint(run: RunDir, start: bool = False) -> str:
     """What ``--force`` would delete, for the refusals that offer it."""
-    manifest = read_manifest(run.path)
+    manifest = read_manifest(run.path, run_files())
     if start:
         if manifest is None:
             return " beside those files (it deletes none of them)"

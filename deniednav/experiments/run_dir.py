@@ -197,3 +197,8 @@ class _atomic_open:
             os.replace(self.tmp, self.path)
         else:
             self.tmp.unlink(missing_ok=True)
+
+
+def run_files() -> tuple[str, ...]:
+    """The names of the files a run of any algorithm writes at the top of its directory (SB3's and DreamerV3's)."""
+    return tuple(dict.fromkeys((*RunDir(".", "td3").own_files(), *RunDir(".", "dreamerv3").own_files())))

@@ -203,6 +203,8 @@ def _height(entry: dict[str, Any], where: str) -> tuple[float, float]:
 
 
 def _material(entry: dict[str, Any], where: str) -> str:
+    if "material" not in entry:
+        raise MapError(f"{where}: material is required; one of {list(MATERIALS)}")
     material = entry.get("material")
     if material not in MATERIALS:
         raise MapError(f"{where}: unknown material {material!r}; allowed: {list(MATERIALS)}")

@@ -5,6 +5,7 @@ Drawing functions take a matplotlib ``Axes`` so that the evaluation's path plots
 
 from __future__ import annotations
 
+import io
 import math
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -20,6 +21,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from deniednav.denial import shapes
+from deniednav.evaluation.records import write_bytes_atomic
 from deniednav.sensors.camera import MATERIAL_COLOURS
 from deniednav.sim.maps import MATERIALS, Map
 
@@ -150,7 +152,10 @@ def render_topdown(env: DeniedNavVectorEnv, i: int = 0, size_px: int = 480) -> n
 
 
 def render_overview(env: DeniedNavVectorEnv, path: str | Path, i: int = 0, title: str | None = None) -> Path:
-    """Write a PNG: the map from above (obstacles, keep-outs, zones, robot, goal, rays) beside the camera image."""
+    """Write a PNG: the map from above (obstacles, keep-outs, zones, robot, goal, rays) beside the camera image.
+    ``path`` must end in ``.png``."""
+    if Path(path).suffix.lower() != ".png":
+        raise ValueError(f"--out {path}: the picture is a PNG, so the file name must end in .png")
     fig = Figure(figsize=(12, 5.6), dpi=120, layout="constrained")
     top, cam = fig.subplots(1, 2, width_ratios=(1.0, 1.0))
     draw_env(top, env, i)
@@ -178,6 +183,7 @@ def render_overview(env: DeniedNavVectorEnv, path: str | Path, i: int = 0, title
         + ("  [inside Lidar zone]" if in_lidar[i] else "")
     )
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path)
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png")
+    write_bytes_atomic(buffer.getvalue(), path)  # a full disk or a kill leaves no truncated PNG behind
     return path

@@ -296,3 +296,9 @@ z = [0.0, 2.0]
     env = DeniedNavVectorEnv(200, map=str(path))
     env.reset(seed=0)
     assert (np.abs(env.poses[:, :2]) > 3.0).any(axis=1).all() and (np.abs(env.goals) > 3.0).any(axis=1).all()
+
+
+def test_a_numpy_seed_seeds_like_the_python_int():
+    first, _ = DeniedNavEnv().reset(seed=np.int64(3))
+    second, _ = DeniedNavEnv().reset(seed=3)
+    np.testing.assert_array_equal(first, second)

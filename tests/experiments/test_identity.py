@@ -32,7 +32,7 @@ ROOM = """
 name = "room"
 spawn_bounds = [-5.0, 5.0, -5.0, 5.0]
 keep_in = [-4.5, 4.5, -4.5, 4.5]
-keepout = []
+clearance = 0.3
 [[box]]
 name = "pillar"
 center = [1.0, 1.0]
@@ -230,7 +230,33 @@ def test_an_old_store_s_own_report_is_replaced_and_other_files_are_kept(tmp_path
     assert "| trained clean | 3x3 |" in (store / "report.md").read_text()  # the old report replaced
     assert not (store / "report_figures" / "success_old_study.png").exists()  # its own stale figure
     assert (store / "notes.txt").read_text() == "mine"
-    (store / "report.md").write_text("edited by hand")  # now the store is migrated: its report is guarded
-    assert main(["run", str(suite), "--budget", "tiny", "--store", str(store), "--no-progress"]) == 0
+    (store / "report.md").write_text("edited by hand")  # now the report has a manifest: it is guarded
+    assert main(["run", str(suite), "--budget", "tiny", "--store", str(store), "--no-progress"]) == 1
     assert "was edited since deniednav report wrote it" in capsys.readouterr().err
     assert (store / "report.md").read_text() == "edited by hand"
+
+
+def test_an_old_store_s_report_is_rewritten_by_deniednav_report_before_any_run(tmp_path):
+    store = tmp_path / "store"
+    shutil.copytree(OLD_STORE, store)
+    (store / "report.md").write_text("an old deniednav's report, written before report manifests\n")
+    write_store_report(store)  # the store layout reserves report.*: the old one is the report's own
+    assert "| trained clean | 3x3 |" in (store / "report.md").read_text()
+
+
+def test_run_exits_non_zero_when_its_report_cannot_be_written(tmp_path, capsys, monkeypatch):
+    import errno
+    import os
+
+    suite, store = tmp_path / "suite.toml", tmp_path / "store"
+    shutil.copytree(OLD_STORE, store)
+    suite.write_text(OLD_SUITE)
+
+    def full(*args, **kwargs):
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(store / "report.html"))
+
+    monkeypatch.setattr("deniednav.analysis.store_report.write_store_report", full)
+    assert main(["run", str(suite), "--budget", "tiny", "--store", str(store), "--no-progress"]) == 1
+    err = capsys.readouterr().err
+    assert f"no report: could not write ({store / 'report.html'}): {os.strerror(errno.ENOSPC)}" in err
+    assert f"run `deniednav report {store}` once fixed" in err

@@ -61,6 +61,17 @@ def test_force_deletes_only_what_the_manifest_lists(tmp_path):
     assert sorted(p.name for p in run.tensorboard.iterdir()) == ["mine.txt", "train_1"]  # the old train_1 went
 
 
+def test_a_manifest_listing_other_files_is_refused_and_deletes_nothing(tmp_path):
+    run = RunDir(train(tiny_config("ppo", steps=128, out=tmp_path / "r"), progress=False))
+    write_foreign(run.path, ["precious.txt"])
+    manifest = json.loads((run.path / "manifest.json").read_text())
+    manifest["files"].append("precious.txt")  # edited by hand: --force must not take it for the run's
+    (run.path / "manifest.json").write_text(json.dumps(manifest))
+    with pytest.raises(ValueError, match=r"lists \['precious\.txt'\], which a run never writes"):
+        train(tiny_config("ppo", steps=256, out=run.path), force=True, progress=False)
+    assert_foreign(run.path, ["precious.txt"])
+
+
 @pytest.mark.parametrize("folder", ["checkpoints", "tb"])
 def test_force_never_deletes_through_a_linked_folder(tmp_path, folder):
     run = RunDir(train(tiny_config("ppo", steps=128, out=tmp_path / "r"), progress=False))

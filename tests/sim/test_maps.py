@@ -60,6 +60,7 @@ def test_clearance_rule_when_no_keepout_list():
     [
         ({"box": [{"center": [0, 0], "size": [1, -1], "z": [0, 1], "material": "wood"}]}, "size"),
         ({"box": [{"center": [0, 0], "size": [1, 1], "z": [0, 1], "material": "gold"}]}, "unknown material 'gold'"),
+        ({"box": [{"center": [0, 0], "size": [1, 1], "z": [0, 1]}]}, "box #0.*: material is required; one of"),
         ({"box": [{"center": [0, 0], "size": [1, 1], "z": [1, 0.5], "material": "wood"}]}, "z must be"),
         ({"circle": [{"center": [0, 0], "radius": 0, "z": [0, 1], "material": "red"}]}, "radius"),
         ({"colour": "blue"}, "unknown key"),
