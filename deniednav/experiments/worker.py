@@ -20,6 +20,8 @@ import traceback
 from collections.abc import Iterator
 from pathlib import Path
 
+import yaml
+
 from deniednav.evaluation.spec import EvalSpec
 from deniednav.experiments.config import TrainConfig
 from deniednav.experiments.identity import IDENTITY_FILE, stored_id, write_identity
@@ -83,10 +85,34 @@ def _resumable(job: Job, config: TrainConfig, run: RunDir) -> bool:
 
 
 def is_complete(job: Job, root: Path) -> bool:
-    """Whether the job's directory holds its finished output: its own id in ``job.json``, and a run trained to the
-    end or a whole evaluation."""
+    """Whether the job's directory holds its finished output: its own id in ``job.json``, a run trained to the end
+    or a whole evaluation, and its ``config.yaml`` or ``evaluation.yaml`` still describing the job (see
+    :func:`describes`)."""
     out = root / job.output
-    return stored_id(out) == job.id and holds_output(job, out)
+    return stored_id(out) == job.id and holds_output(job, out) and describes(job, out)
+
+
+def describes(job: Job, out: Path) -> bool:
+    """Whether the config file in ``out`` is the job's: a run's ``config.yaml`` is ``job.config`` (``out`` aside),
+    an evaluation's ``evaluation.yaml`` holds ``job.config["spec"]``. A map's path is not compared (it may differ
+    after the suite moved; its content is in the job's id). A file edited since the job wrote it would make a later
+    evaluation or ``--resume`` compute something else than the job's id says, so the job runs again."""
+    try:
+        if job.kind == "train":
+            mine = TrainConfig.from_dict(dict(job.config)).to_dict()
+            theirs = TrainConfig.load(out / "config.yaml").to_dict()
+            for config in (mine, theirs):
+                config.pop("out")
+                config["env"].pop("map")
+        else:
+            meta = yaml.safe_load((out / "evaluation.yaml").read_text())
+            mine = EvalSpec.from_kwargs(**job.config["spec"]).to_dict()
+            theirs = EvalSpec.from_kwargs(**meta["spec"]).to_dict()
+            for spec in (mine, theirs):
+                spec.pop("map")
+    except (OSError, ValueError, TypeError, KeyError, AttributeError, yaml.YAMLError):
+        return False
+    return bool(mine == theirs)
 
 
 def holds_output(job: Job, out: Path) -> bool:

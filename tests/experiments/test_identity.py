@@ -32,7 +32,7 @@ ROOM = """
 name = "room"
 spawn_bounds = [-5.0, 5.0, -5.0, 5.0]
 keep_in = [-4.5, 4.5, -4.5, 4.5]
-keepout = []
+clearance = 0.5
 [[box]]
 name = "pillar"
 center = [1.0, 1.0]
@@ -139,6 +139,24 @@ def test_a_directory_with_another_jobs_id_is_not_reused(tmp_path):
     assert (result.skipped, result.done) == (1, 2) and stored_id(store / evaluation.output) == evaluation.id
 
 
+def test_an_edited_run_config_or_evaluation_spec_runs_the_job_again(tmp_path):
+    suite, store = tmp_path / "suite.toml", tmp_path / "store"
+    suite.write_text(OLD_SUITE)
+    assert run(suite, store).done == 2
+    train, evaluation = expand(load_suite_file(suite), "tiny")
+    config = store / train.output / "config.yaml"
+    config.write_text(config.read_text().replace("seed: 0", "seed: 7"))
+    assert not is_complete(train, store)  # a later evaluation or --resume would rebuild the edited run
+    result = run(suite, store)
+    assert (result.skipped, result.done, result.failed) == (0, 2, ())  # trained again, from the start
+    assert "seed: 0" in config.read_text() and all(is_complete(j, store) for j in (train, evaluation))
+    meta = store / evaluation.output / "evaluation.yaml"
+    meta.write_text(meta.read_text().replace("episodes: 4", "episodes: 3"))
+    assert not is_complete(evaluation, store) and is_complete(train, store)
+    result = run(suite, store)
+    assert (result.skipped, result.done) == (1, 2) and "episodes: 4" in meta.read_text()
+
+
 def test_a_map_file_is_found_from_the_suite_file_and_known_by_its_content(tmp_path, monkeypatch):
     folder, store = tmp_path / "suite", tmp_path / "store"
     (folder / "maps").mkdir(parents=True)
@@ -155,6 +173,7 @@ def test_a_map_file_is_found_from_the_suite_file_and_known_by_its_content(tmp_pa
     shutil.copytree(folder, moved)  # the same map elsewhere: the same ids
     assert [j.id for j in expand(load_suite_file(moved / "tiny.toml"), "tiny")] == [
         j.id for j in expand(load_suite_file(folder / "tiny.toml"), "tiny")]  # fmt: skip
+    assert all(is_complete(j, store) for j in expand(load_suite_file(moved / "tiny.toml"), "tiny"))  # map path aside
     assert all(is_complete(j, store) for j in expand(load_suite_file(folder / "tiny.toml"), "tiny"))
     (folder / "maps" / "room.toml").write_text(ROOM.replace("[1.0, 1.0]", "[-1.0, 1.0]"))
     edited = expand(load_suite_file(folder / "tiny.toml"), "tiny")  # the run and its evaluation run again
