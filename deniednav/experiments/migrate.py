@@ -5,7 +5,7 @@ A directory's job is derived from its own files, never from its name: a run dire
 results directory's ``evaluation.yaml`` (the training config, spec, model and policy id it was evaluated with).
 Their identity (:mod:`deniednav.experiments.identity`) gives the job id they hold; when that is the id of a job of
 the suite, the directory is moved to that job's output (if nothing is there yet) and, when it holds the finished
-output, given its ``job.json``. So exactly the jobs whose identity is unchanged are reused, and every other
+output, given its ``job.json``; a ``results/<policy>-<id8>/`` folder left empty is removed. So exactly the jobs whose identity is unchanged are reused, and every other
 directory stays where it is, untouched. Directories of runs or evaluations on a map *file* are not taken over:
 their files name the map's path, not its content at the time, so they run again.
 """
@@ -49,6 +49,7 @@ def adopt(root: Path, jobs: list[Job]) -> list[Job]:
             if target != folder:
                 target.parent.mkdir(parents=True, exist_ok=True)
                 os.replace(folder, target)
+                _remove_if_empty(folder.parent, root)
             if holds_output(job, target):
                 write_identity(target, job.id, job.kind, job.name, job.identity, job.config)
                 found.append(job)
@@ -80,3 +81,9 @@ def _eval_id(meta_file: Path) -> str | None:
         return None
     train_id = job_id("train", train_identity(train))
     return job_id("evaluate", eval_identity(train_id, policy_id, spec, "final"))
+
+
+def _remove_if_empty(parent: Path, root: Path) -> None:
+    """Remove an old ``results/<policy>-<id8>/`` that the migration emptied (``runs/`` and ``results/`` stay)."""
+    if parent not in (root / "runs", root / "results") and parent.is_dir() and not any(parent.iterdir()):
+        parent.rmdir()

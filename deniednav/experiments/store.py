@@ -17,8 +17,9 @@ done is known from the directories alone. Only the process that runs the suite w
 be written by jobs on many machines. One lock file keeps two suite processes off one store.
 
 A store whose ``store.yaml`` is lost or moved away (a corrupt one is an error saying so) is taken over by the
-next ``deniednav run`` if it still holds a readable ``jobs.parquet``: the finished jobs are recognised by their
-``job.json``. The directories of a store written before job identity files (no ``format`` in ``store.yaml``)
+next ``deniednav run`` if it still holds a readable ``jobs.parquet``, or, with that lost or moved away too, a
+``job.json`` in a run or results directory: the finished jobs are recognised by their ``job.json`` and the index
+is rebuilt. The directories of a store written before job identity files (no ``format`` in ``store.yaml``)
 are migrated by :mod:`deniednav.experiments.migrate`.
 """
 
@@ -38,7 +39,8 @@ import pandas as pd
 import yaml
 
 from deniednav.evaluation.records import write_atomic, write_text_atomic
-from deniednav.experiments.identity import FORMAT_VERSION
+from deniednav.experiments.identity import FORMAT_VERSION, stored_id
+from deniednav.experiments.identity import IDENTITY_FILE as JOB_FILE
 from deniednav.experiments.jobs import Job
 from deniednav.experiments.suite import Suite
 
@@ -92,16 +94,24 @@ class ResultsStore:
             raise StoreError(f"--store {self.root} is a file, not a store directory")
         if not self.identity.is_file():
             if self.root.is_dir() and any(p.name not in (LOCK_FILE, JOBS_LOCK_FILE) for p in self.root.iterdir()):
-                if not self.index_file.is_file():
+                if self.index_file.is_file():
+                    self.read_index()  # a store whose store.yaml was moved away: taken over if its index reads
+                elif not self.job_dirs():
                     raise StoreError(f"{self.root} is not empty and is not a deniednav store (no {IDENTITY_FILE}, "
-                                     f"no {INDEX_FILE}); pick another --store")  # fmt: skip
-                self.read_index()  # a store whose store.yaml was moved away: taken over if its index reads
+                                     f"no {INDEX_FILE}, no runs/*/{JOB_FILE} or results/*/*/{JOB_FILE}); pick "
+                                     "another --store")  # fmt: skip
             return
         data = self.read_identity()
         owner, at = data["suite"], data["budget"]
         if (owner, at) != (suite.name, budget):
             raise StoreError(f"{self.root} belongs to suite {owner!r} at budget {at!r}, not {suite.name!r} at "
                              f"{budget!r}: pick another --store (a store holds one suite at one budget)")  # fmt: skip
+
+    def job_dirs(self) -> list[Path]:
+        """The run and results directories that hold a ``job.json``: a store that lost ``store.yaml`` and
+        ``jobs.parquet`` is still known as one by them."""
+        return sorted(p.parent for pattern in (f"runs/*/{JOB_FILE}", f"results/*/*/{JOB_FILE}")
+                      for p in self.root.glob(pattern) if p.is_file())  # fmt: skip
 
     def read_identity(self) -> dict[str, Any]:
         """``store.yaml``: ``suite``, ``budget``, ``jobs`` (the current job ids), ``definition`` and ``format``
@@ -205,11 +215,18 @@ class JobIndex:
         """Add the suite's new jobs as pending and bring every row up to date with its directory.
 
         ``complete`` says, per job id, whether its directory holds its finished output. A job marked done whose
-        output is gone, or one left running by a process that died, is pending again. Returns each job's state.
+        output is gone, or one left running by a process that died, is pending again. The row of a job that is no
+        longer in the suite is dropped once its directory is gone or holds another job's id (as after a
+        migration moved it). Returns each job's state.
         """
         current = {j.id for j in jobs}
-        for job_id, row in self.rows.items():
-            if job_id not in current and row["state"] == "running":
+        for job_id, row in list(self.rows.items()):
+            if job_id in current:
+                continue
+            out = self.store.root / str(row["output"])
+            if not out.is_dir() or stored_id(out) not in (None, job_id):
+                del self.rows[job_id]  # its directory is gone (deleted, or moved by a migration) or another job's
+            elif row["state"] == "running":
                 row["state"] = "pending"  # left behind by a dead process; no longer part of the suite
         for job in jobs:
             row = self.rows.setdefault(job.id, _new_row(job))

@@ -206,8 +206,10 @@ def test_a_store_of_the_base_commit_reuses_exactly_the_unchanged_jobs(tmp_path):
     assert (result.adopted, result.skipped, result.done) == (2, 2, 2)
     jobs = expand(load_suite_file(suite), "tiny")
     assert all(stored_id(store / j.output) == j.id for j in jobs)
-    rows = index(store).loc[[j.id for j in jobs]]
+    rows = index(store)
+    assert set(rows.index) == {j.id for j in jobs}  # the old ids' rows, whose directories moved, are dropped
     assert (rows["state"] == "done").all() and (rows["attempts"] == 0).all()
+    assert sorted(p.name for p in (store / "results").iterdir()) == [Path(jobs[1].output).parent.name]
     (key,) = before
     (after,) = store_records(store).values()
     pd.testing.assert_frame_equal(after[0], before[key][0])  # the same records, moved to the new layout
@@ -230,9 +232,13 @@ def test_a_corrupt_store_file_says_how_to_recover_and_the_store_is_kept(tmp_path
     assert (result.skipped, result.done) == (2, 2)
     assert ResultsStore(store).read_identity()["suite"] == "old"
     (store / "store.yaml").unlink()
-    (store / "jobs.parquet").write_bytes(b"not parquet")  # neither file: not taken for a store
+    (store / "jobs.parquet").write_bytes(b"not parquet")  # an unreadable index is an error
     with pytest.raises(StoreError, match=r"jobs\.parquet is not a readable index"):
         run(suite, store)
+    (store / "jobs.parquet").rename(store / "jobs.parquet.broken")  # as the error says: the directories remain
+    result = run(suite, store)
+    assert (result.skipped, result.done) == (2, 2)  # taken over by its runs/ and results/ job.json; none retrained
+    assert (index(store)["state"] == "done").all() and (index(store)["attempts"] == 0).all()
 
 
 def test_an_old_store_s_own_report_is_replaced_and_other_files_are_kept(tmp_path, capsys):

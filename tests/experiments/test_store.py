@@ -23,6 +23,12 @@ def test_a_store_belongs_to_one_suite_at_one_budget(tmp_path, paper):
     (tmp_path / "other" / "notes.txt").write_text("mine")
     with pytest.raises(StoreError, match="is not empty and is not a deniednav store"):
         ResultsStore(tmp_path / "other").check(paper, "smoke")
+    (tmp_path / "other" / "runs" / "ppo-x").mkdir(parents=True)
+    (tmp_path / "other" / "runs" / "ppo-x" / "config.yaml").write_text("not a job's directory without job.json")
+    with pytest.raises(StoreError, match="is not empty and is not a deniednav store"):
+        ResultsStore(tmp_path / "other").check(paper, "smoke")
+    (tmp_path / "other" / "runs" / "ppo-x" / "job.json").write_text('{"id": "0123456789abcdef"}')
+    ResultsStore(tmp_path / "other").check(paper, "smoke")  # a store that lost store.yaml and jobs.parquet
 
 
 def test_two_processes_cannot_share_a_store(tmp_path, paper):
