@@ -5,9 +5,10 @@ A directory's job is derived from its own files, never from its name: a run dire
 results directory's ``evaluation.yaml`` (the training config, spec, model and policy id it was evaluated with).
 Their identity (:mod:`deniednav.experiments.identity`) gives the job id they hold; when that is the id of a job of
 the suite, the directory is moved to that job's output (if nothing is there yet) and, when it holds the finished
-output, given its ``job.json``; a ``results/<policy>-<id8>/`` folder left empty is removed. So exactly the jobs whose identity is unchanged are reused, and every other
-directory stays where it is, untouched. Directories of runs or evaluations on a map *file* are not taken over:
-their files name the map's path, not its content at the time, so they run again.
+output, given its ``job.json``; a ``results/<policy>-<id8>/`` folder left empty is removed. So exactly the jobs
+whose identity is unchanged are reused, and every other directory stays where it is, untouched. Directories of runs
+or evaluations on a map *file* are not taken over: their files name the map's path, not its content at the time, so
+they run again.
 """
 
 from __future__ import annotations
