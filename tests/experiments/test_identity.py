@@ -32,7 +32,7 @@ ROOM = """
 name = "room"
 spawn_bounds = [-5.0, 5.0, -5.0, 5.0]
 keep_in = [-4.5, 4.5, -4.5, 4.5]
-clearance = 0.3
+clearance = 0.5
 [[box]]
 name = "pillar"
 center = [1.0, 1.0]
@@ -139,6 +139,24 @@ def test_a_directory_with_another_jobs_id_is_not_reused(tmp_path):
     assert (result.skipped, result.done) == (1, 2) and stored_id(store / evaluation.output) == evaluation.id
 
 
+def test_an_edited_run_config_or_evaluation_spec_runs_the_job_again(tmp_path):
+    suite, store = tmp_path / "suite.toml", tmp_path / "store"
+    suite.write_text(OLD_SUITE)
+    assert run(suite, store).done == 2
+    train, evaluation = expand(load_suite_file(suite), "tiny")
+    config = store / train.output / "config.yaml"
+    config.write_text(config.read_text().replace("seed: 0", "seed: 7"))
+    assert not is_complete(train, store)  # a later evaluation or --resume would rebuild the edited run
+    result = run(suite, store)
+    assert (result.skipped, result.done, result.failed) == (0, 2, ())  # trained again, from the start
+    assert "seed: 0" in config.read_text() and all(is_complete(j, store) for j in (train, evaluation))
+    meta = store / evaluation.output / "evaluation.yaml"
+    meta.write_text(meta.read_text().replace("episodes: 4", "episodes: 3"))
+    assert not is_complete(evaluation, store) and is_complete(train, store)
+    result = run(suite, store)
+    assert (result.skipped, result.done) == (1, 2) and "episodes: 4" in meta.read_text()
+
+
 def test_a_map_file_is_found_from_the_suite_file_and_known_by_its_content(tmp_path, monkeypatch):
     folder, store = tmp_path / "suite", tmp_path / "store"
     (folder / "maps").mkdir(parents=True)
@@ -155,6 +173,7 @@ def test_a_map_file_is_found_from_the_suite_file_and_known_by_its_content(tmp_pa
     shutil.copytree(folder, moved)  # the same map elsewhere: the same ids
     assert [j.id for j in expand(load_suite_file(moved / "tiny.toml"), "tiny")] == [
         j.id for j in expand(load_suite_file(folder / "tiny.toml"), "tiny")]  # fmt: skip
+    assert all(is_complete(j, store) for j in expand(load_suite_file(moved / "tiny.toml"), "tiny"))  # map path aside
     assert all(is_complete(j, store) for j in expand(load_suite_file(folder / "tiny.toml"), "tiny"))
     (folder / "maps" / "room.toml").write_text(ROOM.replace("[1.0, 1.0]", "[-1.0, 1.0]"))
     edited = expand(load_suite_file(folder / "tiny.toml"), "tiny")  # the run and its evaluation run again
@@ -187,8 +206,10 @@ def test_a_store_of_the_base_commit_reuses_exactly_the_unchanged_jobs(tmp_path):
     assert (result.adopted, result.skipped, result.done) == (2, 2, 2)
     jobs = expand(load_suite_file(suite), "tiny")
     assert all(stored_id(store / j.output) == j.id for j in jobs)
-    rows = index(store).loc[[j.id for j in jobs]]
+    rows = index(store)
+    assert set(rows.index) == {j.id for j in jobs}  # the old ids' rows, whose directories moved, are dropped
     assert (rows["state"] == "done").all() and (rows["attempts"] == 0).all()
+    assert sorted(p.name for p in (store / "results").iterdir()) == [Path(jobs[1].output).parent.name]
     (key,) = before
     (after,) = store_records(store).values()
     pd.testing.assert_frame_equal(after[0], before[key][0])  # the same records, moved to the new layout
@@ -211,9 +232,13 @@ def test_a_corrupt_store_file_says_how_to_recover_and_the_store_is_kept(tmp_path
     assert (result.skipped, result.done) == (2, 2)
     assert ResultsStore(store).read_identity()["suite"] == "old"
     (store / "store.yaml").unlink()
-    (store / "jobs.parquet").write_bytes(b"not parquet")  # neither file: not taken for a store
+    (store / "jobs.parquet").write_bytes(b"not parquet")  # an unreadable index is an error
     with pytest.raises(StoreError, match=r"jobs\.parquet is not a readable index"):
         run(suite, store)
+    (store / "jobs.parquet").rename(store / "jobs.parquet.broken")  # as the error says: the directories remain
+    result = run(suite, store)
+    assert (result.skipped, result.done) == (2, 2)  # taken over by its runs/ and results/ job.json; none retrained
+    assert (index(store)["state"] == "done").all() and (index(store)["attempts"] == 0).all()
 
 
 def test_an_old_store_s_own_report_is_replaced_and_other_files_are_kept(tmp_path, capsys):
