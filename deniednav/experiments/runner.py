@@ -39,9 +39,6 @@ class SuiteRun:
     """``(job name, last line of its error)`` of every job that failed."""
     adopted: int = 0
     """Finished jobs found in directories without ``job.json`` (a store written before them), and kept."""
-    migrated: bool = False
-    """The store was written by a deniednav before store formats (no ``format`` in ``store.yaml``) and was
-    migrated: its jobs' directories were taken over (``adopted``) and its ``report.*`` is the old report."""
 
 
 def run_suite(
@@ -57,7 +54,6 @@ def run_suite(
     jobs = expand(suite, budget)
     store = ResultsStore(Path(store_dir).absolute())
     store.check(suite, budget)
-    migrated = store.identity.is_file() and "format" not in store.read_identity()
     runner = make_executor(executor, str(store.root), jobs, workers, address)
     try:
         with store.open(suite, budget, [j.id for j in jobs]):
@@ -73,7 +69,7 @@ def run_suite(
     finally:
         runner.close()
     failed = tuple((j.name, _last_line(str(index.rows[j.id]["error"]))) for j in jobs if j.id in scheduler.failed)
-    return SuiteRun(len(jobs), skipped, len(scheduler.done), failed, len(adopted), migrated)
+    return SuiteRun(len(jobs), skipped, len(scheduler.done), failed, len(adopted))
 
 
 def _complete(jobs: list[Job], root: Path) -> dict[str, bool]:
