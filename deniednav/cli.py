@@ -19,14 +19,12 @@ import numpy as np
 
 from deniednav.agents.dreamer.requirement import SheeprlMissing
 from deniednav.cli_flags import add_dataclass_arguments, dataclass_from_args, given_fields, parse_assignments
-from deniednav.envs.config import EnvConfig
+from deniednav.envs.config import MAX_NUM_ENVS, EnvConfig
 from deniednav.validation import MAX_SEED, check_writable
 from deniednav.viz.play import PlayUnavailable
 
 MAX_THREADS = 4096
 """Most PyTorch CPU threads ``--threads`` takes."""
-MAX_ENVS = 10_000
-"""Most environments side by side (``--num-envs``, ``--n-envs``: the batched environment's bound)."""
 
 
 def integer_in(minimum: int, maximum: int) -> Any:
@@ -158,8 +156,8 @@ def _add_train_parser(sub: Any) -> None:
     p.add_argument("--seed", type=SEED, help=f"seed of environments, networks and exploration, 0 to {MAX_SEED} "
                    "(default: 0)")  # fmt: skip
     p.add_argument("--lr", type=float, help="learning rate, overriding the preset's (the learning-rate study)")
-    p.add_argument("--n-envs", type=integer_in(1, MAX_ENVS),
-                   help=f"environments side by side, 1 to {MAX_ENVS}, overriding the preset's")  # fmt: skip
+    p.add_argument("--n-envs", type=integer_in(1, MAX_NUM_ENVS),
+                   help=f"environments side by side, 1 to {MAX_NUM_ENVS}, overriding the preset's")  # fmt: skip
     p.add_argument("--device", help="PyTorch device: auto, cpu, cuda (default: auto)")
     p.add_argument(
         "--hp",
@@ -238,9 +236,9 @@ def _add_evaluate_parser(sub: Any) -> None:
     p.add_argument("--policy-id", help="the policy's name in the records (default: the run directory's name)")
     p.add_argument(
         "--num-envs",
-        type=integer_in(1, MAX_ENVS),
+        type=integer_in(1, MAX_NUM_ENVS),
         default=100,
-        help=f"environments run side by side, 1 to {MAX_ENVS}; the records do not depend on it (default: 100)",
+        help=f"environments run side by side, 1 to {MAX_NUM_ENVS}; the records do not depend on it (default: 100)",
     )
     p.add_argument("--device", default="auto", help="PyTorch device for the model (default: auto)")
     p.add_argument("--force", action="store_true", help="replace an evaluation already in --out")
@@ -416,7 +414,7 @@ def build_parser() -> argparse.ArgumentParser:
                    "(default: 0)")  # fmt: skip
     p.add_argument("--steps", type=integer_in(0, 1_000_000), default=0,
                    help="steps of a forward drive before the picture, 0 to 1000000 (default: 0)")  # fmt: skip
-    p.add_argument("--env-index", type=integer_in(0, MAX_ENVS - 1), default=0,
+    p.add_argument("--env-index", type=integer_in(0, MAX_NUM_ENVS - 1), default=0,
                    help="which environment of a batch seeded --seed to draw (default: 0)")  # fmt: skip
     add_dataclass_arguments(p, EnvConfig)
     p.set_defaults(func=_render_command)

@@ -11,10 +11,9 @@ import importlib.util
 from dataclasses import dataclass
 from typing import Any
 
-from deniednav.validation import check_fields, is_integer, is_number, plain_scalar
+from deniednav.envs.config import MAX_NUM_ENVS
+from deniednav.validation import check_fields, check_integer, is_integer, is_number, plain_scalar
 
-MAX_ENVS = 10_000
-"""Most environments side by side (the batched environment's own bound)."""
 MAX_WIDTH = 16_384
 """Widest hidden layer, and most LSTM units."""
 MAX_LAYERS = 16
@@ -50,7 +49,7 @@ class AlgoParams:
             plain = tuple(map(plain_scalar, value)) if isinstance(value, tuple) else plain_scalar(value)
             object.__setattr__(self, f.name, plain)
         _positive(self, "learning_rate", float)
-        _positive(self, "n_envs", int, MAX_ENVS)
+        _positive(self, "n_envs", int, MAX_NUM_ENVS)
         if not 0.0 < self.gamma <= 1.0:
             raise ValueError(f"gamma must be in (0, 1], got {self.gamma!r}")
         if self.device not in ("auto", "cpu", "cuda") and not self.device.startswith("cuda:"):
@@ -159,7 +158,7 @@ class TD3Params(SB3Params):
         steps = self.gradient_steps
         if not is_integer(steps) or not (1 <= steps <= MAX_COUNT or steps == -1):
             raise ValueError(f"gradient_steps must be an integer in [1, {MAX_COUNT}] or -1, got {steps!r}")
-        _count(self, "learning_starts", MAX_LEARNING_STARTS)
+        check_integer("learning_starts", self.learning_starts, 0, MAX_LEARNING_STARTS)
         _positive(self, "tau", float)
         for name in ("action_noise_sigma", "target_policy_noise", "target_noise_clip"):
             _non_negative(self, name)
@@ -210,7 +209,7 @@ class DreamerV3Params(AlgoParams):
         for name in ("batch_size", "sequence_length", "horizon"):
             _positive(self, name, int, MAX_SEQUENCE)
         _positive(self, "buffer_size", int, MAX_BUFFER)
-        _count(self, "learning_starts", MAX_LEARNING_STARTS)
+        check_integer("learning_starts", self.learning_starts, 0, MAX_LEARNING_STARTS)
         if isinstance(self.sheeprl, str) or any(not isinstance(o, str) or "=" not in o for o in self.sheeprl):
             raise ValueError(f"sheeprl must be a list of KEY=VALUE overrides, got {self.sheeprl!r}")
         if self.sheeprl and importlib.util.find_spec("hydra") is not None:  # without sheeprl's Hydra: at compose
@@ -250,13 +249,6 @@ def _positive(obj: object, name: str, kind: type, maximum: float | None = None) 
         what = "a positive integer" if kind is int else "a positive finite number"
         limit = "" if maximum is None else f" <= {maximum:g}" if kind is float else f" <= {maximum}"
         raise ValueError(f"{name} must be {what}{limit}, got {value!r}")
-
-
-def _count(obj: object, name: str, maximum: int) -> None:
-    """``obj.name`` must be an integer in ``[0, maximum]``."""
-    value = getattr(obj, name)
-    if not is_integer(value) or not 0 <= value <= maximum:
-        raise ValueError(f"{name} must be an integer in [0, {maximum}], got {value!r}")
 
 
 def _non_negative(obj: object, name: str) -> None:

@@ -24,6 +24,7 @@ from deniednav.evaluation.records import (
     STEP_COLUMNS,
     read_records,
 )
+from deniednav.validation import plain_scalar
 
 EPISODES_FILE = "episodes.parquet"
 STEPS_FILE = "steps.parquet"
@@ -163,15 +164,9 @@ def _check_overlap(episodes: pd.DataFrame, sources: tuple[Path, ...]) -> None:
     first = dup.iloc[0]
     same = dup[(dup[keys] == first[keys]).all(axis=1)]
     where = [str(sources[i]) for i in sorted(same[SOURCE])]
-    condition = ", ".join(f"{k}={_plain(first[k])!r}" for k in keys)
+    condition = ", ".join(f"{k}={plain_scalar(first[k])!r}" for k in keys)
     raise ValueError(f"{' and '.join(where)} both hold the condition ({condition}); keep one of them"
                      f"{_store_hint(sources[int(same[SOURCE].iloc[0])])}")  # fmt: skip
-
-
-def _plain(value: object) -> object:
-    """A numpy scalar as the Python number it holds, for messages."""
-    item = getattr(value, "item", None)
-    return item() if callable(item) else value
 
 
 def _store_hint(source: Path) -> str:

@@ -26,6 +26,8 @@ MAX_STEPS = 1_000_000
 """Longest episode [steps] (the kernels count steps in 64-bit integers; the paper's is 50)."""
 MAX_LIDAR_RAYS = 3600
 """Most Lidar rays over 180 degrees (0.05 degree apart)."""
+MAX_NUM_ENVS = 10_000
+"""Most environments in one batch (a vector env, SB3's ``n_envs``, ``--num-envs``)."""
 MAX_LENGTH = 100.0
 """Most metres a zone side, a goal distance or a noise std takes (the maps are 10 m across)."""
 MAX_GOAL_RADIUS = 5.0

@@ -12,7 +12,7 @@ from gymnasium.vector.utils import batch_space
 from deniednav.denial import shapes, zones
 from deniednav.denial.effect_params import GRADED
 from deniednav.denial.zones import ZoneSpec
-from deniednav.envs.config import EnvConfig
+from deniednav.envs.config import MAX_NUM_ENVS, EnvConfig
 from deniednav.envs.docs import ENV_DOC
 from deniednav.envs.observations import Denied, Sensors, observation_space
 from deniednav.envs.task import goal_vector, judge_step, sample_episodes
@@ -33,8 +33,6 @@ INFO_KEYS = ("outcome", "position", "yaw", "goal", "dist_to_goal", "angle_to_goa
              "goal_denied_by")  # fmt: skip
 SAMPLING_GRID = 0.05
 """Spacing of the grid on which a map's free points are checked to lie outside every obstacle [m]."""
-MAX_NUM_ENVS = 10_000
-"""Most environments in one batch."""
 
 
 class DeniedNavVectorEnv(VectorEnv):

@@ -7,8 +7,7 @@ from pathlib import Path
 from typing import Any
 
 from deniednav.agents.builders import load_model
-from deniednav.envs.config import EnvConfig
-from deniednav.envs.vector_env import MAX_NUM_ENVS
+from deniednav.envs.config import MAX_NUM_ENVS, EnvConfig
 from deniednav.evaluation.protocol import PolicyInfo, evaluate_policy
 from deniednav.evaluation.results_dir import check_out, write_results
 from deniednav.evaluation.rollout import Policy

@@ -26,7 +26,7 @@ from deniednav.denial.shapes import Zone
 from deniednav.envs.config import EnvConfig
 from deniednav.evaluation.records import write_text_atomic
 from deniednav.evaluation.spec import EvalSpec
-from deniednav.sim.maps import MapError, builtin_maps
+from deniednav.sim.maps import MapError, builtin_maps, resolve_map
 from deniednav.validation import plain
 
 BEHAVIOUR_VERSION = 1
@@ -52,12 +52,8 @@ def map_identity(ref: str) -> str:
     """A built-in map's name, or ``sha256:<hex>`` of a map file's bytes (a ``MapError`` if it cannot be read)."""
     if ref in builtin_maps():
         return ref
-    if Path(ref).suffix not in (".toml", ".yaml", ".yml"):  # as load_map words it
-        raise MapError(f"map={ref!r} is neither a built-in map {builtin_maps()} nor a .toml/.yaml/.yml file path")
-    if not Path(ref).is_file():
-        raise MapError(f"map file {ref} does not exist")
     try:
-        data = Path(ref).read_bytes()
+        data = resolve_map(ref).read_bytes()
     except OSError as exc:
         raise MapError(f"map file {ref} cannot be read: {exc.strerror or exc}") from exc
     return f"sha256:{hashlib.sha256(data).hexdigest()}"

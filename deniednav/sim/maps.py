@@ -114,7 +114,7 @@ def builtin_maps() -> list[str]:
 
 def load_map(name_or_path: str | Path) -> Map:
     """Load a built-in map by name (``"td3"``, ``"empty"``) or a TOML / YAML map file by path."""
-    path = _resolve(name_or_path)
+    path = resolve_map(name_or_path)
     try:
         if path.suffix == ".toml":
             data = tomllib.loads(path.read_text())
@@ -129,7 +129,8 @@ def load_map(name_or_path: str | Path) -> Map:
     return parse_map(data, source=str(path))
 
 
-def _resolve(name_or_path: str | Path) -> Path:
+def resolve_map(name_or_path: str | Path) -> Path:
+    """The file of a built-in map name or a map file path; a ``MapError`` if it is neither or does not exist."""
     text = str(name_or_path)
     if text in builtin_maps():
         return MAPS_DIR / f"{text}.toml"
