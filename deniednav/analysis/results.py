@@ -176,5 +176,7 @@ def _store_hint(source: Path) -> str:
     store = next((p for p in Path(source).absolute().parents if (p / IDENTITY_FILE).is_file()), None)
     if store is None:
         return ""
-    return (f". They are in the results store {store}, which keeps the directories of earlier definitions of an "
-            f"evaluation: `deniednav report {store}` reports only the suite's current ones")
+    return (
+        f". They are in the results store {store}, which keeps the directories of earlier definitions of an "
+        f"evaluation: `deniednav report {store}` reports only the suite's current ones"
+    )
