@@ -32,8 +32,8 @@ def speed(a: argparse.Namespace) -> dict[str, Any]:
     import torch
     from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
-    from deniednav.experiments.config import make_train_config
-    from deniednav.experiments.train import train
+    from deniednav.training.config import make_train_config
+    from deniednav.training.train import train
 
     torch.set_num_threads(a.threads)
     out = Path(a.out or f"runs/bench-dreamerv3-{a.modality}-{a.preset}")

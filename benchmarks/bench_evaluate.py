@@ -33,7 +33,7 @@ def main() -> None:
     import torch
 
     from deniednav.evaluation.spec import EvalSpec
-    from deniednav.experiments.evaluate import evaluate
+    from deniednav.training.evaluate import evaluate
 
     torch.set_num_threads(a.threads)
     spec = EvalSpec()

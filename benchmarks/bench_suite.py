@@ -22,9 +22,9 @@ import time
 from pathlib import Path
 from typing import Any
 
-from deniednav.experiments.config import TrainConfig
-from deniednav.experiments.jobs import Job, expand
-from deniednav.experiments.suite import load_suite
+from deniednav.suites.jobs import Job, expand
+from deniednav.suites.spec import load_suite
+from deniednav.training.config import TrainConfig
 
 
 def smoke(store: Path) -> float:
@@ -47,7 +47,7 @@ def probe(job: Job, steps: int, device: str, out: Path) -> tuple[float, int, flo
 
     Off-policy runs act at random until ``learning_starts``, much faster than they learn after it, so both
     phases are timed: one run to the learning start, one ``steps`` past it."""
-    from deniednav.experiments.train import train
+    from deniednav.training.train import train
 
     config = TrainConfig.from_dict({**job.config, "out": str(out)})
     start_steps = min(int(getattr(config.params, "learning_starts", 0) or 0), config.steps)

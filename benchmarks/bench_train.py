@@ -46,9 +46,9 @@ def main() -> None:
     from deniednav.agents.builders import load_model
     from deniednav.envs.task import Outcome
     from deniednav.evaluation.rollout import run_episodes
-    from deniednav.experiments.config import make_train_config
-    from deniednav.experiments.run_dir import RunDir
-    from deniednav.experiments.train import train
+    from deniednav.training.config import make_train_config
+    from deniednav.training.run_dir import RunDir
+    from deniednav.training.train import train
 
     torch.set_num_threads(1)
     env = {"goal": a.goal} if a.goal else {}

@@ -56,8 +56,8 @@ def main() -> None:
     from deniednav.agents.builders import load_model
     from deniednav.envs.task import Outcome
     from deniednav.evaluation.rollout import run_episodes
-    from deniednav.experiments.config import TrainConfig
-    from deniednav.experiments.run_dir import RunDir
+    from deniednav.training.config import TrainConfig
+    from deniednav.training.run_dir import RunDir
 
     torch.set_num_threads(1)
     print("run | zone [m] | protocol (goals 4 m from the spawn) | back to back (goals 4 m from the previous pose)")

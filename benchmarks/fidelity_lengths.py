@@ -73,8 +73,8 @@ def main() -> None:
     import torch
 
     from deniednav.agents.builders import load_model
-    from deniednav.experiments.config import TrainConfig
-    from deniednav.experiments.run_dir import RunDir
+    from deniednav.training.config import TrainConfig
+    from deniednav.training.run_dir import RunDir
 
     torch.set_num_threads(1)
     rows = [{"driver": "greedy", "dt": dt, "goal": "static", **describe(*successful_lengths(Greedy(), dt, a.episodes,

@@ -11,8 +11,8 @@ __version__ = "0.1.0"
 register_envs()
 
 _LAZY = {
-    "train": "experiments.train", "TrainConfig": "experiments.config", "make_train_config": "experiments.config",
-    "evaluate": "experiments.evaluate", "record": "experiments.evaluate", "EvalSpec": "evaluation.spec",
+    "train": "training.train", "TrainConfig": "training.config", "make_train_config": "training.config",
+    "evaluate": "training.evaluate", "record": "training.evaluate", "EvalSpec": "evaluation.spec",
     "write_report": "analysis.report",
 }  # fmt: skip
 """Training, evaluation and report names, imported on first use so that ``import deniednav`` does not load

@@ -98,9 +98,9 @@ TRAIN_RUN_FLAGS = ("algo", "steps", "preset", "seed", "lr", "hp", "sheeprl", "ou
 
 
 def _train_command(ns: argparse.Namespace) -> None:
-    from deniednav.experiments.config import TrainConfig, make_train_config
-    from deniednav.experiments.run_dir import RunDir
-    from deniednav.experiments.train import train
+    from deniednav.training.config import TrainConfig, make_train_config
+    from deniednav.training.run_dir import RunDir
+    from deniednav.training.train import train
 
     if ns.resume:
         given = [f for f in TRAIN_RUN_FLAGS if getattr(ns, f) not in (None, [])]
@@ -142,8 +142,8 @@ def _train_command(ns: argparse.Namespace) -> None:
 
 def _add_train_parser(sub: Any) -> None:
     from deniednav.agents.params import ALGORITHMS
-    from deniednav.experiments.config import TrainConfig
-    from deniednav.experiments.presets import PRESET_NOTES
+    from deniednav.training.config import TrainConfig
+    from deniednav.training.presets import PRESET_NOTES
 
     default = {f.name: f.default for f in dataclasses.fields(TrainConfig)}
 
@@ -206,7 +206,7 @@ MODEL_HELP = "final, best, or the path of a checkpoint's model.zip (model.ckpt f
 
 def _evaluate_command(ns: argparse.Namespace) -> None:
     from deniednav.evaluation.spec import EvalSpec
-    from deniednav.experiments.evaluate import evaluate
+    from deniednav.training.evaluate import evaluate
 
     spec = dataclass_from_args(EvalSpec, ns)
     ns.interrupted = "nothing was written (an evaluation already in --out is kept as it was); run the command again"
@@ -251,7 +251,7 @@ def _add_evaluate_parser(sub: Any) -> None:
 
 def _record_command(ns: argparse.Namespace) -> None:
     from deniednav.evaluation.spec import EvalSpec
-    from deniednav.experiments.evaluate import record
+    from deniednav.training.evaluate import record
 
     spec = dataclass_from_args(EvalSpec, ns)
     path, frames = record(ns.run_dir, ns.out, episodes=ns.episodes, zone=ns.zone, spec=spec, model=ns.model,
@@ -332,9 +332,9 @@ def _add_play_parser(sub: Any) -> None:
 
 
 def _run_command(ns: argparse.Namespace) -> int:
-    from deniednav.experiments.jobs import count_by_study, expand
-    from deniednav.experiments.runner import run_suite
-    from deniednav.experiments.suite import load_suite
+    from deniednav.suites.jobs import count_by_study, expand
+    from deniednav.suites.runner import run_suite
+    from deniednav.suites.spec import load_suite
 
     suite = load_suite(ns.suite)
     store = ns.store or f"stores/{suite.name}-{ns.budget}"
@@ -381,9 +381,9 @@ def _run_command(ns: argparse.Namespace) -> int:
 
 
 def _add_run_parser(sub: Any) -> None:
-    from deniednav.experiments.budgets import BUDGETS
-    from deniednav.experiments.executors import EXECUTORS
-    from deniednav.experiments.suite import shipped_suites
+    from deniednav.suites.budgets import BUDGETS
+    from deniednav.suites.executors import EXECUTORS
+    from deniednav.suites.spec import shipped_suites
 
     p = sub.add_parser("run", help="run an experiment suite (train, evaluate, report) into a resumable store",
                        description="Expand a suite into training and evaluation jobs, run those the store does not "

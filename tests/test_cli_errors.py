@@ -64,7 +64,7 @@ def test_an_output_below_a_file_is_refused_before_the_work(tmp_path, capsys, mon
 
 def test_train_into_an_unwritable_out_is_refused_before_training(tmp_path, capsys, monkeypatch):
     (tmp_path / "file").write_text("x")
-    monkeypatch.setattr("deniednav.experiments.train.train", lambda *a, **k: pytest.fail("trained"))
+    monkeypatch.setattr("deniednav.training.train.train", lambda *a, **k: pytest.fail("trained"))
     assert main(["train", "--algo", "td3", "--out", str(tmp_path / "file" / "run")]) == 2
     assert error_line(capsys).startswith(f"deniednav train: error: --out {tmp_path / 'file' / 'run'}: ")
 
@@ -72,7 +72,7 @@ def test_train_into_an_unwritable_out_is_refused_before_training(tmp_path, capsy
 def test_evaluate_into_an_unwritable_parent_is_refused_before_any_episode(tmp_path, capsys):
     (tmp_path / "file").write_text("x")
     policy = TurnToGoal()
-    from deniednav.experiments.evaluate import evaluate
+    from deniednav.training.evaluate import evaluate
 
     with pytest.raises(NotWritableError, match=r"--out .*file.* is a file, not a directory"):
         evaluate(policy, TINY, tmp_path / "file" / "res", env=EnvConfig(map="empty"), progress=False)
@@ -119,7 +119,7 @@ def interrupt(*args, **kwargs):
 
 
 def test_ctrl_c_on_train_says_how_to_resume(tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr("deniednav.experiments.train.train", interrupt)
+    monkeypatch.setattr("deniednav.training.train.train", interrupt)
     run = tmp_path / "run"
     assert main(["train", "--algo", "td3", "--out", str(run), "--steps", "100"]) == 130
     assert error_line(capsys) == (f"deniednav train: interrupted; {run} keeps its last checkpoint; continue with: "
@@ -127,13 +127,13 @@ def test_ctrl_c_on_train_says_how_to_resume(tmp_path, capsys, monkeypatch):
 
 
 def test_ctrl_c_on_evaluate_says_what_was_kept(tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr("deniednav.experiments.evaluate.evaluate", interrupt)
+    monkeypatch.setattr("deniednav.training.evaluate.evaluate", interrupt)
     assert main(["evaluate", str(tmp_path)]) == 130
     assert error_line(capsys).startswith("deniednav evaluate: interrupted; nothing was written")
 
 
 def test_ctrl_c_on_run_names_the_store(tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr("deniednav.experiments.runner.run_suite", interrupt)
+    monkeypatch.setattr("deniednav.suites.runner.run_suite", interrupt)
     store = tmp_path / "store"
     assert main(["run", "main", "--store", str(store)]) == 130
     assert error_line(capsys) == (f"deniednav run: interrupted; the finished jobs are kept in the store {store}; run "
@@ -179,7 +179,7 @@ def test_an_evaluation_seed_beyond_numpy_s_range_is_refused(tmp_path, capsys):
 
 
 def test_evaluate_refuses_num_envs_below_one_before_any_episode(tmp_path):
-    from deniednav.experiments.evaluate import evaluate
+    from deniednav.training.evaluate import evaluate
 
     policy = TurnToGoal()
     with pytest.raises(ValueError, match=r"num_envs must be an integer in \[1, 10000\], got 0"):
@@ -190,7 +190,7 @@ def test_evaluate_refuses_num_envs_below_one_before_any_episode(tmp_path):
 def test_evaluate_on_cuda_without_a_gpu_is_refused_as_train_refuses_it(tmp_path, monkeypatch, capsys):
     import torch
 
-    from deniednav.experiments.evaluate import evaluate, record
+    from deniednav.training.evaluate import evaluate, record
 
     monkeypatch.setattr(torch.cuda, "is_available", lambda: False)
     policy = TurnToGoal()
@@ -209,7 +209,7 @@ def test_a_full_disk_without_a_path_names_the_output_and_how_to_go_on(tmp_path, 
     def full(*args, **kwargs):
         raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))  # a write to an open file names no path
 
-    monkeypatch.setattr("deniednav.experiments.train.train", full)
+    monkeypatch.setattr("deniednav.training.train.train", full)
     out = tmp_path / "run"
     assert main(["train", "--algo", "ppo", "--steps", "64", "--preset", "smoke", "--out", str(out)]) == 2
     assert error_line(capsys) == (f"deniednav train: error: could not write (under {out}): "

@@ -4,7 +4,7 @@ import subprocess
 import sys
 
 import deniednav
-from deniednav.experiments import train as train_module
+from deniednav.training import train as train_module
 
 
 def test_train_api_is_the_function_the_cli_calls():
@@ -20,7 +20,7 @@ def test_import_does_not_load_torch():
 
 def test_evaluation_api_is_the_function_the_cli_calls():
     from deniednav.evaluation.spec import EvalSpec
-    from deniednav.experiments import evaluate as evaluate_module
+    from deniednav.training import evaluate as evaluate_module
 
     assert deniednav.evaluate is evaluate_module.evaluate and deniednav.record is evaluate_module.record
     assert deniednav.EvalSpec is EvalSpec

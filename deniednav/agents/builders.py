@@ -28,7 +28,7 @@ from deniednav.agents.params import (
 from deniednav.agents.vec_env import DeniedNavSB3VecEnv
 
 if TYPE_CHECKING:
-    from deniednav.experiments.config import TrainConfig
+    from deniednav.training.config import TrainConfig
 
 POLICIES = {
     "lidar": ("MlpPolicy", "MlpLstmPolicy"),

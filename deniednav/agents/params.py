@@ -1,6 +1,6 @@
 """Hyper-parameters of each algorithm as typed, frozen dataclasses. Defaults are the libraries' own.
 
-A preset (:mod:`deniednav.experiments.presets`) is a named overlay on these; any field can then be overridden
+A preset (:mod:`deniednav.training.presets`) is a named overlay on these; any field can then be overridden
 by name, and an unknown name is an error that lists the allowed ones.
 """
 

@@ -26,8 +26,8 @@ from deniednav.analysis.robustness import format_robustness, relative_success_cu
 from deniednav.analysis.seeds import seed_groups, seed_labels, seed_table, with_seed_means
 from deniednav.analysis.studies import DENIED_NAMES, effect_words, lr_studies, lr_title, study_groups
 from deniednav.analysis.tables import lr_table, overview_table, success_table
-from deniednav.evaluation.records import parse_json
 from deniednav.evaluation.robustness import RECOVERY_M, robustness_table
+from deniednav.io import parse_json
 from deniednav.validation import check_writable
 
 DEFAULT_WINDOW = 100

@@ -20,7 +20,7 @@ import re
 from collections.abc import Iterable
 from pathlib import Path
 
-from deniednav.evaluation.records import write_bytes_atomic, write_text_atomic
+from deniednav.io import write_bytes_atomic, write_text_atomic
 
 MANIFEST_NAME = "manifest.json"
 KIND = "deniednav report manifest"

@@ -171,7 +171,7 @@ def _check_overlap(episodes: pd.DataFrame, sources: tuple[Path, ...]) -> None:
 
 def _store_hint(source: Path) -> str:
     """When ``source`` lies in a results store: how to report only the suite's current evaluations."""
-    from deniednav.experiments.store import IDENTITY_FILE
+    from deniednav.suites.store import IDENTITY_FILE
 
     store = next((p for p in Path(source).absolute().parents if (p / IDENTITY_FILE).is_file()), None)
     if store is None:

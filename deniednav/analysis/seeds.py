@@ -17,7 +17,7 @@ import pandas as pd
 from deniednav.analysis.page import Table
 from deniednav.analysis.studies import regime, series_labels, train_signature
 from deniednav.analysis.style import side_label
-from deniednav.evaluation.records import parse_json
+from deniednav.io import parse_json
 
 SEED_SUFFIX = re.compile(r"-s\d+(?=-cur|-o|$)")
 """The ``-s<seed>`` part of a suite's policy id (seeds other than 0), before any ``-cur...`` and ``-o...``."""

@@ -15,8 +15,8 @@ import pandas as pd
 from deniednav.analysis.page import Table
 from deniednav.analysis.report import DEFAULT_WINDOW, write_report
 from deniednav.analysis.report_files import ReportFiles
-from deniednav.experiments.identity import stored_id
-from deniednav.experiments.store import IDENTITY_FILE, ResultsStore
+from deniednav.suites.identity import stored_id
+from deniednav.suites.store import IDENTITY_FILE, ResultsStore
 
 
 def is_store(path: Path | str) -> bool:
@@ -33,7 +33,7 @@ def write_store_report(
     is taken as the report's and replaced; once it has a manifest, only files it lists are replaced.
 
     A store with no finished evaluation is a ``FileNotFoundError``; a broken ``store.yaml`` or index a
-    ``ValueError`` (:class:`~deniednav.experiments.store.StoreError`) naming it.
+    ``ValueError`` (:class:`~deniednav.suites.store.StoreError`) naming it.
     """
     store = Path(store)
     identity, jobs = _read(store)

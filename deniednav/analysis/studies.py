@@ -16,7 +16,7 @@ import pandas as pd
 from deniednav.analysis.style import side_label
 from deniednav.denial.effect_params import PRESETS
 from deniednav.envs.config import EnvConfig
-from deniednav.evaluation.records import parse_json
+from deniednav.io import parse_json
 
 STUDY_KEYS = ("modality", "denied", "eval_map", "zone_placement", "eval_goal", "lidar_effect", "camera_effect",
               "goal_effect")  # fmt: skip

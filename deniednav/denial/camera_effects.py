@@ -17,12 +17,12 @@ import io
 from functools import lru_cache
 from typing import Any
 
-import numba
 import numpy as np
 
 from deniednav.denial.effect_params import Blur, BrightnessContrast, CameraGaussian, Jpeg, RandomErase
 from deniednav.denial.history import History, remembered_into, rows_view
 from deniednav.denial.zones import full_severity
+from deniednav.jit import kernel
 from deniednav.sim.rng import uniform
 
 NOISE_TABLE = 1 << 20
@@ -76,7 +76,7 @@ def _noise_table(size: int) -> np.ndarray:
     return np.clip(np.round(normal), -127, 127).astype(np.int8)
 
 
-@numba.njit(cache=True, error_model="numpy", fastmath=True)
+@kernel(fastmath=True)
 def _gaussian(
     flat: np.ndarray, inside: np.ndarray, stream: np.ndarray, std: float, severity: np.ndarray, table: np.ndarray
 ) -> None:
@@ -111,7 +111,7 @@ def random_erase_into(
     _erase(lines, inside, stream, params.fraction, full_severity(severity, len(images)), params.value)
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel()
 def _erase(lines: np.ndarray, inside: np.ndarray, stream: np.ndarray, fraction: float, severity: np.ndarray,
            value: int) -> None:  # fmt: skip
     """``lines``: the images as (N, H, W * 3); the rectangle's sides are the image's times sqrt(fraction x
@@ -149,7 +149,7 @@ def brightness_contrast_into(
     _affine(rows_view(images, "images"), inside, contrast.astype(np.float32), offset.astype(np.float32))
 
 
-@numba.njit(cache=True, error_model="numpy", fastmath=True)
+@kernel(fastmath=True)
 def _affine(flat: np.ndarray, inside: np.ndarray, scale: np.ndarray, offset: np.ndarray) -> None:
     for i in range(flat.shape[0]):
         if inside[i]:

@@ -9,12 +9,12 @@ from __future__ import annotations
 import math
 from typing import Any
 
-import numba
 import numpy as np
 
 from deniednav.denial.effect_params import GoalNoise
 from deniednav.denial.history import History
 from deniednav.denial.zones import full_severity
+from deniednav.jit import kernel
 from deniednav.sim.rng import normal
 
 
@@ -30,7 +30,7 @@ def goal_noise(
     return d, a
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel()
 def _goal_noise(
     d: np.ndarray, a: np.ndarray, inside: np.ndarray, stream: np.ndarray, d_std: np.ndarray, a_std: np.ndarray
 ) -> None:

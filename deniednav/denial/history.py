@@ -15,10 +15,10 @@ from __future__ import annotations
 import math
 from typing import Any
 
-import numba
 import numpy as np
 
 from deniednav.denial.effect_params import MAX_DELAY
+from deniednav.jit import kernel
 
 
 class History:
@@ -61,7 +61,7 @@ def rows_view(array: np.ndarray, what: str = "readings") -> np.ndarray:
     return array.reshape(len(array), math.prod(array.shape[1:]))
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel()
 def _push(ring: np.ndarray, last_clean: np.ndarray, head: np.ndarray, age: np.ndarray, index: np.ndarray,
           rows: np.ndarray, inside: np.ndarray, fresh: np.ndarray) -> None:  # fmt: skip
     """Per row: advance the environment's head and age and write its reading into the ring (a fresh episode's
@@ -79,14 +79,14 @@ def _push(ring: np.ndarray, last_clean: np.ndarray, head: np.ndarray, age: np.nd
             _copy(last_clean[i], rows[r])
 
 
-@numba.njit(cache=True, error_model="numpy", inline="always")
+@kernel(inline=True)
 def _copy(out: np.ndarray, row: np.ndarray) -> None:
     """``out[:] = row``, as a loop: numba compiles it to vector moves, a slice assignment to 12 times slower code."""
     for j in range(out.shape[0]):
         out[j] = row[j]
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel()
 def _take_rows(out: np.ndarray, mask: np.ndarray, source: np.ndarray, index: np.ndarray) -> None:
     """``out[r] = source[index[r]]`` for the masked ``r``."""
     for r in range(out.shape[0]):
@@ -110,7 +110,7 @@ def delay_into(readings: np.ndarray, inside: np.ndarray, history: History, index
     _take_delayed(rows_view(readings), inside, ring, history.head, history.age, np.asarray(index, np.int64), steps)
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel()
 def _take_delayed(out: np.ndarray, mask: np.ndarray, ring: np.ndarray, head: np.ndarray, age: np.ndarray,
                   index: np.ndarray, steps: int) -> None:  # fmt: skip
     """``out[r]`` = environment ``index[r]``'s reading ``steps`` ago (its episode's first while younger)."""

@@ -10,13 +10,13 @@ from __future__ import annotations
 
 from typing import Any
 
-import numba
 import numpy as np
 
 from deniednav.denial.effect_params import Dropout, Spoof
 from deniednav.denial.history import History, remembered
 from deniednav.denial.pointcloud import VELODYNE, perturb_lidar_gaussian
 from deniednav.denial.zones import full_severity
+from deniednav.jit import kernel
 from deniednav.sensors.lidar import add_range_noise
 from deniednav.sim.geometry import Geometry
 from deniednav.sim.rng import uniform
@@ -58,7 +58,7 @@ def dropout(
     return out
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel()
 def _dropout(readings: np.ndarray, inside: np.ndarray, stream: np.ndarray, p: np.ndarray, max_range: float) -> None:
     for i in range(readings.shape[0]):
         if inside[i]:

@@ -23,9 +23,9 @@ import math
 from dataclasses import dataclass, fields
 from functools import lru_cache
 
-import numba
 import numpy as np
 
+from deniednav.jit import kernel
 from deniednav.sensors.lidar import fast_atan2
 from deniednav.sim.geometry import Geometry
 from deniednav.sim.rng import normal
@@ -237,7 +237,7 @@ def perturb_lidar_gaussian(
 # Distances along a ray are kept as horizontal distances s (3-D distance t = s / cos(elevation)).
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel()
 def _cast_scans(poses, boxes, circles, az, cos_az, sin_az, tan_el, cos_el, offset, height, rmin, rmax, out):
     n_az, n_el = az.shape[0], tan_el.shape[0]
     best = np.empty((n_az, n_el))
@@ -272,7 +272,7 @@ def _cast_scans(poses, boxes, circles, az, cos_az, sin_az, tan_el, cos_el, offse
                     out[k, p, 2] = np.nan
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel()
 def _height_window(z0, z1, height, tan_el):
     """Per beam, the horizontal distances [lo, hi] over which the ray is inside the height range [z0, z1]."""
     n_el = tan_el.shape[0]
@@ -291,7 +291,7 @@ def _height_window(z0, z1, height, tan_el):
     return lo, hi
 
 
-@numba.njit(cache=True, error_model="numpy", inline="always")
+@kernel(inline=True)
 def _azimuth_range(lo, width, az, full):
     """Index range [i0, i1) of the azimuths (plus one either side) inside [lo, lo + width] [rad]."""
     n_az = az.shape[0]
@@ -303,12 +303,12 @@ def _azimuth_range(lo, width, az, full):
     return i0, max(i0, i1)
 
 
-@numba.njit(cache=True, error_model="numpy", inline="always")
+@kernel(inline=True)
 def _wrap(angle):
     return angle - _TWO_PI * math.floor((angle + math.pi) / _TWO_PI)
 
 
-@numba.njit(cache=True, error_model="numpy", inline="always")
+@kernel(inline=True)
 def _update_beams(s_in, s_out, a, z_lo, z_hi, s_lo, best):
     for e in range(best.shape[1]):
         enter = max(s_in, z_lo[e])
@@ -316,7 +316,7 @@ def _update_beams(s_in, s_out, a, z_lo, z_hi, s_lo, best):
             best[a, e] = enter
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel()
 def _box_hits(box, ox, oy, yaw, height, az, dir_x, dir_y, tan_el, s_lo, best):
     cx, cy, c, s, hl, ht, z0, z1 = box[0], box[1], box[2], box[3], box[4], box[5], box[6], box[7]
     z_lo, z_hi = _height_window(z0, z1, height, tan_el)
@@ -342,7 +342,7 @@ def _box_hits(box, ox, oy, yaw, height, az, dir_x, dir_y, tan_el, s_lo, best):
             break
 
 
-@numba.njit(cache=True, error_model="numpy", inline="always")
+@kernel(inline=True)
 def _slab(p0, d, half, s_in, s_out):
     """Narrow [s_in, s_out] to where p0 + s * d lies in [-half, half]."""
     if d == 0.0:
@@ -351,7 +351,7 @@ def _slab(p0, d, half, s_in, s_out):
     return max(s_in, min(t1, t2)), min(s_out, max(t1, t2))
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel()
 def _circle_hits(circle, ox, oy, yaw, height, az, dir_x, dir_y, tan_el, s_lo, best):
     cx, cy, r, z0, z1 = circle[0], circle[1], circle[2], circle[3], circle[4]
     z_lo, z_hi = _height_window(z0, z1, height, tan_el)
@@ -372,7 +372,7 @@ def _circle_hits(circle, ox, oy, yaw, height, az, dir_x, dir_y, tan_el, s_lo, be
             break
 
 
-@numba.njit(cache=True, error_model="numpy", inline="always")
+@kernel(inline=True)
 def _sector_of(beta, edges):
     """Index j with edges[j] <= beta < edges[j + 1], or -1 (the reference's linear scan, as a guess + fix-up)."""
     n = edges.shape[0] - 1
@@ -388,7 +388,7 @@ def _sector_of(beta, edges):
     return -1
 
 
-@numba.njit(cache=True, error_model="numpy", inline="always")
+@kernel(inline=True)
 def _add_point(x, y, z, edges, drop_z, c_min, d2_max, row):
     """The reference's per-point step; cheap tests first skip points that cannot change the row (same result)."""
     if not (z > drop_z):
@@ -406,7 +406,7 @@ def _add_point(x, y, z, edges, drop_z, c_min, d2_max, row):
         row[j] = min(row[j], math.sqrt(d2))
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel()
 def _skip_bounds(edges, sector_max):
     # Conservative by a hair, so the skipped points are exactly those the full test would ignore.
     widest = max(-edges[0], edges[-1])
@@ -414,7 +414,7 @@ def _skip_bounds(edges, sector_max):
     return c_min, sector_max * sector_max * (1.0 + 1e-12)
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel()
 def _sector_row(points, edges, drop_z, sector_max, row):
     c_min, d2_max = _skip_bounds(edges, sector_max)
     row[:] = sector_max
@@ -422,7 +422,7 @@ def _sector_row(points, edges, drop_z, sector_max, row):
         _add_point(points[p, 0], points[p, 1], points[p, 2], edges, drop_z, c_min, d2_max, row)
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel()
 def _noisy_sector_row(points, stream, i, std, edges, drop_z, sector_max, row):
     # The normals fill_normal(stream, i, ...) would give, three per returned point in cloud order. Binning uses
     # squared distances (one square root per sector, at the end) and the polynomial atan2 of the Lidar caster

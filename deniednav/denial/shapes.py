@@ -15,10 +15,11 @@ from typing import Any
 
 import numpy as np
 
+from deniednav.sensors.kinds import SENSOR_NAMES
 from deniednav.sim.rng import uniform
 from deniednav.validation import check_fields, is_number
 
-SENSORS = ("lidar", "camera", "goal")
+SENSORS = SENSOR_NAMES
 SHAPES = ("rectangle", "circle")
 PLACEMENTS = ("random", "static", "list")
 SCHEDULES = ("always", "intermittent", "moving")

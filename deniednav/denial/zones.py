@@ -4,9 +4,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 
+from deniednav.jit import kernel
 from deniednav.sim.rng import uniform
 
 
@@ -42,13 +42,13 @@ def inside(positions: np.ndarray, centers: np.ndarray, side: float) -> np.ndarra
     return out
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel()
 def _inside(positions: np.ndarray, centers: np.ndarray, half: float, out: np.ndarray) -> None:
     for i in range(positions.shape[0]):
         out[i] = abs(positions[i, 0] - centers[i, 0]) <= half and abs(positions[i, 1] - centers[i, 1]) <= half
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel()
 def sample_centers(mask: np.ndarray, stream: np.ndarray, side: float, bounds: np.ndarray, out: np.ndarray) -> None:
     """Draw a random centre in ``bounds`` shrunk by ``side / 2`` for every masked environment, in place."""
     half = 0.5 * side
@@ -72,7 +72,7 @@ def severity(positions: np.ndarray, centers: np.ndarray, side: float) -> np.ndar
     return out
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel()
 def _severity(positions: np.ndarray, centers: np.ndarray, half: float, out: np.ndarray) -> None:
     for i in range(positions.shape[0]):
         depth = max(abs(positions[i, 0] - centers[i, 0]), abs(positions[i, 1] - centers[i, 1])) / half

@@ -10,6 +10,7 @@ from typing import Any, ClassVar
 from deniednav.denial.effect_params import parse_effect, preset
 from deniednav.denial.shapes import Zone
 from deniednav.envs.profiles import DEFAULT_PROFILE, PROFILES, profile_of, profile_values
+from deniednav.sensors.kinds import SENSOR_NAMES
 from deniednav.validation import check_fields, check_integer, is_integer, is_number, plain_scalar
 
 MODALITIES = ("lidar", "camera", "fusion")
@@ -173,7 +174,7 @@ class EnvConfig:
                 chosen = preset(self.denial_preset).params()
             except ValueError as exc:
                 raise ValueError(f"denial_preset={self.denial_preset!r} is not allowed: {exc}") from exc
-        return {sensor: chosen.get(sensor) or self._parse_effect(sensor) for sensor in ("lidar", "camera", "goal")}
+        return {sensor: chosen.get(sensor) or self._parse_effect(sensor) for sensor in SENSOR_NAMES}
 
     def _parse_effect(self, sensor: str) -> tuple[str, Any]:
         """``(name, parameters)`` of ``sensor``'s own ``*_effect`` (``lidar``, ``camera`` or ``goal``), parsed and

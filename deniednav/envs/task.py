@@ -5,9 +5,9 @@ from __future__ import annotations
 import math
 from enum import IntEnum
 
-import numba
 import numpy as np
 
+from deniednav.jit import kernel
 from deniednav.sim.rng import uniform
 from deniednav.sim.sampling import sample_free_point
 
@@ -25,7 +25,7 @@ class Outcome(IntEnum):
     """``max_steps`` passed without either (truncated)."""
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel()
 def sample_episodes(
     mask: np.ndarray, stream: np.ndarray, bounds: np.ndarray, keep_in: np.ndarray, keepout: np.ndarray,
     clearance: float, boxes: np.ndarray, circles: np.ndarray, spawn_pose: np.ndarray, random_goal: bool,
@@ -71,7 +71,7 @@ def sample_episodes(
     return True
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel()
 def goal_vector(poses: np.ndarray, goals: np.ndarray, dist: np.ndarray, angle: np.ndarray) -> None:
     """Distance [m] and heading-relative angle [rad, wrapped into [-pi, pi)] to the goal, in place."""
     for i in range(poses.shape[0]):
@@ -80,7 +80,7 @@ def goal_vector(poses: np.ndarray, goals: np.ndarray, dist: np.ndarray, angle: n
         angle[i] = (math.atan2(dy, dx) - poses[i, 2] + math.pi) % (2.0 * math.pi) - math.pi
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel()
 def judge_step(
     active: np.ndarray, actions: np.ndarray, prev_actions: np.ndarray, poses: np.ndarray, goals: np.ndarray,
     collided: np.ndarray, steps: np.ndarray, goal_radius: float, max_steps: int, step_penalty: float,

@@ -16,6 +16,7 @@ from deniednav.envs.config import MAX_NUM_ENVS, EnvConfig
 from deniednav.envs.docs import ENV_DOC
 from deniednav.envs.observations import Denied, Sensors, observation_space
 from deniednav.envs.task import goal_vector, judge_step, sample_episodes
+from deniednav.sensors.kinds import SENSOR_NAMES as SENSORS
 from deniednav.sim.geometry import compile_map, distance_to_geometry, free_points
 from deniednav.sim.maps import load_map
 from deniednav.sim.rng import seed_streams
@@ -26,8 +27,6 @@ from deniednav.validation import check_integer
 ACTION_LOW = np.array([0.0, -1.0], dtype=np.float32)
 ACTION_HIGH = np.array([1.0, 1.0], dtype=np.float32)
 
-SENSORS = ("lidar", "camera", "goal")
-"""The sensors a zone can deny: the Lidar, the camera and the goal vector (GNSS)."""
 INFO_KEYS = ("outcome", "position", "yaw", "goal", "dist_to_goal", "angle_to_goal", "in_lidar_zone",
              "in_camera_zone", "in_goal_zone", "steps", "lidar_denied_by", "camera_denied_by",
              "goal_denied_by")  # fmt: skip

@@ -15,9 +15,9 @@ from deniednav.agents.vec_env import to_sb3_obs
 from deniednav.envs.task import Outcome
 from deniednav.envs.vector_env import DeniedNavVectorEnv
 from deniednav.evaluation.protocol import PolicyInfo, check_policy_space
-from deniednav.evaluation.records import write_bytes_atomic
 from deniednav.evaluation.rollout import Policy
 from deniednav.evaluation.spec import EvalSpec, episode_seed
+from deniednav.io import write_bytes_atomic
 from deniednav.viz.frames import agent_frame
 
 END_MS = 1500

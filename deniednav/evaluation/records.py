@@ -20,13 +20,13 @@ renamed, and the directory as a whole is written beside its place and swapped in
 from __future__ import annotations
 
 import io
-import json
-import os
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pandas as pd
+
+from deniednav.io import parse_json
 
 POLICY_COLUMNS = {
     "policy_id": "the policy's name (by default its run directory's name)",
@@ -128,30 +128,6 @@ SOURCE = "source"
 directory (:attr:`deniednav.analysis.results.Results.sources`)."""
 
 
-def write_atomic(frame: pd.DataFrame, path: Path) -> None:
-    """Write a DataFrame (Parquet or CSV by suffix) to a temporary name, then rename it into place."""
-    path = Path(path)
-    data = frame.to_parquet(index=False) if path.suffix == ".parquet" else frame.to_csv(index=False).encode()
-    write_bytes_atomic(data, path)
-
-
-def write_text_atomic(text: str, path: Path) -> None:
-    """Write a text file to a temporary name, then rename it into place."""
-    write_bytes_atomic(text.encode(), path)
-
-
-def write_bytes_atomic(data: bytes, path: Path) -> None:
-    """Write a binary file to a temporary name, then rename it into place."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    try:
-        tmp.write_bytes(data)
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
-
-
 def with_goal_zone_columns(frame: pd.DataFrame) -> pd.DataFrame:
     """Records written before goal (GNSS) zones were evaluated, with :data:`GOAL_ZONE_COLUMNS` filled in from
     the configs every row carries; a frame that has them (or is no records frame) is returned as it is.
@@ -195,14 +171,6 @@ def _json_values(texts: pd.Series, path: tuple[str, ...], default: Any) -> pd.Se
             value = value.get(key) if isinstance(value, dict) else None
         values[text] = default if value is None else value
     return texts.map(values)
-
-
-def parse_json(text: object) -> Any:
-    """A JSON column's value (``train_config``, ``eval_config``) parsed, or None where it is empty or broken."""
-    try:
-        return json.loads(text) if isinstance(text, str) and text else None
-    except json.JSONDecodeError:
-        return None
 
 
 def read_records(path: Path, columns: dict[str, str]) -> pd.DataFrame:

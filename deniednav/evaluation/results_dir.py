@@ -19,13 +19,13 @@ import pandas as pd
 import yaml
 
 from deniednav.evaluation.metrics import rates_per_repeat, summarize
-from deniednav.evaluation.records import write_atomic, write_text_atomic
 from deniednav.evaluation.robustness import robustness_table
+from deniednav.io import write_atomic, write_text_atomic
 
 RESULT_FILES = ("episodes.parquet", "steps.parquet", "repeats.csv", "summary.csv", "robustness.csv",
                 "evaluation.yaml", "training_episodes.csv", "job.json")  # fmt: skip
 """The files of a results directory (``job.json``: the identity of the suite's job that wrote it, written beside
-the others by :mod:`deniednav.experiments.worker`)."""
+the others by :mod:`deniednav.suites.worker`)."""
 _TEMPORARY = re.compile(r"^\.(?P<name>.+)\.(?P<kind>tmp|old)(?P<pid>[0-9]+)$")
 """``.<name>.tmp<pid>`` and ``.<name>.old<pid>``: what a write of ``name`` by process ``pid`` leaves if killed."""
 

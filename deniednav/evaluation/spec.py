@@ -10,12 +10,13 @@ import numpy as np
 
 from deniednav.denial.effect_params import preset
 from deniednav.envs.config import EnvConfig, parse_sensor_effect
+from deniednav.sensors.kinds import SENSOR_NAMES
 from deniednav.validation import MAX_SEED, check_fields, check_integer, is_number, plain_scalar
 
 DENIED = ("auto", "lidar", "camera", "both", "goal")
 MODALITY_DENIED = {"lidar": "lidar", "camera": "camera", "fusion": "both"}
 """The sensor an evaluation zone denies by default: the one the policy sees."""
-EFFECT_SENSORS = ("lidar", "camera", "goal")
+EFFECT_SENSORS = SENSOR_NAMES
 """The sensors whose zone effect an evaluation may set (``<sensor>_effect``)."""
 MAX_EPISODES = 1_000_000
 """Most episodes per repeat."""

@@ -29,11 +29,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import lru_cache
-from typing import Any
 
-import numba
 import numpy as np
 
+from deniednav.jit import kernel
 from deniednav.sim.geometry import Geometry
 from deniednav.sim.maps import MATERIALS
 
@@ -181,17 +180,15 @@ def _tables(config: CameraConfig) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 _NORM = math.sqrt(sum(v * v for v in LIGHT_DIRECTION))
 _LX, _LY, _LZ = (-v / _NORM for v in LIGHT_DIRECTION)  # unit vector towards the light
-# No NRT: the kernel allocates nothing (the caller passes its workspace) and so counts no references.
-_JIT: dict[str, Any] = {"cache": True, "error_model": "numpy", "fastmath": True, "_nrt": False}
-# Helpers that take arrays and run per column or per hit are inlined into their caller (measured faster).
-_INLINE: dict[str, Any] = {**_JIT, "inline": "always"}
+# Kernels: no NRT (they allocate nothing; the caller passes the workspace). Helpers that take arrays and run per
+# column or per hit are inlined into their caller (measured faster).
 # An event packs column << 40 | value; a value is 0xFFBBGGRR for a surface, 0 for floor / background, or has
 # _GOAL_EVENT set for the goal layer (bit 0: on or off).
 _GOAL_EVENT = 1 << 32
 _VALUE_MASK = (1 << 40) - 1
 
 
-@numba.njit(**_JIT)
+@kernel(fastmath=True, nrt=False)
 def _render(
     segs: np.ndarray, seg_mat: np.ndarray, circs: np.ndarray, circ_mat: np.ndarray, poses: np.ndarray,
     goals: np.ndarray, optics: np.ndarray, kcol: np.ndarray, yrow: np.ndarray, grey: np.ndarray,
@@ -219,13 +216,13 @@ def _render(
                 flat[p], flat[p + 1], flat[p + 2] = v & 255, (v >> 8) & 255, (v >> 16) & 255
 
 
-@numba.njit(**_JIT)
+@kernel(fastmath=True, nrt=False)
 def _column_of(k: float, pw: float, wid: int) -> float:
     """Fractional column whose ray has slope ``k`` (left per forward)."""
     return 0.5 * wid - 0.5 - k / pw
 
 
-@numba.njit(**_JIT)
+@kernel(fastmath=True, nrt=False)
 def _circle_columns(f: float, lat: float, r: float, pw: float, wid: int) -> tuple[int, int]:
     """Columns whose rays may meet a disk of radius ``r`` at (f, lat) in the camera frame; empty if c0 > c1."""
     d2 = f * f + lat * lat
@@ -246,7 +243,7 @@ def _circle_columns(f: float, lat: float, r: float, pw: float, wid: int) -> tupl
     return max(c0, 0), min(c1, wid - 1)
 
 
-@numba.njit(**_INLINE)
+@kernel(fastmath=True, nrt=False, inline=True)
 def _insert(c: int, w: float, o: int, cnt: np.ndarray, col_w: np.ndarray, col_o: np.ndarray) -> None:
     """Insert a hit (inverse depth, object) into column ``c``'s list, nearest first; a full list drops the
     farthest. (Inverse depths spare a division per hit: rows scale with 1 / depth.)"""
@@ -263,7 +260,7 @@ def _insert(c: int, w: float, o: int, cnt: np.ndarray, col_w: np.ndarray, col_o:
     col_w[c, j], col_o[c, j] = w, o
 
 
-@numba.njit(**_INLINE)
+@kernel(fastmath=True, nrt=False, inline=True)
 def _collect_segments(
     segs: np.ndarray, cam: tuple[float, float, float, float], optics: np.ndarray, kcol: np.ndarray,
     objs: np.ndarray, cnt: np.ndarray, col_w: np.ndarray, col_o: np.ndarray,
@@ -313,7 +310,7 @@ def _collect_segments(
                 _insert(c, w, s, cnt, col_w, col_o)
 
 
-@numba.njit(**_INLINE)
+@kernel(fastmath=True, nrt=False, inline=True)
 def _collect_circles(
     circs: np.ndarray, n_seg: int, cam: tuple[float, float, float, float], optics: np.ndarray, kcol: np.ndarray,
     objs: np.ndarray, cnt: np.ndarray, col_w: np.ndarray, col_o: np.ndarray,
@@ -339,7 +336,7 @@ def _collect_circles(
                     _insert(c, w, n_seg + q, cnt, col_w, col_o)
 
 
-@numba.njit(**_JIT)
+@kernel(fastmath=True, nrt=False)
 def _shade_columns(
     segs: np.ndarray, seg_mat: np.ndarray, circs: np.ndarray, circ_mat: np.ndarray,
     cam: tuple[float, float, float, float], goal_x: float, goal_y: float, optics: np.ndarray, kcol: np.ndarray,
@@ -375,7 +372,7 @@ def _shade_columns(
     return g0, g1
 
 
-@numba.njit(**_INLINE)
+@kernel(fastmath=True, nrt=False, inline=True)
 def _heights(o: int, segs: np.ndarray, circs: np.ndarray) -> tuple[float, float]:
     """Height range of object ``o`` (a box edge, or a circle numbered after the edges)."""
     if o < segs.shape[0]:
@@ -383,7 +380,7 @@ def _heights(o: int, segs: np.ndarray, circs: np.ndarray) -> tuple[float, float]
     return circs[o - segs.shape[0], 3], circs[o - segs.shape[0], 4]
 
 
-@numba.njit(**_INLINE)
+@kernel(fastmath=True, nrt=False, inline=True)
 def _appearance(
     o: int, t: float, k: float, segs: np.ndarray, seg_mat: np.ndarray, circs: np.ndarray, circ_mat: np.ndarray,
     objs: np.ndarray, cam: tuple[float, float, float, float], pw: float,
@@ -404,7 +401,7 @@ def _appearance(
     return u, t * pw / max(-(pf + k * pl), 0.05), light, circs[q, 3], circs[q, 4], circ_mat[q]
 
 
-@numba.njit(**_INLINE)
+@kernel(fastmath=True, nrt=False, inline=True)
 def _box_exit(segs: np.ndarray, box: int, cx: float, cy: float, dx: float, dy: float, t_in: float) -> float:
     """Depth at which the ray ``cam + t d`` leaves the convex footprint of ``box`` (its four edges)."""
     t_out = math.inf
@@ -415,7 +412,7 @@ def _box_exit(segs: np.ndarray, box: int, cx: float, cy: float, dx: float, dy: f
     return max(t_out, t_in)
 
 
-@numba.njit(**_JIT)
+@kernel(fastmath=True, nrt=False)
 def _row_span(y_lo: float, y_hi: float, hgt: int) -> tuple[int, int]:
     """Rows whose centres lie in [y_lo, y_hi] (normalised image height, +1 at the top), clipped to the image."""
     top = int(math.ceil(max((1.0 - y_hi) * 0.5 * hgt - 0.5, -1.0)))
@@ -423,7 +420,7 @@ def _row_span(y_lo: float, y_hi: float, hgt: int) -> tuple[int, int]:
     return max(top, 0), min(bottom, hgt - 1)
 
 
-@numba.njit(**_INLINE)
+@kernel(fastmath=True, nrt=False, inline=True)
 def _cover(cover: np.ndarray, n: int, lo: int, hi: int) -> int:
     """Add rows [lo, hi] to the sorted disjoint intervals ``cover[0:2, :n]``; returns their new count."""
     q = 0
@@ -444,13 +441,13 @@ def _cover(cover: np.ndarray, n: int, lo: int, hi: int) -> int:
     return n + shift
 
 
-@numba.njit(**_INLINE)
+@kernel(fastmath=True, nrt=False, inline=True)
 def _add_piece(pieces: np.ndarray, n: int, first: int, last: int, j: int) -> int:
     pieces[2, n], pieces[3, n], pieces[4, n] = first, last, j
     return n + 1
 
 
-@numba.njit(**_INLINE)
+@kernel(fastmath=True, nrt=False, inline=True)
 def _visible_pieces(
     c: int, segs: np.ndarray, circs: np.ndarray, cam: tuple[float, float, float, float], optics: np.ndarray,
     kcol: np.ndarray, hgt: int, cnt: np.ndarray, col_w: np.ndarray, col_o: np.ndarray, objs: np.ndarray,
@@ -520,7 +517,7 @@ def _visible_pieces(
     return n_pc
 
 
-@numba.njit(**_INLINE)
+@kernel(fastmath=True, nrt=False, inline=True)
 def _emit(counts: np.ndarray, events: np.ndarray, c: int, r: int, value: int, last: int) -> int:
     """From row ``r`` on, column ``c`` shows ``value`` (0xFFBBGGRR, 0 for floor / background, or a goal-layer
     event). Rows must not decrease within a column and layer; a second event at the same row replaces the
@@ -533,7 +530,7 @@ def _emit(counts: np.ndarray, events: np.ndarray, c: int, r: int, value: int, la
     return r
 
 
-@numba.njit(**_INLINE)
+@kernel(fastmath=True, nrt=False, inline=True)
 def _packed(colours: np.ndarray, m: int, first: int, shade: float) -> int:
     """Material ``m``'s colour (columns first..first+2) times ``shade``, packed as opaque 0xFFBBGGRR."""
     s = int(shade * 256.0)
@@ -543,14 +540,14 @@ def _packed(colours: np.ndarray, m: int, first: int, shade: float) -> int:
     return red | green << 8 | blue << 16 | 255 << 24
 
 
-@numba.njit(**_JIT)
+@kernel(fastmath=True, nrt=False)
 def _on_line(q: float, w: float) -> bool:
     """Whether coordinate ``q`` (in periods) lies within ``w`` periods of an integer."""
     f = q - math.floor(q)
     return f < w or f > 1.0 - w
 
 
-@numba.njit(**_INLINE)
+@kernel(fastmath=True, nrt=False, inline=True)
 def _emit_piece(
     c: int, r0: int, r1: int, t: float, inv: float, z0: float, z1: float, u: float, du: float, light: float,
     m: int, colours: np.ndarray, patterns: np.ndarray, mount_h: float, tv: float, yrow: np.ndarray,
@@ -582,7 +579,7 @@ def _emit_piece(
     return last
 
 
-@numba.njit(**_INLINE)
+@kernel(fastmath=True, nrt=False, inline=True)
 def _emit_face(
     c: int, r0: int, r1: int, rs: float, inv_step: float, row_z0: float, u: float, du: float, shade: float,
     m: int, colours: np.ndarray, patterns: np.ndarray, counts: np.ndarray, events: np.ndarray, lines: np.ndarray,
@@ -628,7 +625,7 @@ def _emit_face(
     return last
 
 
-@numba.njit(**_JIT)
+@kernel(fastmath=True, nrt=False)
 def _sweep(
     flat: np.ndarray, counts: np.ndarray, events: np.ndarray, grey: np.ndarray, rows: np.ndarray, state: np.ndarray,
     g0: int, g1: int,
@@ -663,7 +660,7 @@ def _sweep(
             row[j] = colour[j] if opaque[j] else g
 
 
-@numba.njit(**_JIT)
+@kernel(fastmath=True, nrt=False)
 def _unpack(v: int) -> tuple[int, int, int]:
     """RGB of a packed event value (the goal's colour for a goal-on event)."""
     if v & _GOAL_EVENT:
@@ -671,7 +668,7 @@ def _unpack(v: int) -> tuple[int, int, int]:
     return v & 255, (v >> 8) & 255, (v >> 16) & 255
 
 
-@numba.njit(**_INLINE)
+@kernel(fastmath=True, nrt=False, inline=True)
 def _depth_at(
     r: int, y: float, n_pc: int, scratch: np.ndarray, col_w: np.ndarray, col_o: np.ndarray, segs: np.ndarray,
     circs: np.ndarray, mount_h: float,
@@ -687,7 +684,7 @@ def _depth_at(
     return -mount_h / y if y < 0.0 else math.inf
 
 
-@numba.njit(**_INLINE)
+@kernel(fastmath=True, nrt=False, inline=True)
 def _emit_run(counts: np.ndarray, events: np.ndarray, c: int, r0: int, r1: int, last: int) -> int:
     """Goal-layer events: the goal shows in rows r0..r1 of column ``c``."""
     last = _emit(counts, events, c, r0, _GOAL_EVENT | 1, last)
@@ -696,7 +693,7 @@ def _emit_run(counts: np.ndarray, events: np.ndarray, c: int, r0: int, r1: int, 
     return last
 
 
-@numba.njit(**_INLINE)
+@kernel(fastmath=True, nrt=False, inline=True)
 def _emit_goal_rows(
     c: int, r0: int, r1: int, k: float, sphere: tuple[float, float, float, float], n_pc: int, scratch: np.ndarray,
     col_w: np.ndarray, col_o: np.ndarray, segs: np.ndarray, circs: np.ndarray, optics: np.ndarray,
@@ -725,7 +722,7 @@ def _emit_goal_rows(
     return last
 
 
-@numba.njit(**_INLINE)
+@kernel(fastmath=True, nrt=False, inline=True)
 def _emit_goal(
     c: int, k: float, sphere: tuple[float, float, float, float], n_pc: int, scratch: np.ndarray,
     col_w: np.ndarray, col_o: np.ndarray, w_out: np.ndarray, segs: np.ndarray, circs: np.ndarray,
@@ -780,7 +777,7 @@ def _emit_goal(
                             col_o, w_out, segs, circs, optics, yrow, counts, events, last)  # fmt: skip
 
 
-@numba.njit(**_INLINE)
+@kernel(fastmath=True, nrt=False, inline=True)
 def _emit_goal_span(
     c: int, k: float, y_lo: float, y_hi: float, near: float, far: float, exact: bool,
     sphere: tuple[float, float, float, float], n_pc: int, scratch: np.ndarray, col_w: np.ndarray,

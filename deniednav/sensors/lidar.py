@@ -17,9 +17,9 @@ import math
 from dataclasses import dataclass
 from functools import lru_cache
 
-import numba
 import numpy as np
 
+from deniednav.jit import kernel
 from deniednav.sim.geometry import Geometry
 from deniednav.sim.rng import fill_normal
 
@@ -75,7 +75,7 @@ def _ray_directions(config: LidarConfig) -> tuple[np.ndarray, np.ndarray]:
     return np.cos(angles), np.sin(angles)
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel()
 def _ray_interval(lo: float, hi: float, fov: float, n: int) -> tuple[int, int]:
     """Indices [i0, i1] of rays whose angle lies in [lo, hi] (angles relative to the heading)."""
     step = fov / n
@@ -84,7 +84,7 @@ def _ray_interval(lo: float, hi: float, fov: float, n: int) -> tuple[int, int]:
     return i0, i1
 
 
-@numba.njit(cache=True, error_model="numpy", fastmath=True)
+@kernel(fastmath=True)
 def fast_atan2(y: float, x: float) -> float:
     """atan2 to within 2e-6 rad (a minimax polynomial), several times cheaper than ``math.atan2``."""
     ax, ay = abs(x), abs(y)
@@ -97,7 +97,7 @@ def fast_atan2(y: float, x: float) -> float:
     return -r if y < 0.0 else r
 
 
-@numba.njit(cache=True, error_model="numpy", fastmath=True)
+@kernel(fastmath=True)
 def _cast(
     segs: np.ndarray, circles: np.ndarray, poses: np.ndarray, ray_c: np.ndarray, ray_s: np.ndarray, fov: float,
     max_range: float, mount: float, out: np.ndarray,
@@ -178,7 +178,7 @@ def add_range_noise(
     _range_noise(readings, mask, stream, stds, max_range)
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel()
 def _range_noise(
     readings: np.ndarray, mask: np.ndarray, stream: np.ndarray, stds: np.ndarray, max_range: float
 ) -> None:

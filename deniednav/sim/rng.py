@@ -11,8 +11,9 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
+
+from deniednav.jit import kernel
 
 #: Names of the streams every environment owns, in spawn order of its SeedSequence.
 STREAMS: tuple[str, ...] = ("episode", "sensor")
@@ -30,7 +31,7 @@ def seed_streams(seed: int | None) -> dict[str, np.uint64]:
     return {name: child.generate_state(1, np.uint64)[0] for name, child in zip(STREAMS, children, strict=True)}
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel()
 def next_u64(state: np.ndarray, i: int) -> np.uint64:
     """Advance stream ``state[i]`` and return 64 random bits (SplitMix64)."""
     state[i] += _GOLDEN
@@ -40,7 +41,7 @@ def next_u64(state: np.ndarray, i: int) -> np.uint64:
     return z ^ (z >> _S31)
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel()
 def uniform(state: np.ndarray, i: int, low: float, high: float) -> float:
     """A float uniform in [low, high)."""
     return low + (high - low) * (float(next_u64(state, i) >> _S11) * _INV53)
@@ -71,7 +72,7 @@ _S32, _S7 = np.uint64(32), np.uint64(127)
 _HALF32 = 2**31
 
 
-@numba.njit(cache=True, error_model="numpy", inline="always")
+@kernel(inline=True)
 def normal(state: np.ndarray, i: int) -> float:
     """A standard normal number from stream ``state[i]`` (ziggurat: one 64-bit draw in 97 % of calls)."""
     z = next_u64(state, i)
@@ -82,7 +83,7 @@ def normal(state: np.ndarray, i: int) -> float:
     return _normal_slow(state, i, iz, hz)
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel()
 def _normal_slow(state: np.ndarray, i: int, iz: int, hz: int) -> float:
     """The ziggurat's rejection path: the tail, or a wedge between layers."""
     while True:
@@ -102,7 +103,7 @@ def _normal_slow(state: np.ndarray, i: int, iz: int, hz: int) -> float:
             return hz * _WN[iz]
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel()
 def fill_normal(state: np.ndarray, i: int, out: np.ndarray) -> None:
     """Fill a 1-D float array with standard normal numbers from stream ``state[i]``, in order."""
     for k in range(out.shape[0]):

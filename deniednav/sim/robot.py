@@ -13,9 +13,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 
+from deniednav.jit import kernel
 from deniednav.sim.geometry import Geometry
 
 
@@ -73,7 +73,7 @@ def advance_robots(
     return collided
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel()
 def _point_segment_dist2(px: float, py: float, ax: float, ay: float, bx: float, by: float) -> float:
     ex, ey = bx - ax, by - ay
     ll = ex * ex + ey * ey
@@ -83,7 +83,7 @@ def _point_segment_dist2(px: float, py: float, ax: float, ay: float, bx: float, 
     return dx * dx + dy * dy
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel()
 def _segment_segment_dist2(
     p0x: float, p0y: float, p1x: float, p1y: float, ax: float, ay: float, bx: float, by: float
 ) -> float:
@@ -101,7 +101,7 @@ def _segment_segment_dist2(
     return min(best, _point_segment_dist2(bx, by, p0x, p0y, p1x, p1y))
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel()
 def _arc(x: float, y: float, th: float, vl: float, vr: float, t: float, sep: float) -> tuple[float, float, float]:
     v = 0.5 * (vl + vr)
     w = (vr - vl) / sep
@@ -112,7 +112,7 @@ def _arc(x: float, y: float, th: float, vl: float, vr: float, t: float, sep: flo
     return x + r * (math.sin(th1) - math.sin(th)), y - r * (math.cos(th1) - math.cos(th)), th1
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel()
 def _chord_hits(
     p0x: float, p0y: float, p1x: float, p1y: float, radius: float, segs: np.ndarray, near: np.ndarray,
     circles: np.ndarray, near_c: np.ndarray,
@@ -131,7 +131,7 @@ def _chord_hits(
     return False
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel()
 def _advance(
     active: np.ndarray, poses: np.ndarray, wheels: np.ndarray, actions: np.ndarray, dt: float, sep: float, accel: float,
     radius: float, offset: float, segs: np.ndarray, circles: np.ndarray, collided: np.ndarray,
@@ -191,7 +191,7 @@ def _advance(
         collided[i] = hit
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel()
 def _ramp_distance(v0: float, target: float, accel: float, t: float) -> float:
     """Distance a wheel covers in time t while its speed moves from v0 towards target at rate accel, then holds."""
     t_reach = abs(target - v0) / accel
@@ -200,7 +200,7 @@ def _ramp_distance(v0: float, target: float, accel: float, t: float) -> float:
     return v0 * tt + 0.5 * sign * accel * tt * tt + target * max(t - t_reach, 0.0)
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel()
 def _ramp_mean(v0: float, target: float, accel: float, a0: float, a1: float) -> float:
     """Mean wheel speed over the time interval [a0, a1] of the ramp."""
     return (_ramp_distance(v0, target, accel, a1) - _ramp_distance(v0, target, accel, a0)) / (a1 - a0)

@@ -9,9 +9,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 
+from deniednav.jit import kernel
 from deniednav.sim.geometry import compile_map
 from deniednav.sim.maps import Map
 from deniednav.sim.rng import uniform
@@ -52,7 +52,7 @@ class SamplingRegion:
         )
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel()
 def is_free(x: float, y: float, keep_in: np.ndarray, keepout: np.ndarray, clearance: float, boxes: np.ndarray,
             circles: np.ndarray) -> bool:  # fmt: skip
     if x < keep_in[0] or x > keep_in[1] or y < keep_in[2] or y > keep_in[3]:
@@ -74,7 +74,7 @@ def is_free(x: float, y: float, keep_in: np.ndarray, keepout: np.ndarray, cleara
     return True
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel()
 def sample_free_point(
     stream: np.ndarray, i: int, bounds: np.ndarray, keep_in: np.ndarray, keepout: np.ndarray, clearance: float,
     boxes: np.ndarray, circles: np.ndarray, away_x: float, away_y: float, min_dist: float,

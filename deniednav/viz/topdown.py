@@ -21,7 +21,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from deniednav.denial import shapes
-from deniednav.evaluation.records import write_bytes_atomic
+from deniednav.io import write_bytes_atomic
 from deniednav.sensors.camera import MATERIAL_COLOURS
 from deniednav.sim.maps import MATERIALS, Map
 

@@ -12,7 +12,7 @@ from deniednav.agents.dreamer import requirement
 from deniednav.agents.dreamer.config import IMAGE_KEY, VECTOR_KEY, compose, compose_run, overrides, resolve
 from deniednav.agents.dreamer.options import ALLOWED, check_options
 from deniednav.agents.dreamer.requirement import SheeprlMissing, check_version, sheeprl_version
-from deniednav.experiments.config import make_train_config
+from deniednav.training.config import make_train_config
 
 SIZES = {"paper": ("S", 512), "cpu": ("XS", 256), "smoke": ("XS", 16)}
 """The model size of each preset and the recurrent state size that goes with it."""
@@ -199,8 +199,8 @@ def test_resume_of_a_config_yaml_with_an_option_that_runs_code_is_refused(tmp_pa
     import yaml
 
     from deniednav.cli import main
-    from deniednav.experiments.run_dir import RunDir
-    from deniednav.experiments.train import train
+    from deniednav.training.run_dir import RunDir
+    from deniednav.training.train import train
 
     run = RunDir(train(make_train_config("dreamerv3", "lidar", steps=200, preset="smoke", out=str(tmp_path / "r"),
                                          checkpoint_every=100, eval_every=0), progress=False), "dreamerv3")  # fmt: skip

@@ -11,7 +11,8 @@ import numpy as np
 import pandas as pd
 import yaml
 
-from deniednav.evaluation.records import EPISODE_COLUMNS, STEP_COLUMNS, write_atomic, write_text_atomic
+from deniednav.evaluation.records import EPISODE_COLUMNS, STEP_COLUMNS
+from deniednav.io import write_atomic, write_text_atomic
 
 OUTCOME_CYCLE = ("SUCCESS", "SUCCESS", "COLLISION", "TIMEOUT", "SUCCESS", "COLLISION", "SUCCESS")
 """Episode e of a repeat and zone index ends OUTCOME_CYCLE[(e + repeat + 3 zone index) % 7]: rates vary."""

@@ -7,7 +7,8 @@ import pandas as pd
 import pytest
 
 from deniednav.analysis.results import load_results
-from deniednav.evaluation.records import steps_of, write_atomic
+from deniednav.evaluation.records import steps_of
+from deniednav.io import write_atomic
 
 from .fake_records import CAMERA_EMPTY, LIDAR_STUDY, FakePolicy, write_fake_results, write_study
 

@@ -8,8 +8,8 @@ import pytest
 from deniednav.denial.shapes import Zone, draw_centers, zone_state
 from deniednav.envs.config import EnvConfig
 from deniednav.envs.vector_env import DeniedNavVectorEnv
-from deniednav.experiments.config import TrainConfig, make_train_config
 from deniednav.sim.rng import seed_streams
+from deniednav.training.config import TrainConfig, make_train_config
 
 BOUNDS = np.array([-5.0, 5.0, -5.0, 5.0])
 

@@ -15,9 +15,9 @@ from deniednav.evaluation.records import (
     STEP_COLUMNS,
     read_records,
     with_goal_zone_columns,
-    write_atomic,
 )
 from deniednav.evaluation.spec import EvalSpec
+from deniednav.io import write_atomic
 
 from .policies import TurnToGoal
 

@@ -1,1 +1,0 @@
-"""Training runs: typed configs, presets, run directories, and the train loop."""

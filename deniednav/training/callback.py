@@ -1,0 +1,148 @@
+"""The SB3 callback of a run: episode log, progress bar, periodic checkpoints and evaluations, best model."""
+
+from __future__ import annotations
+
+import time
+from collections import deque
+from collections.abc import Callable
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from stable_baselines3.common.callbacks import BaseCallback
+from tqdm.auto import tqdm
+
+from deniednav.envs.task import Outcome
+from deniednav.evaluation.rollout import Policy, run_episodes
+from deniednav.training.config import TrainConfig
+from deniednav.training.run_dir import EPISODE_COLUMNS, EVALUATION_COLUMNS, RunDir, RunState
+
+EVAL_SEED = 10_000
+"""Seed offset of the periodic evaluation's episode set (fixed for the run, distinct from training)."""
+FLUSH_EVERY_S = 5.0
+"""The episode log is written to disk at least this often [s]."""
+RECENT_EPISODES = 100
+"""The progress bar's success rate is over this many recent training episodes."""
+
+
+class RunCallback(BaseCallback):
+    """Writes everything of a run to its directory while SB3 trains. Checkpoints and evaluations happen at the
+    end of a rollout, so that a resumed PPO run restarts on a rollout boundary and reaches the same total."""
+
+    def __init__(self, config: TrainConfig, run: RunDir, state: RunState, progress: bool = True) -> None:
+        super().__init__(verbose=0)
+        self.config, self.run, self.state = config, run, state
+        self.progress = progress
+        self._rows: list[dict[str, Any]] = []
+        self._recent: deque[bool] = deque(maxlen=RECENT_EPISODES)
+        self._bar: Any = None
+        self._flushed = time.perf_counter()
+        self._session_start = time.perf_counter()
+        self._wall_before = state.wall_s  # training time of earlier sessions of this run
+        self._next_checkpoint = state.steps + config.checkpoint_every
+        every = config.eval_every
+        self._next_eval = (state.steps // every + 1) * every if every else None
+        self.last_eval_step: int | None = None
+        """The step of this session's last evaluation (the log keeps none after the checkpoint resumed from)."""
+        self._zone_scale = 1.0
+
+    def _on_training_start(self) -> None:
+        self._zone_scale = self.config.zone_scale(self.num_timesteps)  # train() sized the zones before learn()
+        self._bar = tqdm(total=self.config.steps, initial=self.num_timesteps, unit="step", disable=not self.progress,
+                         dynamic_ncols=True, desc=f"{self.config.algo} {self.config.env.modality}")  # fmt: skip
+
+    def _on_step(self) -> bool:
+        if self.config.curriculum_steps:
+            self._grow_zones()
+        for i, info in enumerate(self.locals["infos"]):
+            episode = info.get("episode")
+            if episode is None:
+                continue
+            outcome = Outcome(info["outcome"])
+            self._rows.append({"step": self.num_timesteps, "env": i, "return": round(episode["r"], 6),
+                               "length": episode["l"], "outcome": outcome.name})  # fmt: skip
+            self._recent.append(outcome == Outcome.SUCCESS)
+        if self._bar is not None:
+            self._bar.update(self.num_timesteps - self._bar.n)
+            if self._recent and self._bar.n % 2048 < self.training_env.num_envs:
+                self._bar.set_postfix(success=f"{np.mean(self._recent):.0%}", refresh=False)
+        if time.perf_counter() - self._flushed > FLUSH_EVERY_S:
+            self.flush()
+        return True
+
+    def _grow_zones(self) -> None:
+        """The curriculum: zones at :meth:`TrainConfig.zone_scale` of their side."""
+        scale = self.config.zone_scale(self.num_timesteps)
+        if scale != self._zone_scale:
+            self.training_env.env_method("set_zone_scale", scale)
+            self._zone_scale = scale
+
+    def _on_rollout_end(self) -> None:
+        if self._next_eval is not None and self.num_timesteps >= self._next_eval:
+            self.evaluate()
+            self._next_eval = (self.num_timesteps // self.config.eval_every + 1) * self.config.eval_every
+        if self.num_timesteps >= self._next_checkpoint and self.num_timesteps < self.config.steps:
+            self.checkpoint()
+            self._next_checkpoint = self.num_timesteps + self.config.checkpoint_every
+
+    def _on_training_end(self) -> None:
+        self.flush()
+        if self._bar is not None:
+            self._bar.close()
+
+    # ------------------------------------------------------------------------
+
+    def flush(self) -> None:
+        """Append the finished episodes to ``episodes.csv`` and log the rolling success rate."""
+        if self._rows:
+            self.run.append_rows(self.run.episodes, EPISODE_COLUMNS, self._rows)
+            self._rows = []
+        if self._recent:
+            self.logger.record("rollout/success_rate_recent", float(np.mean(self._recent)))
+        self._flushed = time.perf_counter()
+
+    def wall_s(self) -> float:
+        """Training wall time of the run so far, over all its sessions [s]."""
+        return self._wall_before + time.perf_counter() - self._session_start
+
+    def checkpoint(self) -> None:
+        self.flush()
+        self.state = self.run.save_checkpoint(self.model, self.num_timesteps, replace(self.state, wall_s=self.wall_s()))
+
+    def evaluate(self) -> None:
+        """A deterministic evaluation on the run's fixed episode set; a better one becomes ``best_model.zip``."""
+        self.state, row = periodic_evaluation(self.model, self.config, self.run, self.state, self.num_timesteps,
+                                              self.wall_s(), lambda path: self.run.save_model(self.model, path))
+        self.last_eval_step = self.num_timesteps
+        for key in ("success", "collision", "timeout", "mean_return"):
+            self.logger.record(f"eval/{key}", row[key])
+        if self._bar is not None:
+            self._bar.write(evaluation_message(row, self.state))
+
+
+def periodic_evaluation(
+    policy: Policy, config: TrainConfig, run: RunDir, state: RunState, step: int, wall_s: float,
+    save_best: Callable[[Path], None],
+) -> tuple[RunState, dict[str, Any]]:  # fmt: skip
+    """Run ``policy`` on the run's fixed evaluation episodes, append the row to ``evaluations.csv`` and, when it
+    beats the best so far (success rate, then mean return), ``save_best(run.best_model)``. Returns the new state."""
+    results = run_episodes(policy, config.env, config.eval_episodes, seed=EVAL_SEED + config.seed,
+                           num_envs=min(16, config.eval_episodes))  # fmt: skip
+    success, mean_return = results.rate(Outcome.SUCCESS), float(np.mean(results.returns))
+    row = {"step": step, "wall_s": round(wall_s, 2), "episodes": config.eval_episodes,
+           "success": success, "collision": results.rate(Outcome.COLLISION),
+           "timeout": results.rate(Outcome.TIMEOUT), "mean_return": round(mean_return, 6),
+           "mean_length": float(np.mean(results.lengths))}  # fmt: skip
+    run.append_rows(run.evaluations, EVALUATION_COLUMNS, [row])
+    if (success, mean_return) > (state.best_success, state.best_return):
+        save_best(run.best_model)
+        state = replace(state, best_success=success, best_return=mean_return)
+        run.write_state(state)
+    return state, row
+
+
+def evaluation_message(row: dict[str, Any], state: RunState) -> str:
+    """One line on a periodic evaluation, for the progress bar."""
+    return (f"step {row['step']}: deterministic evaluation, {row['success']:.0%} success over {row['episodes']} "
+            f"episodes (best {state.best_success:.0%})")  # fmt: skip

@@ -1,0 +1,147 @@
+"""Evaluate a run directory's model with the protocol and write a results directory (``deniednav evaluate``)."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Any
+
+from deniednav.agents.builders import load_model
+from deniednav.envs.config import MAX_NUM_ENVS, EnvConfig
+from deniednav.evaluation.protocol import PolicyInfo, evaluate_policy
+from deniednav.evaluation.results_dir import check_out, write_results
+from deniednav.evaluation.rollout import Policy
+from deniednav.evaluation.spec import EvalSpec
+from deniednav.training.config import TrainConfig
+from deniednav.training.prepare import check_device
+from deniednav.training.run_dir import RunDir
+from deniednav.validation import check_integer, check_writable
+
+MODELS = ("final", "best")
+"""Which model of a run directory to evaluate, besides a path to a checkpoint's ``model.zip`` (``model.ckpt``)."""
+
+
+def load_run_policy(
+    run_dir: Path | str, model: str = "final", modality: str | None = None, device: str = "auto",
+    policy_id: str | None = None, trusted: bool = False,
+) -> tuple[Any, PolicyInfo, Path]:  # fmt: skip
+    """The trained model of a run directory, what the records say about it, and the model file.
+
+    ``model`` is ``final``, ``best`` or the path of a ``model.zip`` (a ``.ckpt`` for DreamerV3). ``modality``, when
+    given, must be the one the run was trained on. An SB3 model is loaded without unpickling anything from it,
+    its pickled entries rebuilt from the run's ``config.yaml``; ``trusted`` lets SB3 unpickle them instead
+    (docs/security.md).
+    """
+    run = RunDir(run_dir)
+    if not run.path.is_dir():
+        raise FileNotFoundError(f"no run directory at {run.path}")
+    if not run.is_run():
+        raise FileNotFoundError(f"{run.path} is not a run directory: it has no config.yaml (train one first)")
+    config = TrainConfig.load(run.config)
+    run = RunDir(run_dir, config.algo)
+    if modality is not None and modality != config.env.modality:
+        raise ValueError(
+            f"{run.path} was trained on {config.env.modality!r} observations; it cannot be evaluated on "
+            f"{modality!r} (drop --modality or pick a {modality} run)"
+        )
+    path = _model_path(run, model)
+    if config.algo == "dreamerv3":
+        from deniednav.agents.dreamer.policy import load_policy
+
+        policy: Any = load_policy(path, config.env, run.sheeprl_config, device=device, trusted=trusted)
+    else:
+        policy = load_model(config, path, device=device, trusted=trusted)
+    info = PolicyInfo(policy_id or run.path.resolve().name, config.env, config.to_dict())
+    return policy, info, path
+
+
+def _model_path(run: RunDir, model: str) -> Path:
+    if model not in MODELS:
+        path = Path(model)
+        if not path.is_file():
+            raise FileNotFoundError(f"model {model!r} is neither one of {list(MODELS)} nor a model file")
+        return path
+    path = run.final_model if model == "final" else run.best_model
+    if path.is_file():
+        return path
+    there = sorted(p.name for p in (run.final_model, run.best_model) if p.is_file())
+    checkpoints = sorted(str(p.relative_to(run.path)) for p in run.checkpoints.glob(f"step_*/model{run.model_suffix}"))
+    hint = (f"it has {there}; pass --model best" if there else
+            f"it has checkpoints {checkpoints[-3:]}; pass --model PATH or finish training with --resume"
+            if checkpoints else "it holds no model at all: train it first")  # fmt: skip
+    raise FileNotFoundError(f"{run.path} has no {path.name} ({hint})")
+
+
+def evaluate(
+    source: Path | str | Policy, spec: EvalSpec | None = None, out: Path | str | None = None, *,
+    env: EnvConfig | None = None, model: str = "final", modality: str | None = None, policy_id: str | None = None,
+    num_envs: int = 100, device: str = "auto", force: bool = False, progress: bool = True, trusted: bool = False,
+) -> Path:  # fmt: skip
+    """Evaluate a policy on every condition of ``spec`` and write the results directory ``out``.
+
+    ``source`` is a run directory (its ``model``, ``final`` by default, is loaded) or any policy object with
+    SB3's ``predict``; a policy object needs ``env``, the task it was trained on. ``out`` defaults to
+    ``results/<policy id>``, the policy id to the run directory's name (``policy`` for an object). An existing
+    evaluation in ``out`` is kept unless ``force``; it is replaced only once the new one is complete. Before any
+    episode runs, ``num_envs`` (1 to ``MAX_NUM_ENVS``), the ``device`` and that ``out``'s parent takes files (the
+    new evaluation is written beside ``out``, then swapped in) are checked.
+    ``trusted`` lets the run's model file be unpickled (``--trust-model``, docs/security.md).
+    """
+    spec = spec or EvalSpec()
+    check_integer("num_envs", num_envs, 1, MAX_NUM_ENVS)
+    _check_device(device)
+    run = RunDir(source) if isinstance(source, (str, Path)) else None
+    if run is not None:
+        name = policy_id or run.path.resolve().name
+    else:
+        if env is None:
+            raise ValueError("evaluating a policy object needs env=EnvConfig(...): the task it was trained on")
+        if modality is not None and modality != env.modality:
+            raise ValueError(f"env has modality {env.modality!r}, but {modality!r} was asked for")
+        name = policy_id or "policy"
+        object_info = PolicyInfo(name, env)
+    out_path = Path(out) if out is not None else Path("results") / name
+    check_out(out_path, force)
+    check_writable(out_path.parent, "--out", out_path)
+    if run is not None:
+        policy, info, model_path = load_run_policy(run.path, model, modality, device, name, trusted)
+    else:
+        policy, info, model_path = source, object_info, None
+    start = time.perf_counter()
+    records = evaluate_policy(policy, info, spec, num_envs=num_envs, progress=progress)
+    meta = {
+        "policy_id": info.policy_id, "run_dir": None if run is None else str(run.path),
+        "model": None if model_path is None else str(model_path), "train_config": info.train_config,
+        "spec": spec.to_dict(), "num_envs": num_envs, "wall_s": round(time.perf_counter() - start, 2),
+        "version": _version(),
+    }  # fmt: skip
+    return write_results(out_path, records.episodes, records.steps, meta, None if run is None else run.episodes)
+
+
+def _check_device(device: str) -> None:
+    """The PyTorch device the model is loaded on: ``auto``, ``cpu``, ``cuda`` or ``cuda:N``, and a CUDA one only
+    where PyTorch sees a GPU (as ``deniednav train`` refuses it)."""
+    if not isinstance(device, str) or (device not in ("auto", "cpu", "cuda") and not device.startswith("cuda:")):
+        raise ValueError(f"device={device!r} is not allowed; choose 'auto', 'cpu', 'cuda' or 'cuda:N'")
+    check_device(device)
+
+
+def _version() -> str:
+    from deniednav import __version__
+
+    return __version__
+
+
+def record(
+    run_dir: Path | str, out: Path | str = "episodes.gif", *, episodes: int = 3, zone: float = 3.0,
+    spec: EvalSpec | None = None, model: str = "final", device: str = "auto", progress: bool = True,
+    trusted: bool = False,
+) -> tuple[Path, int]:  # fmt: skip
+    """Write a GIF of the first ``episodes`` evaluation episodes of the run's model at zone size ``zone``."""
+    from deniednav.evaluation.recording import record_episodes
+
+    check_integer("episodes", episodes, 1)
+    _check_device(device)
+    check_writable(Path(out).parent, "--out", out)
+    policy, info, _ = load_run_policy(run_dir, model, device=device, trusted=trusted)
+    return record_episodes(policy, info, spec or EvalSpec(), out, episodes=episodes, zone=zone, progress=progress)
