@@ -27,20 +27,26 @@ from pathlib import Path
 
 import numpy as np
 
-from deniednav.denial import camera_effects, goal_effects, lidar_effects
+from deniednav.denial.context import Context
 from deniednav.denial.effect_params import (
-    EFFECTS,
+    Blackout,
     Blur,
     BrightnessContrast,
     CameraGaussian,
+    Delay,
     Dropout,
+    Freeze,
     GoalNoise,
     Jpeg,
+    LidarGaussian,
     RandomErase,
+    RangeGaussian,
     Spoof,
 )
-from deniednav.denial.history import History, delay_into, freeze_into
+from deniednav.denial.history import History
+from deniednav.denial.registry import apply_effect, names
 from deniednav.envs.vector_env import DeniedNavVectorEnv
+from deniednav.sensors.kinds import SENSORS
 from deniednav.sim.rng import seed_streams
 
 
@@ -67,53 +73,53 @@ Effects = dict[str, dict[str, Callable[[], object]]]
 
 
 def effects(env_lidar: DeniedNavVectorEnv, env_camera: DeniedNavVectorEnv, share: float) -> Effects:
-    """Each effect on the batch, with the first ``share`` of the environments inside its zone."""
+    """Each effect on the batch, with the first ``share`` of the environments inside its zone, applied in place
+    through the registry as the environment applies it to the readings it has just taken."""
     n = env_lidar.num_envs
     inside = np.arange(n) < round(share * n)
     stream = np.array([seed_streams(i)["sensor"] for i in range(n)], dtype=np.uint64)
     sensors, poses = env_lidar.sensors, env_lidar.poses
     readings = sensors.lidar_readings(poses, np.zeros(n, np.bool_), stream)
     images = env_camera.sensors.images(env_camera.poses, env_camera.goals, np.zeros(n, np.bool_))
-    lidar_freeze = History(n, readings.shape[1:], readings.dtype, keep=0)
-    lidar_delay = History(n, readings.shape[1:], readings.dtype, keep=3, clean=False)
-    camera_freeze = History(n, images.shape[1:], images.dtype, keep=0)
-    camera_delay = History(n, images.shape[1:], images.dtype, keep=3, clean=False)
-    max_range = sensors.lidar.max_range
-
+    goal = np.stack([np.full(n, 5.0), np.zeros(n)], axis=1)
     rows, fresh = np.arange(n), np.zeros(n, dtype=np.bool_)
+    context = Context(stream, rows, poses=poses, geometry=sensors.geometry, max_range=sensors.lidar.max_range)
 
-    def with_history(history: History, values: np.ndarray, apply: Callable[[], object]) -> Callable[[], object]:
-        def run() -> object:
+    def run(sensor: str, name: str, params: object, values: np.ndarray) -> Callable[[], object]:
+        return lambda: apply_effect(sensor, name, params, values, inside, context)
+
+    def with_history(sensor: str, params: Freeze | Delay, values: np.ndarray) -> Callable[[], object]:
+        steps = getattr(params, "steps", 0)
+        history = History(n, values.shape[1:], values.dtype, keep=steps, clean=not steps)
+        remembering = context._replace(history=history)
+
+        def step() -> object:
             history.push(rows, values, inside, fresh)
-            return apply()
+            return apply_effect(sensor, "delay" if steps else "freeze", params, values, inside, remembering)
 
-        return run
+        return step
 
-    distance, angle = np.full(n, 5.0), np.zeros(n)
     return {
         "lidar": {
-            "gaussian (reference)": lambda: lidar_effects.gaussian(
-                readings, poses, inside, stream, 3.0, sensors.geometry
-            ),
-            "range_gaussian": lambda: lidar_effects.range_gaussian(readings, inside, stream, 3.0, max_range),
-            "dropout": lambda: lidar_effects.dropout(readings, inside, stream, Dropout(0.5), max_range),
-            "spoof": lambda: lidar_effects.spoof(readings, inside, Spoof()),
-            "freeze": with_history(lidar_freeze, readings, lambda: freeze_into(readings, inside, lidar_freeze, rows)),
-            "delay": with_history(lidar_delay, readings, lambda: delay_into(readings, inside, lidar_delay, rows, 3)),
+            "gaussian (reference)": run("lidar", "gaussian", LidarGaussian(3.0), readings),
+            "range_gaussian": run("lidar", "range_gaussian", RangeGaussian(3.0), readings),
+            "dropout": run("lidar", "dropout", Dropout(0.5), readings),
+            "spoof": run("lidar", "spoof", Spoof(), readings),
+            "freeze": with_history("lidar", Freeze(), readings),
+            "delay": with_history("lidar", Delay(3), readings),
         },
-        "camera": {  # in place on the batch, as the environment applies them to the images it has just rendered
-            "blackout (reference)": lambda: camera_effects.blackout_into(images, inside),
-            "gaussian": lambda: camera_effects.gaussian_into(images, inside, stream, CameraGaussian(), np.ones(n)),
-            "random_erase": lambda: camera_effects.random_erase_into(images, inside, stream, RandomErase()),
-            "brightness_contrast": lambda: camera_effects.brightness_contrast_into(images, inside,
-                                                                                   BrightnessContrast(0.3)),
-            "freeze": with_history(camera_freeze, images, lambda: freeze_into(images, inside, camera_freeze, rows)),
-            "delay": with_history(camera_delay, images, lambda: delay_into(images, inside, camera_delay, rows, 3)),
-            "blur": lambda: camera_effects.blur_into(images, inside, Blur(2.0)),
-            "jpeg": lambda: camera_effects.jpeg_into(images, inside, Jpeg(10)),
+        "camera": {
+            "blackout (reference)": run("camera", "blackout", Blackout(), images),
+            "gaussian": run("camera", "gaussian", CameraGaussian(), images),
+            "random_erase": run("camera", "random_erase", RandomErase(), images),
+            "brightness_contrast": run("camera", "brightness_contrast", BrightnessContrast(0.3), images),
+            "freeze": with_history("camera", Freeze(), images),
+            "delay": with_history("camera", Delay(3), images),
+            "blur": run("camera", "blur", Blur(2.0), images),
+            "jpeg": run("camera", "jpeg", Jpeg(10), images),
         },
         "goal": {
-            "goal_noise": lambda: goal_effects.goal_noise(distance, angle, inside, stream, GoalNoise()),
+            "goal_noise": run("goal", "goal_noise", GoalNoise(), goal),
         },
     }
 
@@ -128,13 +134,13 @@ def in_env(n: int, image_size: int, steps: int, repeats: int) -> list[dict[str, 
     environment's clean step, timed alternately (the machine's drift hits both)."""
     rows: list[dict[str, object]] = []
     actions = np.random.default_rng(0).uniform([0.0, -1.0], [1.0, 1.0], (64, n, 2))
-    for sensor, names in EFFECTS.items():
+    for sensor in SENSORS:
         modality = "camera" if sensor == "camera" else "lidar"
-        for name in names:
+        for name in names(sensor):
             label = f"{name} (reference)" if (sensor, name) in (("lidar", "gaussian"), ("camera", "blackout")) else name
             k = steps if label not in SLOW else max(steps // 20, 3)
-            envs = [DeniedNavVectorEnv(num_envs=n, modality=modality, image_size=image_size, **zone)
-                    for zone in ({}, {f"{sensor}_zone": ZONE_SIDE, f"{sensor}_effect": name})]  # fmt: skip
+            zones = ({}, {f"{sensor}_zone": ZONE_SIDE, f"{sensor}_effect": name})
+            envs = [DeniedNavVectorEnv(num_envs=n, modality=modality, image_size=image_size, **zone) for zone in zones]
             for env in envs:
                 env.reset(seed=0)
             times: list[list[float]] = [[], []]
@@ -147,10 +153,10 @@ def in_env(n: int, image_size: int, steps: int, repeats: int) -> list[dict[str, 
                         times[which].append((time.perf_counter() - start) / k)
             clean_s, denied_s = statistics.median(times[0]), statistics.median(times[1])
             cost = denied_s / clean_s - 1
-            rows.append({"sensor": sensor, "effect": label, "clean_us": round(clean_s * 1e6, 1),
-                         "with_zone_us": round(denied_s * 1e6, 1), "cost": round(cost, 3)})  # fmt: skip
-            print(f"{sensor:>6} {label:>22}: {clean_s * 1e6:8.0f} -> {denied_s * 1e6:8.0f} us per step = "
-                  f"{100 * cost:+7.1f} %")  # fmt: skip
+            row = {"sensor": sensor, "effect": label, "clean_us": round(clean_s * 1e6, 1)}
+            rows.append({**row, "with_zone_us": round(denied_s * 1e6, 1), "cost": round(cost, 3)})
+            clean_us, denied_us = clean_s * 1e6, denied_s * 1e6
+            print(f"{sensor:>6} {label:>22}: {clean_us:8.0f} -> {denied_us:8.0f} us per step = {100 * cost:+7.1f} %")
     return rows
 
 
@@ -160,9 +166,13 @@ def main() -> None:
     parser.add_argument("--image-size", type=int, default=64)
     parser.add_argument("--steps", type=int, default=200)
     parser.add_argument("--repeats", type=int, default=5)
-    parser.add_argument("--inside", type=float, default=1.0,
-                        help="share of the environments inside the zone (default: 1, the worst case; a 5 m zone "
-                             "holds about a quarter of the robots)")  # fmt: skip
+    parser.add_argument(
+        "--inside",
+        type=float,
+        default=1.0,
+        help="share of the environments inside the zone (default: 1, the worst case; a 5 m zone holds about a "
+        "quarter of the robots)",
+    )
     parser.add_argument("--json", help="write the numbers to this file")
     parser.add_argument("--skip-env", action="store_true", help="only the functions alone")
     ns = parser.parse_args()
@@ -175,20 +185,20 @@ def main() -> None:
     lidar_s, env_lidar = clean_step("lidar", n, ns.image_size, ns.steps, ns.repeats)
     camera_s, env_camera = clean_step("camera", n, ns.image_size, max(ns.steps // 4, 10), ns.repeats)
     clean = {"lidar": lidar_s, "camera": camera_s, "goal": lidar_s}
-    print(f"clean step, {n} envs: Lidar {lidar_s * 1e6:.0f} us, camera {ns.image_size}x{ns.image_size} "
-          f"{camera_s * 1e6:.0f} us")  # fmt: skip
+    size = f"{ns.image_size}x{ns.image_size}"
+    print(f"clean step, {n} envs: Lidar {lidar_s * 1e6:.0f} us, camera {size} {camera_s * 1e6:.0f} us")
     rows = []
     for sensor, table in effects(env_lidar, env_camera, ns.inside).items():
         for name, fn in table.items():
             steps = ns.steps if name not in SLOW else max(ns.steps // 10, 5)
             cost = timed(fn, steps, ns.repeats)
             share = cost / clean[sensor]
-            rows.append({"sensor": sensor, "effect": name, "inside": ns.inside, "us": round(cost * 1e6, 1),
-                         "of_clean_step": round(share, 3)})  # fmt: skip
+            row = {"sensor": sensor, "effect": name, "inside": ns.inside, "us": round(cost * 1e6, 1)}
+            rows.append({**row, "of_clean_step": round(share, 3)})
             print(f"{sensor:>6} {name:>22}: {cost * 1e6:9.1f} us  = {100 * share:6.1f} % of a clean {sensor} step")
     if ns.json:
-        Path(ns.json).write_text(json.dumps({"num_envs": n, "image_size": ns.image_size, "clean_step_s": clean,
-                                             "in_env": env_rows, "effects": rows}, indent=2))  # fmt: skip
+        report = {"num_envs": n, "image_size": ns.image_size, "clean_step_s": clean, "in_env": env_rows}
+        Path(ns.json).write_text(json.dumps({**report, "effects": rows}, indent=2))
 
 
 if __name__ == "__main__":

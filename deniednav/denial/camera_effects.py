@@ -1,26 +1,25 @@
-"""Camera denial effects: pure functions of (images, inside mask, ...) -> new images (SPEC 4.3 and beyond).
+"""Camera denial effects (SPEC 4.3 and beyond): each changes, in place, the images of a batch taken inside a zone.
 
-``images`` are (N, H, W, 3) uint8. Only the rows inside a zone change and the input is never modified, so the
-images of environments outside their zone are bit-identical to the clean ones. Stochastic effects draw from the
-environments' sensor-noise ``stream`` (:mod:`deniednav.sim.rng`), only for the rows inside. ``freeze`` and
-``delay`` are :func:`deniednav.denial.history.freeze` and :func:`~deniednav.denial.history.delay`.
+``images`` are (N, H, W, 3) uint8, owned by the caller (the environment's just-rendered batch), so only the rows
+inside change and pay: the images of environments outside their zone stay bit-identical to the clean ones. Each
+effect takes ``(params, images, inside, context)`` (:class:`~deniednav.denial.context.Context`); the stochastic
+ones draw from ``context.stream``, only for the rows inside. ``freeze`` and ``delay`` are in
+:mod:`deniednav.denial.memory_effects`.
 
-The graded effects (:data:`~deniednav.denial.effect_params.GRADED`) take a ``severity`` per row, 0 to 1 (None: 1
-everywhere), that scales their strength: how deep the robot is in a zone that falls off from its centre.
-Each effect is also an ``*_into`` function that changes the rows inside in place; the environment, which owns the
-images it has just rendered, uses those (:func:`apply_camera`) and so pays only for the rows inside.
+The graded effects (:func:`deniednav.denial.registry.is_graded`) scale their strength by ``context.severity``, 0
+to 1 per row (None: 1 everywhere): how deep the robot is in a zone that falls off from its centre.
 """
 
 from __future__ import annotations
 
 import io
 from functools import lru_cache
-from typing import Any
 
 import numpy as np
 
-from deniednav.denial.effect_params import Blur, BrightnessContrast, CameraGaussian, Jpeg, RandomErase
-from deniednav.denial.history import History, remembered_into, rows_view
+from deniednav.denial.context import Context
+from deniednav.denial.effect_params import Blackout, Blur, BrightnessContrast, CameraGaussian, Jpeg, RandomErase
+from deniednav.denial.history import rows_view
 from deniednav.denial.zones import full_severity
 from deniednav.jit import kernel
 from deniednav.sim.rng import uniform
@@ -32,39 +31,20 @@ NOISE_LEVELS = 32.0
 deviation, clipped at +-3.97): a quarter of the memory of float32, so that it stays in cache beside the images."""
 
 
-def blackout(images: np.ndarray, inside: np.ndarray) -> np.ndarray:
-    """The reference ``fail`` effect: every pixel of an image taken inside a zone is 0.
-
-    Returns ``images`` itself when no environment is inside (nothing to change), else a new array.
-    """
-    if not inside.any():
-        return images
-    out = images.copy()
-    blackout_into(out, inside)
-    return out
-
-
-def blackout_into(images: np.ndarray, inside: np.ndarray) -> None:
+def blackout(params: Blackout, images: np.ndarray, inside: np.ndarray, context: Context) -> None:
+    """The reference ``fail`` effect: every pixel of an image taken inside a zone is 0."""
     images[inside] = 0
 
 
-def gaussian(
-    images: np.ndarray, inside: np.ndarray, stream: np.ndarray, params: CameraGaussian, severity: np.ndarray
-) -> np.ndarray:
+def gaussian(params: CameraGaussian, images: np.ndarray, inside: np.ndarray, context: Context) -> None:
     """N(0, std x severity) on every channel of every pixel of the rows inside, rounded and clipped to 0..255.
 
-    ``severity`` (N,) is 1 at a zone's centre and 0 at its edge (:func:`deniednav.denial.zones.severity`), so the
+    The severity is 1 at a zone's centre and 0 at its edge (:func:`deniednav.denial.zones.severity`), so the
     noise grows towards the centre as in the reference's alternative camera effect."""
-    out = images.copy()
-    gaussian_into(out, inside, stream, params, severity)
-    return out
-
-
-def gaussian_into(
-    images: np.ndarray, inside: np.ndarray, stream: np.ndarray, params: CameraGaussian, severity: np.ndarray
-) -> None:
     flat = rows_view(images, "images")
-    _gaussian(flat, inside, stream, params.std, severity, _noise_table(max(NOISE_TABLE, 2 * flat.shape[1])))
+    severity = full_severity(context.severity, len(images))
+    table = _noise_table(max(NOISE_TABLE, 2 * flat.shape[1]))
+    _gaussian(flat, inside, context.stream, params.std, severity, table)
 
 
 @lru_cache(maxsize=4)
@@ -91,29 +71,19 @@ def _gaussian(
                 row[j] = np.uint8(min(max(v, np.float32(0.0)), np.float32(255.0)))
 
 
-def random_erase(
-    images: np.ndarray, inside: np.ndarray, stream: np.ndarray, params: RandomErase,
-    severity: np.ndarray | None = None,
-) -> np.ndarray:  # fmt: skip
+def random_erase(params: RandomErase, images: np.ndarray, inside: np.ndarray, context: Context) -> None:
     """One rectangle of ``fraction`` (x severity) of the area, with the image's aspect ratio, placed uniformly in
     each image inside, is set to ``value``: two uniform draws per row inside."""
-    out = images.copy()
-    random_erase_into(out, inside, stream, params, severity)
-    return out
-
-
-def random_erase_into(
-    images: np.ndarray, inside: np.ndarray, stream: np.ndarray, params: RandomErase,
-    severity: np.ndarray | None = None,
-) -> None:  # fmt: skip
     _, h, w, _ = images.shape
     lines = rows_view(images, "images").reshape(len(images), h, 3 * w)
-    _erase(lines, inside, stream, params.fraction, full_severity(severity, len(images)), params.value)
+    severity = full_severity(context.severity, len(images))
+    _erase(lines, inside, context.stream, params.fraction, severity, params.value)
 
 
 @kernel()
-def _erase(lines: np.ndarray, inside: np.ndarray, stream: np.ndarray, fraction: float, severity: np.ndarray,
-           value: int) -> None:  # fmt: skip
+def _erase(
+    lines: np.ndarray, inside: np.ndarray, stream: np.ndarray, fraction: float, severity: np.ndarray, value: int
+) -> None:
     """``lines``: the images as (N, H, W * 3); the rectangle's sides are the image's times sqrt(fraction x
     severity), rounded, at least 1 pixel (none at severity 0)."""
     h, w = lines.shape[1], lines.shape[2] // 3
@@ -130,20 +100,10 @@ def _erase(lines: np.ndarray, inside: np.ndarray, stream: np.ndarray, fraction: 
                     line[x] = value
 
 
-def brightness_contrast(
-    images: np.ndarray, inside: np.ndarray, params: BrightnessContrast, severity: np.ndarray | None = None
-) -> np.ndarray:
+def brightness_contrast(params: BrightnessContrast, images: np.ndarray, inside: np.ndarray, context: Context) -> None:
     """``(x / 255 - 0.5) * contrast + 0.5 + brightness``, clipped to [0, 1] and back to 0..255 (rounded), for the
     rows inside; with a severity s, brightness x s and contrast 1 + (contrast - 1) x s."""
-    out = images.copy()
-    brightness_contrast_into(out, inside, params, severity)
-    return out
-
-
-def brightness_contrast_into(
-    images: np.ndarray, inside: np.ndarray, params: BrightnessContrast, severity: np.ndarray | None = None
-) -> None:
-    s = full_severity(severity, len(images))
+    s = full_severity(context.severity, len(images))
     contrast = 1.0 + (params.contrast - 1.0) * s
     offset = 255.0 * (0.5 - 0.5 * contrast + params.brightness * s) + 0.5  # + 0.5: rounding, by truncation
     _affine(rows_view(images, "images"), inside, contrast.astype(np.float32), offset.astype(np.float32))
@@ -159,16 +119,10 @@ def _affine(flat: np.ndarray, inside: np.ndarray, scale: np.ndarray, offset: np.
                 row[j] = np.uint8(min(max(v, np.float32(0.0)), np.float32(255.0)))
 
 
-def blur(images: np.ndarray, inside: np.ndarray, params: Blur, severity: np.ndarray | None = None) -> np.ndarray:
+def blur(params: Blur, images: np.ndarray, inside: np.ndarray, context: Context) -> None:
     """A separable Gaussian blur of ``sigma`` (x severity) pixels (kernel radius 3 sigma, edges repeated) on the
     rows inside."""
-    out = images.copy()
-    blur_into(out, inside, params, severity)
-    return out
-
-
-def blur_into(images: np.ndarray, inside: np.ndarray, params: Blur, severity: np.ndarray | None = None) -> None:
-    sigmas = params.sigma * full_severity(severity, len(images))
+    sigmas = params.sigma * full_severity(context.severity, len(images))
     for sigma in np.unique(sigmas[inside]):  # one batch per sigma: a single one without a fall-off
         rows = inside & (sigmas == sigma)
         if sigma > 0:
@@ -196,55 +150,15 @@ def _convolve(x: np.ndarray, taps: np.ndarray, axis: int, radius: int) -> np.nda
     return acc
 
 
-def jpeg(images: np.ndarray, inside: np.ndarray, params: Jpeg, severity: np.ndarray | None = None) -> np.ndarray:
+def jpeg(params: Jpeg, images: np.ndarray, inside: np.ndarray, context: Context) -> None:
     """Each image inside, encoded as JPEG by Pillow and decoded again: real compression artefacts. The quality
     is ``quality``, or with a severity s, 100 - (100 - quality) x s, rounded (rows at s = 0 are left alone)."""
-    out = images.copy()
-    jpeg_into(out, inside, params, severity)
-    return out
-
-
-def jpeg_into(images: np.ndarray, inside: np.ndarray, params: Jpeg, severity: np.ndarray | None = None) -> None:
     from PIL import Image
 
-    s = full_severity(severity, len(images))
+    s = full_severity(context.severity, len(images))
     qualities = np.maximum(1, np.round(100.0 - (100.0 - params.quality) * s)).astype(int)
     for i in np.flatnonzero(inside & (s > 0)):
         buffer = io.BytesIO()
         Image.fromarray(images[i]).save(buffer, format="JPEG", quality=int(qualities[i]))
         buffer.seek(0)
         images[i] = np.asarray(Image.open(buffer).convert("RGB"))
-
-
-def apply_camera(
-    name: str, params: Any, images: np.ndarray, inside: np.ndarray, stream: np.ndarray, severity: np.ndarray,
-    history: History | None, index: np.ndarray,
-) -> None:  # fmt: skip
-    """In place: the camera effect ``name`` with its ``params`` on the rows inside a zone (``severity``: per row;
-    ``history``, ``index``: the environments' recent images and which environments the rows are)."""
-    if name == "blackout":
-        blackout_into(images, inside)
-    elif name == "gaussian":
-        gaussian_into(images, inside, stream, params, severity)
-    elif name == "random_erase":
-        random_erase_into(images, inside, stream, params, severity)
-    elif name == "blur":
-        blur_into(images, inside, params, severity)
-    elif name == "brightness_contrast":
-        brightness_contrast_into(images, inside, params, severity)
-    elif name == "jpeg":
-        jpeg_into(images, inside, params, severity)
-    elif name in ("freeze", "delay"):
-        remembered_into(name, params, images, inside, history, index)
-    else:
-        raise ValueError(f"no camera effect {name!r}")
-
-
-def perturb_camera(
-    name: str, params: Any, images: np.ndarray, inside: np.ndarray, stream: np.ndarray, severity: np.ndarray,
-    history: History | None, index: np.ndarray,
-) -> np.ndarray:  # fmt: skip
-    """The camera effect ``name`` on the rows inside a zone, as a new array (:func:`apply_camera` on a copy)."""
-    out = images.copy()
-    apply_camera(name, params, out, inside, stream, severity, history, index)
-    return out

@@ -2,21 +2,21 @@
 
 Every effect of every sensor has one parameter class here; its fields (with units) are the effect's whole
 configuration, each checked on construction so that a bad value is a ``ValueError`` naming the parameter and what
-is allowed. :func:`effect_params` builds one from a name and a mapping (a config file, a command line).
-The functions that apply them are in :mod:`deniednav.denial.lidar_effects`, :mod:`~deniednav.denial.camera_effects`
-and :mod:`~deniednav.denial.goal_effects`.
+is allowed. Which effect of which sensor takes which class is the registry's
+(:mod:`deniednav.denial.registry`), which also builds one from a name and a mapping (a config file, a command
+line). The functions that apply them are in :mod:`deniednav.denial.lidar_effects`,
+:mod:`~deniednav.denial.camera_effects`, :mod:`~deniednav.denial.goal_effects` and
+:mod:`~deniednav.denial.memory_effects`.
 """
 
 from __future__ import annotations
 
 import math
-import re
-from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
 from deniednav.sensors.lidar import LidarConfig
-from deniednav.validation import check_fields, check_integer, is_number
+from deniednav.validation import check_integer, is_number
 
 MAX_DELAY = 50
 """The most steps a ``delay`` effect may look back: the length of the kept history (an episode's length)."""
@@ -194,72 +194,6 @@ class GoalNoise:
         _number("angle_std", self.angle_std, 0.0)
 
 
-EFFECTS: dict[str, dict[str, type]] = {
-    "lidar": {"gaussian": LidarGaussian, "range_gaussian": RangeGaussian, "dropout": Dropout, "spoof": Spoof,
-              "freeze": Freeze, "delay": Delay},
-    "camera": {"blackout": Blackout, "gaussian": CameraGaussian, "random_erase": RandomErase, "freeze": Freeze,
-               "delay": Delay, "blur": Blur, "brightness_contrast": BrightnessContrast, "jpeg": Jpeg},
-    "goal": {"goal_noise": GoalNoise, "goal_freeze": Freeze},
-}  # fmt: skip
-"""Every effect, by sensor and name: its parameter class."""
-
-GRADED: dict[str, frozenset[str]] = {
-    "lidar": frozenset({"gaussian", "range_gaussian", "dropout"}),
-    "camera": frozenset({"gaussian", "random_erase", "brightness_contrast", "blur", "jpeg"}),
-    "goal": frozenset({"goal_noise"}),
-}
-"""The effects whose strength scales with a zone's severity (how deep inside a zone that falls off the robot is);
-the others (``blackout``, ``spoof``, ``freeze``, ``delay``, ``goal_freeze``) act fully anywhere inside."""
-
-
-def effect_params(sensor: str, name: str, values: Mapping[str, Any] | None = None) -> Any:
-    """The parameters of ``sensor``'s effect ``name`` from ``values``, or a ``ValueError`` naming what is wrong."""
-    if sensor not in EFFECTS:
-        raise ValueError(f"unknown sensor {sensor!r}; choose one of {list(EFFECTS)}")
-    if name not in EFFECTS[sensor]:
-        raise ValueError(f"unknown {sensor} effect {name!r}; choose one of {sorted(EFFECTS[sensor])}")
-    cls = EFFECTS[sensor][name]
-    check_fields(cls, values or {}, f"parameter(s) of the {sensor} effect {name!r}")
-    try:
-        return cls(**(values or {}))
-    except ValueError as exc:
-        raise ValueError(f"{sensor} effect {name!r}: {exc}") from exc
-
-
-_SPEC = re.compile(r"^\s*([a-z_]+)\s*(?:\((.*)\))?\s*$")
-_ARGUMENT = re.compile(r"^\s*([a-z_]+)\s*=\s*([^=]+?)\s*$")
-
-
-def parse_effect(sensor: str, text: object) -> tuple[str, Any, frozenset[str]]:
-    """``name`` or ``name(key=value, ...)`` (numbers, ``true``, ``false``) -> ``(name, parameters, keys given)``.
-
-    Nothing is evaluated: the text is matched against that grammar, and each value must be a number or a bool.
-    """
-    match = _SPEC.match(text) if isinstance(text, str) else None
-    if match is None:
-        raise ValueError(f"a {sensor} effect is NAME or NAME(key=value, ...), got {text!r}")
-    name, body = match.group(1), match.group(2)
-    values: dict[str, Any] = {}
-    for part in (body.split(",") if body and body.strip() else []):
-        argument = _ARGUMENT.match(part)
-        if argument is None:
-            raise ValueError(f"{sensor} effect {text!r}: {part.strip()!r} is not key=value")
-        key, raw = argument.groups()
-        values[key] = _value(raw, f"{sensor} effect {text!r}: {key}")
-    return name, effect_params(sensor, name, values), frozenset(values)
-
-
-def _value(raw: str, where: str) -> Any:
-    if raw in ("true", "false"):
-        return raw == "true"
-    for kind in (int, float):
-        try:
-            return kind(raw)
-        except ValueError:
-            continue
-    raise ValueError(f"{where}={raw!r} must be a number, true or false")
-
-
 @dataclass(frozen=True)
 class Preset:
     """A named real-world failure: an effect on each sensor it touches."""
@@ -267,24 +201,31 @@ class Preset:
     description: str
     """What it imitates."""
     effects: tuple[tuple[str, str, tuple[tuple[str, Any], ...]], ...]
-    """``(sensor, effect, parameters)`` for each sensor it touches."""
-
-    def params(self) -> dict[str, tuple[str, Any]]:
-        """``{sensor: (effect name, parameters)}``, each built and checked by :func:`effect_params`."""
-        return {sensor: (name, effect_params(sensor, name, dict(values))) for sensor, name, values in self.effects}
+    """``(sensor, effect, parameters)`` for each sensor it touches; built and checked by
+    :func:`deniednav.denial.registry.preset_effects`."""
 
 
 PRESETS: dict[str, Preset] = {
-    "fog": Preset("dense fog: the camera sees a washed-out, low-contrast image; Lidar returns scatter",
-                  (("camera", "brightness_contrast", (("brightness", 0.25), ("contrast", 0.35))),
-                   ("lidar", "range_gaussian", (("std", 0.5),)))),
-    "sun_glare": Preset("the sun in the lens: the camera image is nearly white",
-                        (("camera", "brightness_contrast", (("brightness", 0.6), ("contrast", 0.3))),)),
-    "glass_walls": Preset("glass walls: most Lidar beams pass through and return nothing",
-                          (("lidar", "dropout", (("probability", 0.7),)),)),
-    "gnss_jamming": Preset("GNSS jamming: the goal distance and angle wander",
-                           (("goal", "goal_noise", (("distance_std", 2.0), ("angle_std", 1.0))),)),
-}  # fmt: skip
+    "fog": Preset(
+        "dense fog: the camera sees a washed-out, low-contrast image; Lidar returns scatter",
+        (
+            ("camera", "brightness_contrast", (("brightness", 0.25), ("contrast", 0.35))),
+            ("lidar", "range_gaussian", (("std", 0.5),)),
+        ),
+    ),
+    "sun_glare": Preset(
+        "the sun in the lens: the camera image is nearly white",
+        (("camera", "brightness_contrast", (("brightness", 0.6), ("contrast", 0.3))),),
+    ),
+    "glass_walls": Preset(
+        "glass walls: most Lidar beams pass through and return nothing",
+        (("lidar", "dropout", (("probability", 0.7),)),),
+    ),
+    "gnss_jamming": Preset(
+        "GNSS jamming: the goal distance and angle wander",
+        (("goal", "goal_noise", (("distance_std", 2.0), ("angle_std", 1.0))),),
+    ),
+}
 """Named failures built from the effects above."""
 
 

@@ -1,5 +1,7 @@
 """What the ``freeze`` and ``delay`` effects remember: each environment's recent clean readings of one sensor.
 
+The effects themselves are in :mod:`deniednav.denial.memory_effects`.
+
 A :class:`History` is part of the environment's state, like its poses: the environment pushes every step's clean
 reading (and resets the rows of new episodes), and the effects read from it. ``freeze`` repeats the reading of
 the last step its zone was inactive; ``delay`` returns the reading ``k`` steps old, or the episode's first reading
@@ -13,7 +15,6 @@ are numba loops over the flattened readings, one pass each.
 from __future__ import annotations
 
 import math
-from typing import Any
 
 import numpy as np
 
@@ -42,8 +43,8 @@ class History:
         ``fresh``: their episode starts with this reading). Environments not in ``index`` keep their history."""
         rows = rows_view(np.ascontiguousarray(readings))
         ring = self.ring.reshape(len(self.ring), len(self.age), rows.shape[1])
-        _push(ring, rows_view(self.last_clean), self.head, self.age, np.asarray(index, dtype=np.int64), rows, inside,
-              fresh)  # fmt: skip
+        index = np.asarray(index, dtype=np.int64)
+        _push(ring, rows_view(self.last_clean), self.head, self.age, index, rows, inside, fresh)
 
     def delayed(self, steps: int, index: np.ndarray) -> np.ndarray:
         """The reading ``steps`` steps ago of the environments ``index`` (their episode's first while younger)."""
@@ -51,6 +52,21 @@ class History:
             raise ValueError(f"a delay of {steps} steps is more than the {self.keep} kept")
         k = np.minimum(self.age[index], steps)
         return self.ring[(self.head[index] - k) % (self.keep + 1), index]
+
+    def fill_clean(self, out: np.ndarray, mask: np.ndarray, index: np.ndarray) -> None:
+        """In place: the masked rows of ``out`` get the last clean reading of their environment (``index``: the
+        environments the rows of ``out`` are)."""
+        if not len(self.last_clean):
+            raise ValueError("this history keeps no clean reading to freeze on (it was made with clean=False)")
+        _take_rows(rows_view(out), mask, rows_view(self.last_clean), np.asarray(index, dtype=np.int64))
+
+    def fill_delayed(self, out: np.ndarray, mask: np.ndarray, index: np.ndarray, steps: int) -> None:
+        """In place: the masked rows of ``out`` get their environment's reading of ``steps`` steps ago (the
+        episode's first while it is younger)."""
+        if not 1 <= steps <= self.keep:
+            raise ValueError(f"a delay of {steps} steps is more than the {self.keep} kept")
+        ring = self.ring.reshape(self.keep + 1, len(self.age), -1)
+        _take_delayed(rows_view(out), mask, ring, self.head, self.age, np.asarray(index, np.int64), steps)
 
 
 def rows_view(array: np.ndarray, what: str = "readings") -> np.ndarray:
@@ -62,8 +78,16 @@ def rows_view(array: np.ndarray, what: str = "readings") -> np.ndarray:
 
 
 @kernel()
-def _push(ring: np.ndarray, last_clean: np.ndarray, head: np.ndarray, age: np.ndarray, index: np.ndarray,
-          rows: np.ndarray, inside: np.ndarray, fresh: np.ndarray) -> None:  # fmt: skip
+def _push(
+    ring: np.ndarray,
+    last_clean: np.ndarray,
+    head: np.ndarray,
+    age: np.ndarray,
+    index: np.ndarray,
+    rows: np.ndarray,
+    inside: np.ndarray,
+    fresh: np.ndarray,
+) -> None:
     """Per row: advance the environment's head and age and write its reading into the ring (a fresh episode's
     reading fills its whole past), and into ``last_clean`` when outside the zone or fresh. Either may have no
     slots (0 rows): it is then not kept."""
@@ -94,64 +118,19 @@ def _take_rows(out: np.ndarray, mask: np.ndarray, source: np.ndarray, index: np.
             _copy(out[r], source[index[r]])
 
 
-def freeze_into(readings: np.ndarray, inside: np.ndarray, history: History, index: np.ndarray) -> None:
-    """In place: the rows inside get their last reading from outside the zone (``history`` has this step pushed;
-    ``index``: the environments the rows are)."""
-    if not len(history.last_clean):
-        raise ValueError("this history keeps no clean reading to freeze on (it was made with clean=False)")
-    _take_rows(rows_view(readings), inside, rows_view(history.last_clean), np.asarray(index, dtype=np.int64))
-
-
-def delay_into(readings: np.ndarray, inside: np.ndarray, history: History, index: np.ndarray, steps: int) -> None:
-    """In place: the rows inside get their reading of ``steps`` steps ago (``history`` has this step pushed)."""
-    if not 1 <= steps <= history.keep:
-        raise ValueError(f"a delay of {steps} steps is more than the {history.keep} kept")
-    ring = history.ring.reshape(history.keep + 1, len(history.age), -1)
-    _take_delayed(rows_view(readings), inside, ring, history.head, history.age, np.asarray(index, np.int64), steps)
-
-
 @kernel()
-def _take_delayed(out: np.ndarray, mask: np.ndarray, ring: np.ndarray, head: np.ndarray, age: np.ndarray,
-                  index: np.ndarray, steps: int) -> None:  # fmt: skip
+def _take_delayed(
+    out: np.ndarray,
+    mask: np.ndarray,
+    ring: np.ndarray,
+    head: np.ndarray,
+    age: np.ndarray,
+    index: np.ndarray,
+    steps: int,
+) -> None:
     """``out[r]`` = environment ``index[r]``'s reading ``steps`` ago (its episode's first while younger)."""
     slots = ring.shape[0]
     for r in range(out.shape[0]):
         if mask[r]:
             i = index[r]
             _copy(out[r], ring[(head[i] - min(age[i], steps)) % slots, i])
-
-
-def freeze(readings: np.ndarray, inside: np.ndarray, history: History, index: np.ndarray) -> np.ndarray:
-    """The rows inside repeat their last reading from outside the zone; a new array (see :func:`freeze_into`)."""
-    out = readings.copy()
-    freeze_into(out, inside, history, index)
-    return out
-
-
-def delay(readings: np.ndarray, inside: np.ndarray, history: History, index: np.ndarray, steps: int) -> np.ndarray:
-    """The rows inside return their reading of ``steps`` steps ago; a new array (see :func:`delay_into`)."""
-    out = readings.copy()
-    delay_into(out, inside, history, index, steps)
-    return out
-
-
-def remembered_into(name: str, params: Any, readings: np.ndarray, inside: np.ndarray, history: History | None,
-                    index: np.ndarray) -> None:  # fmt: skip
-    """In place, ``freeze`` or ``delay`` (``name``) of any sensor. Without a history (a one-off picture, the
-    viewer's) the clean readings are kept."""
-    if history is None:
-        return
-    if name == "freeze":
-        freeze_into(readings, inside, history, index)
-    else:
-        delay_into(readings, inside, history, index, params.steps)
-
-
-def remembered(name: str, params: Any, readings: np.ndarray, inside: np.ndarray, history: History | None,
-               index: np.ndarray) -> np.ndarray:  # fmt: skip
-    """``freeze`` or ``delay`` (``name``) of any sensor; a new array (or ``readings`` itself without a history)."""
-    if history is None:
-        return readings
-    out = readings.copy()
-    remembered_into(name, params, out, inside, history, index)
-    return out

@@ -1,61 +1,52 @@
-"""Lidar denial effects: pure functions of (readings, poses, zone mask, rng stream) -> new readings (SPEC 4.3).
+"""Lidar denial effects (SPEC 4.3): each changes, in place, the rows of a batch of sector ranges inside a zone.
 
-``readings`` are sector ranges in metres, (N, n_sectors). Only rows inside a zone change; the input is never
-modified. ``stream`` is the environments' sensor-noise stream (:mod:`deniednav.sim.rng`), advanced only for
-the rows inside a zone. The graded effects (``gaussian``, ``range_gaussian``, ``dropout``) take a ``severity`` per
-row, 0 to 1 (None: 1 everywhere), that scales their strength.
+``readings`` are sector ranges in metres, (N, n_sectors), owned by the caller (the environment's fresh cast);
+only the rows inside change. Each effect takes ``(params, readings, inside, context)``
+(:class:`~deniednav.denial.context.Context`) and draws from ``context.stream`` only for the rows inside. The
+graded effects (``gaussian``, ``range_gaussian``, ``dropout``) scale their strength by ``context.severity``.
 """
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 
-from deniednav.denial.effect_params import Dropout, Spoof
-from deniednav.denial.history import History, remembered
+from deniednav.denial.context import Context
+from deniednav.denial.effect_params import Dropout, LidarGaussian, RangeGaussian, Spoof
 from deniednav.denial.pointcloud import VELODYNE, perturb_lidar_gaussian
 from deniednav.denial.zones import full_severity
 from deniednav.jit import kernel
 from deniednav.sensors.lidar import add_range_noise
-from deniednav.sim.geometry import Geometry
 from deniednav.sim.rng import uniform
 
 
-def gaussian(
-    readings: np.ndarray, poses: np.ndarray, inside: np.ndarray, stream: np.ndarray, std: float, geometry: Geometry,
-    severity: np.ndarray | None = None,
-) -> np.ndarray:  # fmt: skip
+def gaussian(params: LidarGaussian, readings: np.ndarray, inside: np.ndarray, context: Context) -> None:
     """The reference effect: N(0, std x severity) on x, y and z of every point of the 16-beam point cloud, then
     sectors.
 
     The point cloud of the reference Velodyne is simulated for each pose inside a zone (floor and obstacle
     hits, beams that pass over a wall give no point); the noisy points are binned as the reference does.
-    See :mod:`deniednav.denial.pointcloud`.
+    See :func:`deniednav.denial.pointcloud.perturb_lidar_gaussian`.
     """
-    return perturb_lidar_gaussian(readings, poses, inside, stream, geometry, std, VELODYNE, severity)
+    if context.poses is None or context.geometry is None:
+        raise ValueError("the Lidar gaussian effect needs the robots' poses and the map's geometry in its context")
+    stream, severity = context.stream, context.severity
+    readings[...] = perturb_lidar_gaussian(
+        readings, context.poses, inside, stream, context.geometry, params.std, VELODYNE, severity
+    )
 
 
-def range_gaussian(
-    readings: np.ndarray, inside: np.ndarray, stream: np.ndarray, std: float, max_range: float,
-    severity: np.ndarray | None = None,
-) -> np.ndarray:  # fmt: skip
-    """N(0, std x severity) on each sector value, clipped to [0, max_range]: one normal draw per sector of the rows
+def range_gaussian(params: RangeGaussian, readings: np.ndarray, inside: np.ndarray, context: Context) -> None:
+    """N(0, std x severity) on each sector value, clipped to [0, max range]: one normal draw per sector of the rows
     inside."""
-    out = readings.copy()
-    add_range_noise(out, inside, stream, std * full_severity(severity, len(out)), max_range)
-    return out
+    std = params.std * full_severity(context.severity, len(readings))
+    add_range_noise(readings, inside, context.stream, std, context.max_range)
 
 
-def dropout(
-    readings: np.ndarray, inside: np.ndarray, stream: np.ndarray, params: Dropout, max_range: float,
-    severity: np.ndarray | None = None,
-) -> np.ndarray:  # fmt: skip
-    """Each sector of the rows inside reads ``max_range`` with probability ``params.probability`` x severity (one
+def dropout(params: Dropout, readings: np.ndarray, inside: np.ndarray, context: Context) -> None:
+    """Each sector of the rows inside reads the maximum range with probability ``probability`` x severity (one
     uniform draw per sector of those rows)."""
-    out = readings.copy()
-    _dropout(out, inside, stream, params.probability * full_severity(severity, len(out)), max_range)
-    return out
+    p = params.probability * full_severity(context.severity, len(readings))
+    _dropout(readings, inside, context.stream, p, context.max_range)
 
 
 @kernel()
@@ -67,31 +58,8 @@ def _dropout(readings: np.ndarray, inside: np.ndarray, stream: np.ndarray, p: np
                     readings[i, j] = max_range
 
 
-def spoof(readings: np.ndarray, inside: np.ndarray, params: Spoof) -> np.ndarray:
+def spoof(params: Spoof, readings: np.ndarray, inside: np.ndarray, context: Context) -> None:
     """The sectors ``first..last`` of the rows inside read ``min(reading, distance)``: a phantom obstacle."""
-    out = readings.copy()
     rows = np.flatnonzero(inside)
-    block = out[rows, params.first : params.last + 1]
-    out[rows, params.first : params.last + 1] = np.minimum(block, params.distance)
-    return out
-
-
-def perturb_lidar(
-    name: str, params: Any, readings: np.ndarray, poses: np.ndarray, inside: np.ndarray, stream: np.ndarray,
-    geometry: Geometry, max_range: float, history: History | None, index: np.ndarray,
-    severity: np.ndarray | None = None,
-) -> np.ndarray:  # fmt: skip
-    """Apply the Lidar effect ``name`` with its ``params`` to the rows inside a zone (``history`` and ``index``: the
-    environments' recent readings and which environments the rows are, for ``freeze`` and ``delay``;
-    ``severity``: per row, for the graded effects)."""
-    if name == "gaussian":
-        return gaussian(readings, poses, inside, stream, params.std, geometry, severity)
-    if name == "range_gaussian":
-        return range_gaussian(readings, inside, stream, params.std, max_range, severity)
-    if name == "dropout":
-        return dropout(readings, inside, stream, params, max_range, severity)
-    if name == "spoof":
-        return spoof(readings, inside, params)
-    if name in ("freeze", "delay"):
-        return remembered(name, params, readings, inside, history, index)
-    raise ValueError(f"no Lidar effect {name!r}")
+    block = readings[rows, params.first : params.last + 1]
+    readings[rows, params.first : params.last + 1] = np.minimum(block, params.distance)

@@ -7,7 +7,7 @@ import functools
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
-from deniednav.denial.effect_params import parse_effect, preset
+from deniednav.denial.registry import parse_effect, preset_effects
 from deniednav.denial.shapes import Zone
 from deniednav.envs.profiles import DEFAULT_PROFILE, PROFILES, profile_of, profile_values
 from deniednav.sensors.kinds import SENSOR_NAMES
@@ -123,8 +123,9 @@ class EnvConfig:
             if not isinstance(getattr(self, flag), bool):
                 raise ValueError(f"{flag} must be true or false, got {getattr(self, flag)!r}")
         if self.health_flags and self.modality == "camera":
-            raise ValueError("health_flags needs a vector to carry them: the camera modality is an image alone; "
-                             "use fusion")  # fmt: skip
+            raise ValueError(
+                "health_flags needs a vector to carry them: the camera modality is an image alone; use fusion"
+            )
         if self.goal_zone and self.modality == "camera":
             raise ValueError("goal_zone must be 0 for the camera modality: its observations carry no goal vector")
         if not isinstance(self.map, str) or not self.map:
@@ -133,8 +134,8 @@ class EnvConfig:
         _point("zone_center", self.zone_center, 2)
         if self.spawn_pose is not None:
             _point("spawn_pose", self.spawn_pose, 3)
-        for name in ("lidar_zone", "camera_zone", "goal_zone", "lidar_effect_std", "lidar_noise_std",
-                     "goal_min_distance"):  # fmt: skip
+        lengths = ("lidar_zone", "camera_zone", "goal_zone", "lidar_effect_std", "lidar_noise_std", "goal_min_distance")
+        for name in lengths:
             _non_negative(name, getattr(self, name), MAX_LENGTH)
         _positive("goal_radius", self.goal_radius, MAX_GOAL_RADIUS)
         if not isinstance(self.denial_preset, str):
@@ -147,8 +148,10 @@ class EnvConfig:
             raise ValueError(f"lidar_rays must be a multiple of 20 in [20, {MAX_LIDAR_RAYS}], got {self.lidar_rays!r}")
         h, w = self.image_shape
         if not (MIN_IMAGE_SIZE <= h <= MAX_IMAGE_SIZE and MIN_IMAGE_SIZE <= w <= MAX_IMAGE_SIZE):
-            raise ValueError(f"image_size must be in [{MIN_IMAGE_SIZE}, {MAX_IMAGE_SIZE}] pixels on each side, got "
-                             f"{self.image_size!r}")  # fmt: skip
+            raise ValueError(
+                f"image_size must be in [{MIN_IMAGE_SIZE}, {MAX_IMAGE_SIZE}] pixels on each side, got "
+                f"{self.image_size!r}"
+            )
 
     def _plain_numbers(self) -> None:
         """numpy scalars given as numbers (``np.int64(3)``, ``np.float32(0.2)``) become the Python numbers they
@@ -171,7 +174,7 @@ class EnvConfig:
         chosen: dict[str, tuple[str, Any]] = {}
         if self.denial_preset:
             try:
-                chosen = preset(self.denial_preset).params()
+                chosen = preset_effects(self.denial_preset)
             except ValueError as exc:
                 raise ValueError(f"denial_preset={self.denial_preset!r} is not allowed: {exc}") from exc
         return {sensor: chosen.get(sensor) or self._parse_effect(sensor) for sensor in SENSOR_NAMES}
@@ -231,7 +234,7 @@ class EnvConfig:
 
 
 def parse_sensor_effect(sensor: str, text: object) -> tuple[str, Any, frozenset[str]]:
-    """:func:`~deniednav.denial.effect_params.parse_effect` of the field ``<sensor>_effect``, its error naming the
+    """:func:`~deniednav.denial.registry.parse_effect` of the field ``<sensor>_effect``, its error naming the
     field: ``lidar_effect='dropout(probability=2)' is not allowed: ...``."""
     try:
         return parse_effect(sensor, text)

@@ -9,10 +9,9 @@ from typing import NamedTuple
 import numpy as np
 from gymnasium import spaces
 
-from deniednav.denial.camera_effects import apply_camera
-from deniednav.denial.goal_effects import perturb_goal
+from deniednav.denial.context import Context
 from deniednav.denial.history import History
-from deniednav.denial.lidar_effects import perturb_lidar
+from deniednav.denial.registry import apply_effect, effect
 from deniednav.envs.config import EnvConfig
 from deniednav.sensors.camera import CameraConfig, render_camera
 from deniednav.sensors.lidar import LidarConfig, add_range_noise, cast_lidar
@@ -47,10 +46,6 @@ def observation_space(config: EnvConfig) -> spaces.Space:
     return spaces.Dict({IMAGE_KEY: image, VECTOR_KEY: vector_space(flags=len(config.flagged_sensors))})
 
 
-REMEMBERING = ("freeze", "delay", "goal_freeze")
-"""The effects that read a sensor's recent clean readings."""
-
-
 class Denied(NamedTuple):
     """Where each row of a batch is denied, and which environments the rows are (the batch may be a subset)."""
 
@@ -79,7 +74,7 @@ class Memory:
         self.histories: dict[str, History] = {}
         for sensor, (shape, dtype) in shapes.items():
             name, params = config.effect(sensor)
-            if name in REMEMBERING:
+            if effect(sensor, name).remembers:
                 steps = getattr(params, "steps", 0)  # freeze keeps only its last clean reading, delay only its ring
                 self.histories[sensor] = History(n, shape, dtype, keep=steps, clean=not steps)
 
@@ -118,64 +113,98 @@ class Sensors:
         """The memory ``n`` environments need for these sensors' effects."""
         h, w = self.camera.height, self.camera.width
         shapes: dict[str, tuple[tuple[int, ...], type]] = {
-            "lidar": ((self.lidar.n_sectors,), np.float64), "camera": ((h, w, 3), np.uint8), "goal": ((2,), np.float64)
-        }  # fmt: skip
+            "lidar": ((self.lidar.n_sectors,), np.float64),
+            "camera": ((h, w, 3), np.uint8),
+            "goal": ((2,), np.float64),
+        }
         return Memory(self.config, n, shapes)
 
     def lidar_readings(
-        self, poses: np.ndarray, in_zone: np.ndarray, stream: np.ndarray, memory: Memory | None = None,
+        self,
+        poses: np.ndarray,
+        in_zone: np.ndarray,
+        stream: np.ndarray,
+        memory: Memory | None = None,
         denied: Denied | None = None,
-    ) -> np.ndarray:  # fmt: skip
+    ) -> np.ndarray:
         """Sector ranges [m], (N, 20): the clean cast, everyday noise, then the zone effect where inside."""
         readings = cast_lidar(self.lidar_geometry, poses, self.lidar)
         if self.config.lidar_noise_std > 0:
-            add_range_noise(readings, np.ones(len(poses), np.bool_), stream, self.config.lidar_noise_std,
-                            self.lidar.max_range)  # fmt: skip
+            everyone = np.ones(len(poses), np.bool_)
+            add_range_noise(readings, everyone, stream, self.config.lidar_noise_std, self.lidar.max_range)
         history = memory.record("lidar", readings, in_zone, denied) if memory and denied else None
         if in_zone.any():
-            name, params = self.config.effect("lidar")
-            index = denied.envs if denied else np.arange(len(poses))
-            severity = denied.severity["lidar"] if denied else None
-            readings = perturb_lidar(name, params, readings, poses, in_zone, stream, self.geometry,
-                                     self.lidar.max_range, history, index, severity)  # fmt: skip
+            self._deny("lidar", readings, in_zone, self._context("lidar", stream, history, denied, poses))
         return readings
 
     def images(
-        self, poses: np.ndarray, goals: np.ndarray, in_zone: np.ndarray, stream: np.ndarray | None = None,
-        memory: Memory | None = None, denied: Denied | None = None,
-    ) -> np.ndarray:  # fmt: skip
+        self,
+        poses: np.ndarray,
+        goals: np.ndarray,
+        in_zone: np.ndarray,
+        stream: np.ndarray | None = None,
+        memory: Memory | None = None,
+        denied: Denied | None = None,
+    ) -> np.ndarray:
         """RGB images (N, H, W, 3) uint8, with the camera effect applied where inside a zone (in place: the images
         are new, so only the rows inside cost)."""
         images = render_camera(self.geometry, poses, goals, self.camera)
         history = memory.record("camera", images, in_zone, denied) if memory and denied else None
-        if not in_zone.any():
-            return images
-        name, params = self.config.effect("camera")
-        index = denied.envs if denied else np.arange(len(poses))
-        severity = denied.severity["camera"] if denied else np.ones(len(poses))
-        stream = np.zeros(len(poses), np.uint64) if stream is None else stream
-        apply_camera(name, params, images, in_zone, stream, severity, history, index)
+        if in_zone.any():
+            stream = np.zeros(len(poses), np.uint64) if stream is None else stream
+            self._deny("camera", images, in_zone, self._context("camera", stream, history, denied, poses))
         return images
 
     def goal_vector(
         self, dist: np.ndarray, angle: np.ndarray, stream: np.ndarray, memory: Memory, denied: Denied
     ) -> tuple[np.ndarray, np.ndarray]:
         """The goal distance and angle the robot is given: the true ones, or the goal effect's inside a zone."""
-        history = None
-        if "goal" in memory.histories:
-            stacked = np.empty((len(dist), 2))
-            stacked[:, 0], stacked[:, 1] = dist, angle
-            history = memory.record("goal", stacked, denied.goal, denied)
+        if "goal" not in memory.histories and not denied.goal.any():
+            return dist, angle
+        stacked = np.empty((len(dist), 2))  # the effects' readings: (distance, angle) per row
+        stacked[:, 0], stacked[:, 1] = dist, angle
+        history = memory.record("goal", stacked, denied.goal, denied)
         if not denied.goal.any():
             return dist, angle
-        name, params = self.config.effect("goal")
-        return perturb_goal(name, params, dist, angle, denied.goal, stream, history, denied.envs,
-                            denied.severity["goal"])  # fmt: skip
+        self._deny("goal", stacked, denied.goal, self._context("goal", stream, history, denied))
+        return stacked[:, 0], stacked[:, 1]
+
+    def _context(
+        self,
+        sensor: str,
+        stream: np.ndarray,
+        history: History | None,
+        denied: Denied | None,
+        poses: np.ndarray | None = None,
+    ) -> Context:
+        """What ``sensor``'s effect reads besides its readings (without ``denied``: a one-off reading of
+        environments ``0..N-1`` at full severity)."""
+        return Context(
+            stream=stream,
+            envs=denied.envs if denied else np.arange(len(stream)),
+            severity=denied.severity[sensor] if denied else None,
+            history=history,
+            poses=poses,
+            geometry=self.geometry,
+            max_range=self.lidar.max_range,
+        )
+
+    def _deny(self, sensor: str, readings: np.ndarray, inside: np.ndarray, context: Context) -> None:
+        """In place: the config's effect of ``sensor`` on the rows of ``readings`` inside its zone."""
+        name, params = self.config.effect(sensor)
+        apply_effect(sensor, name, params, readings, inside, context)
 
     def observe(
-        self, poses: np.ndarray, goals: np.ndarray, prev_actions: np.ndarray, dist: np.ndarray, angle: np.ndarray,
-        denied: Denied, stream: np.ndarray, memory: Memory,
-    ) -> np.ndarray | dict[str, np.ndarray]:  # fmt: skip
+        self,
+        poses: np.ndarray,
+        goals: np.ndarray,
+        prev_actions: np.ndarray,
+        dist: np.ndarray,
+        angle: np.ndarray,
+        denied: Denied,
+        stream: np.ndarray,
+        memory: Memory,
+    ) -> np.ndarray | dict[str, np.ndarray]:
         """The batch of observations in the modality's layout."""
         if self.config.modality == "camera":
             return self.images(poses, goals, denied.camera, stream, memory, denied)

@@ -10,7 +10,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from deniednav.denial import shapes, zones
-from deniednav.denial.effect_params import GRADED
+from deniednav.denial.registry import is_graded
 from deniednav.denial.zones import ZoneSpec
 from deniednav.envs.config import MAX_NUM_ENVS, EnvConfig
 from deniednav.envs.docs import ENV_DOC
@@ -172,7 +172,7 @@ class DeniedNavVectorEnv(VectorEnv):
     def _falls_off(self, sensor: str) -> bool | None:
         """Whether the sensor's square zone falls off; None when its severity is 1 wherever it is denied."""
         name = self.config.effect(sensor)[0]
-        if name not in GRADED[sensor]:
+        if not is_graded(sensor, name):
             return None
         square = self.config.zone_falloff or (sensor == "camera" and name == "gaussian")
         further = any(z.sensor == sensor and z.falloff for z in self.config.zones)

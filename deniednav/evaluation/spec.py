@@ -62,8 +62,8 @@ class EvalSpec:
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):  # numpy scalars as Python numbers: the spec stays plain data
             value = getattr(self, f.name)
-            object.__setattr__(self, f.name, tuple(map(plain_scalar, value)) if isinstance(value, tuple)
-                               else plain_scalar(value))  # fmt: skip
+            plain = tuple(map(plain_scalar, value)) if isinstance(value, tuple) else plain_scalar(value)
+            object.__setattr__(self, f.name, plain)
         zones = self.zones
         if not isinstance(zones, tuple) or not zones:
             raise ValueError(f"zones must be a non-empty tuple of zone sides [m], got {zones!r}")
@@ -91,8 +91,7 @@ class EvalSpec:
                 value = kwargs[key]
                 kwargs[key] = tuple(value) if isinstance(value, list) else (value,)
         if "zones" in kwargs:
-            kwargs["zones"] = tuple(float(z) if isinstance(z, int) and not isinstance(z, bool) else z
-                                    for z in kwargs["zones"])  # fmt: skip
+            kwargs["zones"] = tuple(_float_if_int(z) for z in kwargs["zones"])
         return cls(**kwargs)
 
     def to_dict(self) -> dict[str, Any]:
@@ -113,9 +112,10 @@ class EvalSpec:
         """
         denied = self.denied_sensor(trained.modality)
         if denied == "goal" and trained.modality == "camera":
-            raise ValueError("denied='goal' denies the goal vector, which the camera modality's observations do not "
-                             "carry: evaluate lidar or fusion policies (in a suite: modalities = ['lidar', "
-                             "'fusion'])")  # fmt: skip
+            raise ValueError(
+                "denied='goal' denies the goal vector, which the camera modality's observations do not carry: "
+                "evaluate lidar or fusion policies (in a suite: modalities = ['lidar', 'fusion'])"
+            )
         changes: dict[str, Any] = {
             "lidar_zone": zone if denied in ("lidar", "both") else 0.0,
             "camera_zone": zone if denied in ("camera", "both") else 0.0,
@@ -161,3 +161,9 @@ def episode_seed(seed: int, *index: int) -> int:
     ``seed``: a pure function of its arguments."""
     entropy = [int(seed), *(int(i) for i in index)]
     return int(np.random.SeedSequence(entropy).generate_state(1, np.uint64)[0])
+
+
+def _float_if_int(z: object) -> object:
+    """An int zone side as a float (``3`` -> ``3.0``), so that specs from TOML and YAML compare equal; bools and
+    other values unchanged."""
+    return float(z) if isinstance(z, int) and not isinstance(z, bool) else z

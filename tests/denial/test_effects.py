@@ -1,28 +1,32 @@
-"""The effect library: each effect changes only the rows inside, never its input, and has the statistics its
-parameters say; freeze and delay return the right earlier readings; bad parameters are named."""
+"""The effect library: each effect changes only the rows inside (in place, on a copy here) and has the statistics
+its parameters say; freeze and delay return the right earlier readings; bad parameters are named."""
 
 import re
 
 import numpy as np
 import pytest
 
-from deniednav.denial import camera_effects, goal_effects, lidar_effects
+from deniednav.denial.context import Context
 from deniednav.denial.effect_params import (
-    EFFECTS,
     PRESETS,
+    Blackout,
     Blur,
     BrightnessContrast,
     CameraGaussian,
+    Delay,
     Dropout,
+    Freeze,
     GoalNoise,
     Jpeg,
     RandomErase,
+    RangeGaussian,
     Spoof,
-    effect_params,
     preset,
 )
-from deniednav.denial.history import History, delay, freeze
+from deniednav.denial.history import History
+from deniednav.denial.registry import EFFECTS, REGISTRY, apply_effect, effect, effect_params, names, preset_effects
 from deniednav.denial.zones import severity
+from deniednav.sensors.kinds import SENSORS
 from deniednav.sim.rng import seed_streams
 
 N = 8
@@ -32,6 +36,26 @@ MAX_RANGE = 10.0
 
 def streams(n=N, seed=0):
     return np.array([seed_streams(seed + i)["sensor"] for i in range(n)], dtype=np.uint64)
+
+
+def applied(sensor, name, params, readings, inside, stream, history=None, sev=None):
+    """The effect, as the environment applies it (in place), on a copy of ``readings``."""
+    out = readings.copy()
+    context = Context(stream=stream, envs=np.arange(len(out)), severity=sev, history=history, max_range=MAX_RANGE)
+    apply_effect(sensor, name, params, out, inside, context)
+    return out
+
+
+def freeze(readings, inside, history, index, sensor="lidar"):
+    out = readings.copy()
+    apply_effect(sensor, "freeze", Freeze(), out, inside, Context(streams(len(out)), index, history=history))
+    return out
+
+
+def delay(readings, inside, history, index, steps):
+    out = readings.copy()
+    apply_effect("lidar", "delay", Delay(steps), out, inside, Context(streams(len(out)), index, history=history))
+    return out
 
 
 @pytest.fixture
@@ -45,17 +69,19 @@ def images():
 
 
 LIDAR = {
-    "dropout": lambda r, s: lidar_effects.dropout(r, INSIDE, s, Dropout(0.5), MAX_RANGE),
-    "spoof": lambda r, s: lidar_effects.spoof(r, INSIDE, Spoof(0.2, 3, 9)),
-    "range_gaussian": lambda r, s: lidar_effects.range_gaussian(r, INSIDE, s, 1.0, MAX_RANGE),
+    "dropout": lambda r, s: applied("lidar", "dropout", Dropout(0.5), r, INSIDE, s),
+    "spoof": lambda r, s: applied("lidar", "spoof", Spoof(0.2, 3, 9), r, INSIDE, s),
+    "range_gaussian": lambda r, s: applied("lidar", "range_gaussian", RangeGaussian(1.0), r, INSIDE, s),
 }
 CAMERA = {
-    "blackout": lambda x, s: camera_effects.blackout(x, INSIDE),
-    "gaussian": lambda x, s: camera_effects.gaussian(x, INSIDE, s, CameraGaussian(40.0), np.ones(N)),
-    "random_erase": lambda x, s: camera_effects.random_erase(x, INSIDE, s, RandomErase(0.2, 7)),
-    "blur": lambda x, s: camera_effects.blur(x, INSIDE, Blur(1.5)),
-    "brightness_contrast": lambda x, s: camera_effects.brightness_contrast(x, INSIDE, BrightnessContrast(0.2, 0.5)),
-    "jpeg": lambda x, s: camera_effects.jpeg(x, INSIDE, Jpeg(5)),
+    "blackout": lambda x, s: applied("camera", "blackout", Blackout(), x, INSIDE, s),
+    "gaussian": lambda x, s: applied("camera", "gaussian", CameraGaussian(40.0), x, INSIDE, s, sev=np.ones(N)),
+    "random_erase": lambda x, s: applied("camera", "random_erase", RandomErase(0.2, 7), x, INSIDE, s),
+    "blur": lambda x, s: applied("camera", "blur", Blur(1.5), x, INSIDE, s),
+    "brightness_contrast": lambda x, s: applied(
+        "camera", "brightness_contrast", BrightnessContrast(0.2, 0.5), x, INSIDE, s
+    ),
+    "jpeg": lambda x, s: applied("camera", "jpeg", Jpeg(5), x, INSIDE, s),
 }
 
 
@@ -90,14 +116,14 @@ def test_stochastic_effects_repeat_with_the_same_streams(lidar, images):
 
 def test_dropout_drops_the_given_share_of_sectors():
     readings = np.full((2000, 20), 1.0)
-    out = lidar_effects.dropout(readings, np.ones(2000, bool), streams(2000), Dropout(0.3), MAX_RANGE)
+    out = applied("lidar", "dropout", Dropout(0.3), readings, np.ones(2000, bool), streams(2000))
     share = (out == MAX_RANGE).mean()
     assert abs(share - 0.3) < 4 * np.sqrt(0.3 * 0.7 / out.size)
     assert set(np.unique(out)) == {1.0, MAX_RANGE}
 
 
 def test_spoof_puts_a_phantom_in_its_sectors_only(lidar):
-    out = lidar_effects.spoof(lidar, INSIDE, Spoof(0.2, 3, 9))
+    out = applied("lidar", "spoof", Spoof(0.2, 3, 9), lidar, INSIDE, streams())
     np.testing.assert_array_equal(out[INSIDE][:, 3:10], np.minimum(lidar[INSIDE][:, 3:10], 0.2))
     np.testing.assert_array_equal(out[INSIDE][:, :3], lidar[INSIDE][:, :3])
     np.testing.assert_array_equal(out[INSIDE][:, 10:], lidar[INSIDE][:, 10:])
@@ -106,7 +132,7 @@ def test_spoof_puts_a_phantom_in_its_sectors_only(lidar):
 def test_camera_gaussian_noise_has_its_std_scaled_by_severity():
     grey = np.full((4, 64, 64, 3), 128, np.uint8)
     sev = np.array([1.0, 0.5, 0.0, 0.25])
-    out = camera_effects.gaussian(grey, np.ones(4, bool), streams(4), CameraGaussian(20.0), sev)
+    out = applied("camera", "gaussian", CameraGaussian(20.0), grey, np.ones(4, bool), streams(4), sev=sev)
     stds = (out.astype(float) - 128).reshape(4, -1).std(axis=1)
     np.testing.assert_allclose(stds, 20.0 * sev, atol=0.6)  # 12,288 draws per image; rounding adds 1/12
     assert abs((out[0].astype(float) - 128).mean()) < 0.5
@@ -119,7 +145,7 @@ def test_zone_severity_is_one_at_the_centre_and_zero_at_the_edge():
 
 def test_random_erase_covers_its_fraction_in_one_rectangle():
     white = np.full((N, 40, 40, 3), 255, np.uint8)
-    out = camera_effects.random_erase(white, INSIDE, streams(), RandomErase(0.25, 0))
+    out = applied("camera", "random_erase", RandomErase(0.25, 0), white, INSIDE, streams())
     for i in np.flatnonzero(INSIDE):
         rows, cols = np.nonzero(out[i, :, :, 0] == 0)
         assert len(rows) == 400  # 20 x 20 of 40 x 40
@@ -129,40 +155,41 @@ def test_random_erase_covers_its_fraction_in_one_rectangle():
 
 
 def test_brightness_contrast_follows_its_formula(images):
-    out = camera_effects.brightness_contrast(images, INSIDE, BrightnessContrast(0.1, 0.5))
+    out = applied("camera", "brightness_contrast", BrightnessContrast(0.1, 0.5), images, INSIDE, streams())
     x = images[INSIDE].astype(np.float64) / 255
     expected = np.floor(np.clip((x - 0.5) * 0.5 + 0.6, 0, 1) * 255 + 0.5)
     np.testing.assert_allclose(out[INSIDE], expected, atol=1)
-    flat = camera_effects.brightness_contrast(images, INSIDE, BrightnessContrast(0.0, 0.0))
+    flat = applied("camera", "brightness_contrast", BrightnessContrast(0.0, 0.0), images, INSIDE, streams())
     assert (flat[INSIDE] == 128).all()
 
 
 def test_blur_keeps_a_flat_image_and_smooths_an_edge():
     edge = np.zeros((1, 16, 16, 3), np.uint8)
     edge[:, :, 8:] = 255
-    out = camera_effects.blur(edge, np.ones(1, bool), Blur(2.0))
+    out = applied("camera", "blur", Blur(2.0), edge, np.ones(1, bool), streams(1))
     assert out[0, 8, 0, 0] == 0 and out[0, 8, 15, 0] == 255  # far from the edge: unchanged
     assert 0 < out[0, 8, 7, 0] < 128 < out[0, 8, 8, 0] < 255  # across it: a ramp
     flat = np.full((1, 16, 16, 3), 77, np.uint8)
-    np.testing.assert_array_equal(camera_effects.blur(flat, np.ones(1, bool), Blur(3.0)), flat)
+    np.testing.assert_array_equal(applied("camera", "blur", Blur(3.0), flat, np.ones(1, bool), streams(1)), flat)
 
 
 def test_jpeg_artefacts_grow_as_quality_falls(images):
-    errors = [np.abs(camera_effects.jpeg(images, INSIDE, Jpeg(q))[INSIDE].astype(float) - images[INSIDE]).mean()
-              for q in (95, 50, 5)]  # fmt: skip
+    jpegs = [applied("camera", "jpeg", Jpeg(q), images, INSIDE, streams()) for q in (95, 50, 5)]
+    errors = [np.abs(out[INSIDE].astype(float) - images[INSIDE]).mean() for out in jpegs]
     assert errors[0] < errors[1] < errors[2]
 
 
 def test_goal_noise_statistics_and_wrapping():
     n = 4000
     d, a = np.full(n, 5.0), np.full(n, 3.0)
-    nd, na = goal_effects.goal_noise(d, a, np.ones(n, bool), streams(n), GoalNoise(0.5, 0.4))
+    goal = np.stack([d, a], axis=1)
+    nd, na = applied("goal", "goal_noise", GoalNoise(0.5, 0.4), goal, np.ones(n, bool), streams(n)).T
     assert abs(nd.std() - 0.5) < 0.03 and abs(nd.mean() - 5.0) < 0.03
     assert ((na >= -np.pi) & (na < np.pi)).all() and (na < 0).any()  # 3 rad + noise wraps past pi
     wrapped = np.angle(np.exp(1j * (na - 3.0)))
     assert abs(wrapped.std() - 0.4) < 0.03
-    np.testing.assert_array_equal(d, 5.0)  # input untouched
-    same, _ = goal_effects.goal_noise(d, a, np.zeros(n, bool), streams(n), GoalNoise(0.5, 0.4))
+    np.testing.assert_array_equal(goal[:, 0], 5.0)  # input untouched
+    same, _ = applied("goal", "goal_noise", GoalNoise(0.5, 0.4), goal, np.zeros(n, bool), streams(n)).T
     np.testing.assert_array_equal(same, d)
 
 
@@ -219,7 +246,7 @@ def test_camera_freeze_works_on_images(images):
     history.push(rows, images, np.zeros(N, bool), np.ones(N, bool))
     later = 255 - images
     history.push(rows, later, INSIDE, np.zeros(N, bool))
-    out = freeze(later, INSIDE, history, rows)
+    out = freeze(later, INSIDE, history, rows, sensor="camera")
     np.testing.assert_array_equal(out[INSIDE], images[INSIDE])
     np.testing.assert_array_equal(out[~INSIDE], later[~INSIDE])
 
@@ -247,11 +274,34 @@ def test_bad_parameters_are_named(sensor, name, values, message):
 
 
 def test_every_effect_has_defaults_and_the_presets_build():
-    for sensor, effects in EFFECTS.items():
-        for name in effects:
+    for sensor in SENSORS:
+        for name in names(sensor):
             effect_params(sensor, name)
-    built = {name: preset(name).params() for name in PRESETS}
+    built = {name: preset_effects(name) for name in PRESETS}
     assert built["glass_walls"]["lidar"] == ("dropout", Dropout(0.7))
     assert set(built["fog"]) == {"camera", "lidar"}
     with pytest.raises(ValueError, match="unknown denial preset 'smog'"):
         preset("smog")
+
+
+def test_the_registry_has_one_record_per_sensor_and_name():
+    assert len(REGISTRY) == len(EFFECTS) == 16
+    assert names("lidar") == ("gaussian", "range_gaussian", "dropout", "spoof", "freeze", "delay")
+    assert set(names("goal")) == {"goal_noise", "goal_freeze"}
+    assert effect("camera", "blur").params is Blur and effect("goal", "goal_noise").params is GoalNoise
+    remembering = {(e.sensor, e.name) for e in EFFECTS if e.remembers}
+    assert {name for _, name in remembering} == {"freeze", "delay", "goal_freeze"}
+    assert all(e.params in (Freeze, Delay) for e in EFFECTS if e.remembers)
+    with pytest.raises(ValueError, match=re.escape("unknown lidar effect 'blur'; choose one of ['delay', 'dropout'")):
+        apply_effect("lidar", "blur", Blur(), np.zeros((1, 20)), np.ones(1, bool), Context(streams(1), np.arange(1)))
+
+
+def test_goal_freeze_repeats_the_stacked_goal_vector_from_outside():
+    history = History(2, (2,), np.float64, keep=0)
+    rows = np.arange(2)
+    history.push(rows, np.array([[5.0, 0.5], [6.0, -0.5]]), np.zeros(2, bool), np.ones(2, bool))
+    now = np.array([[1.0, 2.0], [3.0, 1.0]])
+    history.push(rows, now, np.array([True, False]), np.zeros(2, bool))
+    out = applied("goal", "goal_freeze", Freeze(), now, np.array([True, False]), streams(2), history)
+    np.testing.assert_array_equal(out, [[5.0, 0.5], [3.0, 1.0]])
+    np.testing.assert_array_equal(applied("goal", "goal_freeze", Freeze(), now, np.ones(2, bool), streams(2)), now)

@@ -4,18 +4,19 @@ zones fall off only when asked."""
 import numpy as np
 import pytest
 
-from deniednav.denial import camera_effects, goal_effects, lidar_effects
+from deniednav.denial.context import Context
 from deniednav.denial.effect_params import (
-    EFFECTS,
-    GRADED,
     Blur,
     BrightnessContrast,
     CameraGaussian,
     Dropout,
     GoalNoise,
     Jpeg,
+    LidarGaussian,
     RandomErase,
+    RangeGaussian,
 )
+from deniednav.denial.registry import EFFECTS, apply_effect, is_graded, names
 from deniednav.denial.shapes import Zone
 from deniednav.envs.vector_env import DeniedNavVectorEnv
 from deniednav.sim.geometry import compile_map
@@ -24,26 +25,37 @@ from deniednav.sim.rng import seed_streams
 
 N = 4
 SEVERITY = np.array([1.0, 0.5, 0.25, 0.0])
-ALL = np.ones(N, dtype=np.bool_)
 
 
 def streams(n=N):
     return np.array([seed_streams(i)["sensor"] for i in range(n)], dtype=np.uint64)
 
 
+def applied(sensor, name, params, readings, sev=None, **context):
+    """The effect on every row of a copy of ``readings``, in place as the environment applies it."""
+    out, n = readings.copy(), len(readings)
+    apply_effect(sensor, name, params, out, np.ones(n, bool), Context(streams(n), np.arange(n), sev, **context))
+    return out
+
+
+def graded(sensor):
+    return {name for name in names(sensor) if is_graded(sensor, name)}
+
+
 def test_every_graded_effect_exists():
-    for sensor, names in GRADED.items():
-        assert names <= set(EFFECTS[sensor])
+    assert graded("lidar") == {"gaussian", "range_gaussian", "dropout"}
+    assert graded("goal") == {"goal_noise"}
+    assert {e.name for e in EFFECTS if not e.graded} == {"blackout", "spoof", "freeze", "delay", "goal_freeze"}
 
 
 def test_lidar_range_noise_and_dropout_scale_with_severity():
     n = 2000
     sev = np.repeat(SEVERITY, n // 4)
     readings = np.full((n, 20), 5.0)
-    noisy = lidar_effects.range_gaussian(readings, np.ones(n, bool), streams(n), 1.0, 10.0, sev)
+    noisy = applied("lidar", "range_gaussian", RangeGaussian(1.0), readings, sev, max_range=10.0)
     stds = (noisy - 5.0).reshape(4, -1).std(axis=1)
     np.testing.assert_allclose(stds, SEVERITY, atol=0.02)
-    dropped = lidar_effects.dropout(readings, np.ones(n, bool), streams(n), Dropout(0.8), 10.0, sev)
+    dropped = applied("lidar", "dropout", Dropout(0.8), readings, sev, max_range=10.0)
     shares = (dropped == 10.0).reshape(4, -1).mean(axis=1)
     np.testing.assert_allclose(shares, 0.8 * SEVERITY, atol=0.02)
 
@@ -52,8 +64,10 @@ def test_the_reference_lidar_gaussian_scales_its_point_noise():
     geometry = compile_map(load_map("empty"))
     poses = np.zeros((2, 3))
     readings = np.full((2, 20), 5.0)
-    out = lidar_effects.gaussian(readings, poses, np.ones(2, bool), streams(2), 3.0, geometry, np.array([1.0, 0.0]))
-    clean = lidar_effects.gaussian(readings, poses, np.ones(2, bool), streams(2), 0.0, geometry)
+    out = applied(
+        "lidar", "gaussian", LidarGaussian(3.0), readings, np.array([1.0, 0.0]), poses=poses, geometry=geometry
+    )
+    clean = applied("lidar", "gaussian", LidarGaussian(0.0), readings, poses=poses, geometry=geometry)
     np.testing.assert_array_equal(out[1], clean[1])  # severity 0: the noiseless point cloud
     assert not np.array_equal(out[0], clean[0])
 
@@ -61,26 +75,26 @@ def test_the_reference_lidar_gaussian_scales_its_point_noise():
 def test_goal_noise_scales_with_severity():
     n = 4000
     sev = np.repeat(SEVERITY, n // 4)
-    d, a = goal_effects.goal_noise(np.full(n, 5.0), np.zeros(n), np.ones(n, bool), streams(n), GoalNoise(1.0, 0.2),
-                                   sev)  # fmt: skip
+    goal = np.stack([np.full(n, 5.0), np.zeros(n)], axis=1)
+    d, a = applied("goal", "goal_noise", GoalNoise(1.0, 0.2), goal, sev).T
     np.testing.assert_allclose((d - 5.0).reshape(4, -1).std(axis=1), SEVERITY, atol=0.04)
     np.testing.assert_allclose(a.reshape(4, -1).std(axis=1), 0.2 * SEVERITY, atol=0.01)
 
 
 CAMERA = {
-    "gaussian": lambda x, s: camera_effects.gaussian(x, ALL, streams(), CameraGaussian(40.0), s),
-    "random_erase": lambda x, s: camera_effects.random_erase(x, ALL, streams(), RandomErase(0.5, 0), s),
-    "brightness_contrast": lambda x, s: camera_effects.brightness_contrast(x, ALL, BrightnessContrast(0.4, 0.2), s),
-    "blur": lambda x, s: camera_effects.blur(x, ALL, Blur(2.0), s),
-    "jpeg": lambda x, s: camera_effects.jpeg(x, ALL, Jpeg(5), s),
+    "gaussian": CameraGaussian(40.0),
+    "random_erase": RandomErase(0.5, 0),
+    "brightness_contrast": BrightnessContrast(0.4, 0.2),
+    "blur": Blur(2.0),
+    "jpeg": Jpeg(5),
 }
 
 
 @pytest.mark.parametrize("name", sorted(CAMERA))
 def test_graded_camera_effects_grow_with_severity(name):
-    assert set(CAMERA) == GRADED["camera"]
+    assert set(CAMERA) == graded("camera")
     images = np.random.default_rng(3).integers(0, 256, (N, 32, 32, 3), dtype=np.uint8)
-    out = CAMERA[name](images, SEVERITY)
+    out = applied("camera", name, CAMERA[name], images, SEVERITY)
     change = np.abs(out.astype(int) - images).reshape(N, -1).mean(axis=1)
     np.testing.assert_array_equal(out[3], images[3])  # severity 0: untouched
     assert change[0] > change[1] > change[2] > 0, change
@@ -88,9 +102,10 @@ def test_graded_camera_effects_grow_with_severity(name):
 
 def test_brightness_contrast_at_full_severity_is_its_formula():
     images = np.random.default_rng(4).integers(0, 256, (N, 8, 8, 3), dtype=np.uint8)
-    full = camera_effects.brightness_contrast(images, ALL, BrightnessContrast(0.1, 0.5), np.ones(N))
-    np.testing.assert_array_equal(full, camera_effects.brightness_contrast(images, ALL, BrightnessContrast(0.1, 0.5)))
-    half = camera_effects.brightness_contrast(images, ALL, BrightnessContrast(0.1, 0.5), np.full(N, 0.5))
+    params = BrightnessContrast(0.1, 0.5)
+    full = applied("camera", "brightness_contrast", params, images, np.ones(N))
+    np.testing.assert_array_equal(full, applied("camera", "brightness_contrast", params, images))
+    half = applied("camera", "brightness_contrast", params, images, np.full(N, 0.5))
     x = images.astype(np.float64) / 255  # brightness 0.05, contrast 0.75
     np.testing.assert_allclose(half, np.floor(np.clip((x - 0.5) * 0.75 + 0.55, 0, 1) * 255 + 0.5), atol=1)
 
@@ -100,8 +115,14 @@ def dropped_sectors(**kwargs):
     static 6 m zone and 1.5 m from it (half way to the edge), on the empty map."""
     counts = []
     for x in (0.0, 1.5):
-        env = DeniedNavVectorEnv(num_envs=64, map="empty", spawn_pose=(x, 0.0, 0.0), zone_placement="static",
-                                 lidar_effect="dropout(probability=1)", **kwargs)  # fmt: skip
+        env = DeniedNavVectorEnv(
+            num_envs=64,
+            map="empty",
+            spawn_pose=(x, 0.0, 0.0),
+            zone_placement="static",
+            lidar_effect="dropout(probability=1)",
+            **kwargs,
+        )
         obs, info = env.reset(seed=0)
         assert info["in_lidar_zone"].all()
         counts.append((obs[:, 4:] == 1.0).sum(axis=1).mean())
