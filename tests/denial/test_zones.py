@@ -3,6 +3,8 @@ import pytest
 
 from deniednav import DeniedNavEnv, DeniedNavVectorEnv
 from deniednav.denial import zones
+from deniednav.denial.context import Context
+from deniednav.denial.effect_params import RangeGaussian
 from deniednav.denial.lidar_effects import range_gaussian
 from deniednav.denial.zones import ZoneSpec
 
@@ -75,6 +77,8 @@ def test_random_zone_centres_stay_inside_the_map():
 def test_effects_are_pure():
     readings = np.full((2, 20), 5.0)
     before = readings.copy()
-    out = range_gaussian(readings, np.array([True, False]), np.array([1, 2], dtype=np.uint64), 3.0, 10.0)
+    out = readings.copy()  # effects work in place on the readings the environment has just made
+    context = Context(np.array([1, 2], dtype=np.uint64), np.arange(2), max_range=10.0)
+    range_gaussian(RangeGaussian(3.0), out, np.array([True, False]), context)
     assert np.array_equal(readings, before) and not np.array_equal(out[0], before[0])
     assert np.array_equal(out[1], before[1]) and np.all((out >= 0) & (out <= 10))
