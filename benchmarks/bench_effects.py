@@ -71,9 +71,9 @@ def effects(env_lidar: DeniedNavVectorEnv, env_camera: DeniedNavVectorEnv, share
     n = env_lidar.num_envs
     inside = np.arange(n) < round(share * n)
     stream = np.array([seed_streams(i)["sensor"] for i in range(n)], dtype=np.uint64)
-    sensors, poses = env_lidar.sensors, env_lidar.poses
+    sensors, poses = env_lidar.world.sensors, env_lidar.state.poses
     readings = sensors.lidar_readings(poses, np.zeros(n, np.bool_), stream)
-    images = env_camera.sensors.images(env_camera.poses, env_camera.goals, np.zeros(n, np.bool_))
+    images = env_camera.world.sensors.images(env_camera.state.poses, env_camera.state.goals, np.zeros(n, np.bool_))
     lidar_freeze = History(n, readings.shape[1:], readings.dtype, keep=0)
     lidar_delay = History(n, readings.shape[1:], readings.dtype, keep=3, clean=False)
     camera_freeze = History(n, images.shape[1:], images.dtype, keep=0)

@@ -39,11 +39,13 @@ def main() -> None:
                 done = terminated | truncated
                 if done.any():
                     outcomes += list(info["final_info"]["outcome"][done])
-                    near += list(np.hypot(*(env.goals[done] - env.poses[done, :2]).T) < 4.0)
+                    near += list(np.hypot(*(env.state.goals[done] - env.state.poses[done, :2]).T) < 4.0)
             o = np.array(outcomes)
-            print(f"{profile:9s} dt {dt:.1f}: success {100 * np.mean(o == Outcome.SUCCESS):.2f} %, crash "
-                  f"{100 * np.mean(o == Outcome.COLLISION):.1f} %, new goals within 4 m of the new spawn "
-                  f"{100 * np.mean(near):.1f} % ({len(o)} episodes)")  # fmt: skip
+            print(
+                f"{profile:9s} dt {dt:.1f}: success {100 * np.mean(o == Outcome.SUCCESS):.2f} %, crash "
+                f"{100 * np.mean(o == Outcome.COLLISION):.1f} %, new goals within 4 m of the new spawn "
+                f"{100 * np.mean(near):.1f} % ({len(o)} episodes)"
+            )
 
 
 if __name__ == "__main__":

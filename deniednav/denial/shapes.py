@@ -3,7 +3,8 @@ always on, intermittent or moving, with a severity that can fall off from the ce
 
 A :class:`Zone` is data (``EnvConfig.zones``, or a TOML / YAML list); the environment keeps each zone's centre
 per environment (drawn at every episode start) and asks :func:`zone_state` where it is and whom it covers at the
-current simulated time. The paper's single square per sensor (``lidar_zone``, ``camera_zone``) is unchanged.
+current simulated time. The paper's single square per sensor (``lidar_zone``, ``camera_zone``, ``goal_zone``) is
+one such zone (:func:`square`).
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from deniednav.denial import zones
 from deniednav.sensors.kinds import SENSOR_NAMES
 from deniednav.sim.rng import uniform
 from deniednav.validation import check_fields, is_number
@@ -74,8 +76,8 @@ class Zone:
     strength (the camera's ``gaussian``) scale by it."""
 
     def __post_init__(self) -> None:
-        for name, allowed in (("sensor", SENSORS), ("shape", SHAPES), ("placement", PLACEMENTS),
-                              ("schedule", SCHEDULES)):  # fmt: skip
+        choices = {"sensor": SENSORS, "shape": SHAPES, "placement": PLACEMENTS, "schedule": SCHEDULES}
+        for name, allowed in choices.items():
             if getattr(self, name) not in allowed:
                 raise ValueError(f"zone {name}={getattr(self, name)!r} is not allowed; choose one of {list(allowed)}")
         _positive("width", self.width)
@@ -107,8 +109,10 @@ class Zone:
         """A ``ValueError`` unless the zone fits the map's bounds ``xmin, xmax, ymin, ymax``."""
         hx, hy = self.half
         if 2 * hx > bounds[1] - bounds[0] or 2 * hy > bounds[3] - bounds[2]:
-            raise ValueError(f"a {self.shape} {self.sensor} zone of {2 * hx:g} x {2 * hy:g} m does not fit the map "
-                             f"({bounds[1] - bounds[0]:g} x {bounds[3] - bounds[2]:g} m)")  # fmt: skip
+            raise ValueError(
+                f"a {self.shape} {self.sensor} zone of {2 * hx:g} x {2 * hy:g} m does not fit the map "
+                f"({bounds[1] - bounds[0]:g} x {bounds[3] - bounds[2]:g} m)"
+            )
         for c in (self.center, *self.centers):
             if not (bounds[0] <= c[0] <= bounds[1] and bounds[2] <= c[1] <= bounds[3]):
                 raise ValueError(f"zone centre {c} lies outside the map")
@@ -134,20 +138,26 @@ class Zone:
         return cls(**values)
 
 
+def square(sensor: str, side: float, placement: str, center: tuple[float, float], falloff: bool) -> Zone:
+    """The paper's square zone of a sensor (``lidar_zone``, ...) as a zone: always on, ``side`` wide, placed at
+    random every episode or at ``center``. The environment keeps its edge test and falloff on the kernels of
+    :mod:`deniednav.denial.zones`, as the reference computes them."""
+    return Zone(sensor, "rectangle", width=side, placement=placement, center=center, falloff=falloff)
+
+
 def draw_centers(zone: Zone, mask: np.ndarray, stream: np.ndarray, bounds: np.ndarray, out: np.ndarray) -> None:
     """The centre of every masked environment's zone for a new episode, in place (random and list placements
     draw one uniform number or two from ``stream``, the episode stream)."""
     hx, hy = zone.half
-    for index in np.flatnonzero(mask):
-        i = int(index)
-        if zone.placement == "random":
-            out[i, 0] = uniform(stream, i, bounds[0] + hx, bounds[1] - hx)
-            out[i, 1] = uniform(stream, i, bounds[2] + hy, bounds[3] - hy)
-        elif zone.placement == "list":
+    if zone.placement == "random":
+        zones.sample_rectangle_centers(mask, stream, hx, hy, bounds, out)
+    elif zone.placement == "list":
+        for index in np.flatnonzero(mask):
+            i = int(index)
             k = min(int(uniform(stream, i, 0.0, len(zone.centers))), len(zone.centers) - 1)
             out[i] = zone.centers[k]
-        else:
-            out[i] = zone.center
+    else:
+        out[mask] = zone.center
 
 
 def zone_state(

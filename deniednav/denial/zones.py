@@ -1,8 +1,9 @@
-"""Denial zones as data: axis-aligned squares per sensor, placed at random every episode or fixed (SPEC 4.3)."""
+"""The paper's square denial zones (SPEC 4.3): the kernels that place them and say who is inside.
+
+A square zone is a :class:`deniednav.denial.shapes.Zone` (an always-on square); these kernels keep its edge test
+(``|d| <= side / 2``, a point on the edge is inside) and its falloff exactly as the reference computes them."""
 
 from __future__ import annotations
-
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -10,28 +11,11 @@ from deniednav.jit import kernel
 from deniednav.sim.rng import uniform
 
 
-@dataclass(frozen=True)
-class ZoneSpec:
-    """How one sensor's zone is sized and placed."""
-
-    side: float
-    """Side of the square [m]; 0 means no zone."""
-    placement: str = "random"
-    """``random``: centre uniform in the bounds shrunk by side / 2, every episode; ``static``: at ``center``."""
-    center: tuple[float, float] = (0.0, 0.0)
-    """Centre of a static zone [m]."""
-
-    @property
-    def active(self) -> bool:
-        return self.side > 0
-
-    def validate(self, bounds: np.ndarray, sensor: str) -> None:
-        """Raise a ``ValueError`` naming the argument if the zone does not fit the map's bounds."""
-        size = min(bounds[1] - bounds[0], bounds[3] - bounds[2])
-        if self.side < 0 or self.side > size:
-            raise ValueError(
-                f"{sensor}_zone={self.side} m is not allowed: the side must be in [0, {size:g}] m (the map's size)"
-            )
+def check_side(sensor: str, side: float, bounds: np.ndarray) -> None:
+    """A ``ValueError`` naming the argument (``lidar_zone`` ...) unless a square of ``side`` fits the map's bounds."""
+    size = min(bounds[1] - bounds[0], bounds[3] - bounds[2])
+    if side < 0 or side > size:
+        raise ValueError(f"{sensor}_zone={side} m is not allowed: the side must be in [0, {size:g}] m (the map's size)")
 
 
 def inside(positions: np.ndarray, centers: np.ndarray, side: float) -> np.ndarray:
@@ -48,14 +32,21 @@ def _inside(positions: np.ndarray, centers: np.ndarray, half: float, out: np.nda
         out[i] = abs(positions[i, 0] - centers[i, 0]) <= half and abs(positions[i, 1] - centers[i, 1]) <= half
 
 
-@kernel()
 def sample_centers(mask: np.ndarray, stream: np.ndarray, side: float, bounds: np.ndarray, out: np.ndarray) -> None:
     """Draw a random centre in ``bounds`` shrunk by ``side / 2`` for every masked environment, in place."""
-    half = 0.5 * side
+    sample_rectangle_centers(mask, stream, 0.5 * side, 0.5 * side, bounds, out)
+
+
+@kernel()
+def sample_rectangle_centers(
+    mask: np.ndarray, stream: np.ndarray, hx: float, hy: float, bounds: np.ndarray, out: np.ndarray
+) -> None:
+    """Draw the centre of a rectangle of half extents ``hx``, ``hy`` uniform in ``bounds`` (the rectangle inside
+    them) for every masked environment, in place: x then y from each environment's stream."""
     for i in range(mask.shape[0]):
         if mask[i]:
-            out[i, 0] = uniform(stream, i, bounds[0] + half, bounds[1] - half)
-            out[i, 1] = uniform(stream, i, bounds[2] + half, bounds[3] - half)
+            out[i, 0] = uniform(stream, i, bounds[0] + hx, bounds[1] - hx)
+            out[i, 1] = uniform(stream, i, bounds[2] + hy, bounds[3] - hy)
 
 
 def full_severity(severity: np.ndarray | None, n: int) -> np.ndarray:

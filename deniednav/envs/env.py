@@ -43,8 +43,8 @@ class DeniedNavEnv(gym.Env):
         """Advance one control step. Stepping before the first :meth:`reset`, or after a step that terminated or
         truncated the episode, raises ``gymnasium.error.ResetNeeded``."""
         if self._needs_reset:
-            raise ResetNeeded("call reset() before step(): the episode has ended" if self.vector._seeded else
-                              "call reset() before the first step()")  # fmt: skip
+            ended = "call reset() before step(): the episode has ended"
+            raise ResetNeeded(ended if self.vector.seeded else "call reset() before the first step()")
         a = np.asarray(action, dtype=np.float64)
         if a.shape != (2,):
             raise ValueError(f"action must have shape (2,) = [v, w], got {a.shape}")

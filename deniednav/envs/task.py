@@ -27,11 +27,27 @@ class Outcome(IntEnum):
 
 @kernel()
 def sample_episodes(
-    mask: np.ndarray, stream: np.ndarray, bounds: np.ndarray, keep_in: np.ndarray, keepout: np.ndarray,
-    clearance: float, boxes: np.ndarray, circles: np.ndarray, spawn_pose: np.ndarray, random_goal: bool,
-    goal_position: np.ndarray, goal_min_distance: float, goal_radius: float, anchors: np.ndarray, poses: np.ndarray,
-    goals: np.ndarray, wheels: np.ndarray, prev_actions: np.ndarray, steps: np.ndarray, outcome: np.ndarray,
-) -> bool:  # fmt: skip
+    mask: np.ndarray,
+    stream: np.ndarray,
+    bounds: np.ndarray,
+    keep_in: np.ndarray,
+    keepout: np.ndarray,
+    clearance: float,
+    boxes: np.ndarray,
+    circles: np.ndarray,
+    spawn_pose: np.ndarray,
+    random_goal: bool,
+    goal_position: np.ndarray,
+    goal_min_distance: float,
+    goal_radius: float,
+    anchors: np.ndarray,
+    poses: np.ndarray,
+    goals: np.ndarray,
+    wheels: np.ndarray,
+    prev_actions: np.ndarray,
+    steps: np.ndarray,
+    outcome: np.ndarray,
+) -> bool:
     """Start a new episode in every masked environment, in place: spawn and goal drawn from its episode stream,
     wheels stopped, previous action, step count and outcome zeroed.
 
@@ -82,11 +98,23 @@ def goal_vector(poses: np.ndarray, goals: np.ndarray, dist: np.ndarray, angle: n
 
 @kernel()
 def judge_step(
-    active: np.ndarray, actions: np.ndarray, prev_actions: np.ndarray, poses: np.ndarray, goals: np.ndarray,
-    collided: np.ndarray, steps: np.ndarray, goal_radius: float, max_steps: int, step_penalty: float,
-    dist: np.ndarray, angle: np.ndarray, outcome: np.ndarray, reward: np.ndarray, terminated: np.ndarray,
+    active: np.ndarray,
+    actions: np.ndarray,
+    prev_actions: np.ndarray,
+    poses: np.ndarray,
+    goals: np.ndarray,
+    collided: np.ndarray,
+    steps: np.ndarray,
+    goal_radius: float,
+    max_steps: int,
+    step_penalty: float,
+    dist: np.ndarray,
+    angle: np.ndarray,
+    outcome: np.ndarray,
+    reward: np.ndarray,
+    terminated: np.ndarray,
     truncated: np.ndarray,
-) -> None:  # fmt: skip
+) -> None:
     """Goal vector, outcome and reward of the step just taken by every active environment, in place.
 
     Goal first, then collision, then timeout. Active environments remember their (clipped) action.

@@ -43,11 +43,12 @@ def record_episodes(
     frame_ms = round(1000 * config.dt)  # one control step per frame: the GIF plays in simulated real time
     for j in tqdm(range(episodes), desc="record", unit="episode", disable=not progress):
         obs, _ = env.reset(seed=episode_seed(spec.seed, repeat, j))
-        path = [env.poses[0, :2].copy()]
+        path = [env.state.poses[0, :2].copy()]
         start, state, outcome = np.ones(1, dtype=np.bool_), None, Outcome.NONE
         while True:
-            title = f"{info.policy_id}: episode {j + 1}/{episodes}, step {int(env.steps[0])}"
-            frames.append(Image.fromarray(agent_frame(env, obs, np.array(path), title, outcome)))
+            frame = env.frame(0)
+            title = f"{info.policy_id}: episode {j + 1}/{episodes}, step {frame.steps}"
+            frames.append(Image.fromarray(agent_frame(frame, obs, np.array(path), title, outcome)))
             durations.append(END_MS if outcome != Outcome.NONE else frame_ms)
             if outcome != Outcome.NONE:
                 break
@@ -55,7 +56,7 @@ def record_episodes(
                                             deterministic=spec.deterministic)  # fmt: skip
             obs, _, terminated, truncated, step_info = env.step(actions)
             start = np.zeros(1, dtype=np.bool_)
-            path.append(env.poses[0, :2].copy())
+            path.append(env.state.poses[0, :2].copy())
             if terminated[0] or truncated[0]:
                 outcome = Outcome(int(step_info["outcome"][0]))
     env.close()

@@ -19,6 +19,7 @@ from deniednav.envs.config import EnvConfig
 from deniednav.envs.task import Outcome
 from deniednav.envs.vector_env import DeniedNavVectorEnv
 from deniednav.evaluation.spec import episode_seed
+from deniednav.sensors.kinds import Sensor
 
 
 class Policy(Protocol):
@@ -166,12 +167,13 @@ class _Accumulator:
 
     def start(self, env: DeniedNavVectorEnv, current: np.ndarray, mask: np.ndarray) -> None:
         rows = current[mask]
-        self.spawn[rows] = env.poses[mask]
-        self.goal[rows] = env.goals[mask]
-        self.lidar_center[rows] = env.lidar_centers[mask]
-        self.camera_center[rows] = env.camera_centers[mask]
-        self.goal_center[rows] = env.goal_centers[mask]
-        self.last_xy[rows] = env.poses[mask, :2]
+        state = env.state
+        self.spawn[rows] = state.poses[mask]
+        self.goal[rows] = state.goals[mask]
+        self.lidar_center[rows] = state.centers[Sensor.LIDAR][mask]
+        self.camera_center[rows] = state.centers[Sensor.CAMERA][mask]
+        self.goal_center[rows] = state.centers[Sensor.GOAL][mask]
+        self.last_xy[rows] = state.poses[mask, :2]
 
     def step(self, current: np.ndarray, running: np.ndarray, actions: np.ndarray, reward: np.ndarray,
              info: dict[str, Any]) -> None:  # fmt: skip

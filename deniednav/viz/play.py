@@ -37,9 +37,10 @@ def check_display() -> None:
     if os.environ.get("SDL_VIDEODRIVER"):
         return  # the user chose a driver (``dummy`` for a headless test run)
     if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
-        raise PlayUnavailable("deniednav play needs a window, but there is no display here (neither DISPLAY nor "
-                           "WAYLAND_DISPLAY is set); run it on a desktop, or write episodes to a GIF with "
-                           "deniednav record")  # fmt: skip
+        raise PlayUnavailable(
+            "deniednav play needs a window, but there is no display here (neither DISPLAY nor WAYLAND_DISPLAY is "
+            "set); run it on a desktop, or write episodes to a GIF with deniednav record"
+        )
 
 
 def _pygame() -> Any:
@@ -72,7 +73,7 @@ def _loop(pygame: Any, env: Any, seed: int, speed: float, frames: int | None) ->
     from deniednav.viz.frames import agent_frame
 
     obs, _ = env.reset(seed=seed)
-    path, outcome, episodes, shown, hold = [env.poses[0, :2].copy()], Outcome.NONE, 1, 0, 0
+    path, outcome, episodes, shown, hold = [env.state.poses[0, :2].copy()], Outcome.NONE, 1, 0, 0
     screen, clock = None, pygame.time.Clock()
     while frames is None or shown < frames:
         quit_, restart = _events(pygame)
@@ -80,16 +81,16 @@ def _loop(pygame: Any, env: Any, seed: int, speed: float, frames: int | None) ->
             break
         if restart or (outcome != Outcome.NONE and hold >= END_FRAMES):
             obs, _ = env.reset(seed=seed + episodes)
-            path, outcome, episodes, hold = [env.poses[0, :2].copy()], Outcome.NONE, episodes + 1, 0
+            path, outcome, episodes, hold = [env.state.poses[0, :2].copy()], Outcome.NONE, episodes + 1, 0
         elif outcome == Outcome.NONE:
             pressed = pygame.key.get_pressed()
             action = action_from_keys(pressed[pygame.K_UP], pressed[pygame.K_LEFT], pressed[pygame.K_RIGHT])
             obs, _, terminated, truncated, info = env.step(action[None])
-            path.append(env.poses[0, :2].copy())
+            path.append(env.state.poses[0, :2].copy())
             outcome = Outcome(int(info["outcome"][0])) if terminated[0] or truncated[0] else Outcome.NONE
         else:
             hold += 1
-        image = agent_frame(env, obs, np.array(path), f"episode {episodes}: {KEYS}", outcome)
+        image = agent_frame(env.frame(0), obs, np.array(path), f"episode {episodes}: {KEYS}", outcome)
         if screen is None:
             screen = pygame.display.set_mode((image.shape[1], image.shape[0]))
             pygame.display.set_caption("deniednav play")

@@ -90,8 +90,14 @@ def test_a_zone_larger_than_the_map_or_outside_it_is_refused():
 
 def test_the_environment_denies_inside_its_further_zones():
     circle = {"sensor": "lidar", "shape": "circle", "radius": 2.0, "placement": "static", "center": [0.0, 0.0]}
-    blink = {"sensor": "camera", "width": 10.0, "placement": "static", "schedule": "intermittent", "on_s": 0.4,
-             "off_s": 0.4}  # fmt: skip
+    blink = {
+        "sensor": "camera",
+        "width": 10.0,
+        "placement": "static",
+        "schedule": "intermittent",
+        "on_s": 0.4,
+        "off_s": 0.4,
+    }
     env = DeniedNavVectorEnv(num_envs=32, modality="fusion", image_size=16, zones=[circle, blink], dt=0.2)
     env.reset(seed=3)
     actions = np.tile([0.5, 0.3], (32, 1))
@@ -106,8 +112,13 @@ def test_the_environment_denies_inside_its_further_zones():
 
 
 def test_zones_travel_through_configs_and_records():
-    config = make_train_config("ppo", "lidar", steps=100, preset="smoke",
-                               env={"zones": [{"sensor": "lidar", "shape": "circle", "radius": 1.0}]})  # fmt: skip
+    config = make_train_config(
+        "ppo",
+        "lidar",
+        steps=100,
+        preset="smoke",
+        env={"zones": [{"sensor": "lidar", "shape": "circle", "radius": 1.0}]},
+    )
     again = TrainConfig.from_dict(config.to_dict())
     assert again.env.zones == config.env.zones == (Zone("lidar", shape="circle", radius=1.0),)
     assert EnvConfig().zones == ()

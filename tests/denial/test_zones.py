@@ -4,15 +4,22 @@ import pytest
 from deniednav import DeniedNavEnv, DeniedNavVectorEnv
 from deniednav.denial import zones
 from deniednav.denial.lidar_effects import range_gaussian
-from deniednav.denial.zones import ZoneSpec
 
 INSIDE = (1.0, 1.0, 0.3)
 OUTSIDE = (-3.0, -0.5, 0.3)
 
 
 def first_obs(spawn, **kwargs):
-    env = DeniedNavEnv(modality="fusion", map="td3", goal="static", spawn_pose=spawn, zone_placement="static",
-                       zone_center=(1.5, 1.0), image_size=32, **kwargs)  # fmt: skip
+    env = DeniedNavEnv(
+        modality="fusion",
+        map="td3",
+        goal="static",
+        spawn_pose=spawn,
+        zone_placement="static",
+        zone_center=(1.5, 1.0),
+        image_size=32,
+        **kwargs,
+    )
     obs, info = env.reset(seed=0)
     return obs, info
 
@@ -32,8 +39,15 @@ def test_lidar_readings_change_only_inside_the_zone(effect):
 
 
 def test_gaussian_zone_reads_obstacles_close_everywhere():
-    env = DeniedNavVectorEnv(num_envs=200, map="empty", goal="static", goal_position=(3.0, 3.0),
-                             spawn_pose=(0.0, 0.0, 0.0), lidar_zone=3, zone_placement="static")  # fmt: skip
+    env = DeniedNavVectorEnv(
+        num_envs=200,
+        map="empty",
+        goal="static",
+        goal_position=(3.0, 3.0),
+        spawn_pose=(0.0, 0.0, 0.0),
+        lidar_zone=3,
+        zone_placement="static",
+    )
     obs, _ = env.reset(seed=0)
     sectors = obs[:, 4:] * 10
     assert np.all(sectors.mean(axis=0) < 2.5)  # the clean reading is 4.8 m or more everywhere
@@ -59,9 +73,9 @@ def test_edge_of_a_zone_is_inside():
 
 def test_zone_spec_validation():
     bounds = np.array([-5.0, 5.0, -5.0, 5.0])
-    ZoneSpec(10.0).validate(bounds, "lidar")
+    zones.check_side("lidar", 10.0, bounds)
     with pytest.raises(ValueError, match=r"lidar_zone=10\.5"):
-        ZoneSpec(10.5).validate(bounds, "lidar")
+        zones.check_side("lidar", 10.5, bounds)
 
 
 def test_random_zone_centres_stay_inside_the_map():

@@ -22,8 +22,16 @@ def run(**kwargs):
     return frames, infos
 
 
-@pytest.mark.parametrize("effect", ["dropout(probability=0.6)", "spoof(distance=0.3, first=0, last=19)", "freeze",
-                                    "delay(steps=2)", "range_gaussian(std=1)"])
+@pytest.mark.parametrize(
+    "effect",
+    [
+        "dropout(probability=0.6)",
+        "spoof(distance=0.3, first=0, last=19)",
+        "freeze",
+        "delay(steps=2)",
+        "range_gaussian(std=1)",
+    ],
+)
 def test_lidar_effects_act_only_inside_the_zone(effect):
     clean, _ = run(modality="lidar")
     denied, infos = run(modality="lidar", lidar_zone=5.0, lidar_effect=effect)
@@ -65,8 +73,17 @@ def test_camera_freeze_holds_the_last_image_from_outside():
     assert sum(info["in_camera_zone"].sum() for info in infos) > 5
 
 
-@pytest.mark.parametrize("effect", ["gaussian(std=60)", "random_erase", "blur(sigma=1)",
-                                    "brightness_contrast(brightness=0.5)", "jpeg(quality=5)", "delay(steps=1)"])
+@pytest.mark.parametrize(
+    "effect",
+    [
+        "gaussian(std=60)",
+        "random_erase",
+        "blur(sigma=1)",
+        "brightness_contrast(brightness=0.5)",
+        "jpeg(quality=5)",
+        "delay(steps=1)",
+    ],
+)
 def test_camera_effects_act_only_inside_the_zone(effect):
     clean, _ = run(modality="camera")
     denied, infos = run(modality="camera", camera_zone=7.0, camera_effect=effect)
@@ -121,8 +138,7 @@ def test_info_says_which_effect_denies_each_sensor():
     _, infos = run(modality="fusion", lidar_zone=5.0, camera_zone=3.0, goal_zone=7.0, camera_effect="jpeg")
     for info in infos:
         for sensor, effect in (("lidar", "gaussian"), ("camera", "jpeg"), ("goal", "goal_noise")):
-            np.testing.assert_array_equal(info[f"{sensor}_denied_by"],
-                                          np.where(info[f"in_{sensor}_zone"], effect, ""))  # fmt: skip
+            np.testing.assert_array_equal(info[f"{sensor}_denied_by"], np.where(info[f"in_{sensor}_zone"], effect, ""))
     assert any(info["camera_denied_by"].any() for info in infos)
 
 

@@ -58,15 +58,24 @@ def test_goal_vector_entries():
 
 def test_info_keys():
     _, info = gym.make("deniednav/Lidar-v0").reset(seed=0)
-    for key in ("outcome", "position", "yaw", "dist_to_goal", "angle_to_goal", "in_lidar_zone", "in_camera_zone",
-                "steps"):  # fmt: skip
+    for key in (
+        "outcome",
+        "position",
+        "yaw",
+        "dist_to_goal",
+        "angle_to_goal",
+        "in_lidar_zone",
+        "in_camera_zone",
+        "steps",
+    ):
         assert key in info
     assert info["outcome"] is Outcome.NONE and info["steps"] == 0 and info["position"].shape == (2,)
 
 
 def test_success_reward_and_outcome():
-    env = DeniedNavEnv(map="empty", goal="static", goal_position=(0.65, 0.0), spawn_pose=(0.0, 0.0, 0.0),
-                       wheel_ramp=False)  # fmt: skip
+    env = DeniedNavEnv(
+        map="empty", goal="static", goal_position=(0.65, 0.0), spawn_pose=(0.0, 0.0, 0.0), wheel_ramp=False
+    )
     env.reset(seed=0)
     _, reward, terminated, truncated, info = env.step([1.0, 0.0])
     assert (reward, terminated, truncated, info["outcome"]) == (1.0, True, False, Outcome.SUCCESS)
@@ -96,11 +105,19 @@ def test_collision_terminates():
 
 def test_success_is_checked_before_collision():
     # A goal right at the wall: the step that reaches it also touches the wall (the spawn keeps goal_radius from it).
-    env = DeniedNavEnv(map="empty", goal="static", goal_position=(4.72, 0.0), goal_radius=0.2,
-                       spawn_pose=(4.5, 0.0, 0.0), wheel_ramp=False)  # fmt: skip
+    env = DeniedNavEnv(
+        map="empty",
+        goal="static",
+        goal_position=(4.72, 0.0),
+        goal_radius=0.2,
+        spawn_pose=(4.5, 0.0, 0.0),
+        wheel_ramp=False,
+    )
     env.reset(seed=0)
-    poses, wheels = env.vector.poses.copy(), env.vector.wheels.copy()
-    assert advance_robots(poses, wheels, np.array([[1.0, 0.0]]), env.config.dt, env.vector.robot, env.vector.body)[0]
+    poses, wheels = env.vector.state.poses.copy(), env.vector.state.wheels.copy()
+    assert advance_robots(
+        poses, wheels, np.array([[1.0, 0.0]]), env.config.dt, env.vector.world.robot, env.vector.world.body
+    )[0]
     _, reward, _, _, info = env.step([1.0, 0.0])
     assert info["outcome"] is Outcome.SUCCESS and reward == 1.0
 
@@ -127,12 +144,16 @@ def test_random_spawns_goals_and_zones_follow_the_rules():
     env.reset(seed=1)
     from deniednav.sim.geometry import free_points
 
-    assert free_points(env.map, env.poses[:, 0], env.poses[:, 1]).all()
-    assert free_points(env.map, env.goals[:, 0], env.goals[:, 1]).all()
-    assert np.all(np.hypot(*(env.goals - env.poses[:, :2]).T) >= 4.0)
-    assert np.all(np.abs(env.lidar_centers) <= 5 - 1.5) and np.all(np.abs(env.camera_centers) <= 5 - 3.5)
-    assert np.std(env.poses[:, 2]) > 1.0 and np.std(env.lidar_centers) > 0.5  # the initial state is random
-    assert not np.allclose(env.lidar_centers, env.camera_centers)  # independent per sensor
+    assert free_points(env.world.map, env.state.poses[:, 0], env.state.poses[:, 1]).all()
+    assert free_points(env.world.map, env.state.goals[:, 0], env.state.goals[:, 1]).all()
+    assert np.all(np.hypot(*(env.state.goals - env.state.poses[:, :2]).T) >= 4.0)
+    assert np.all(np.abs(env.state.centers["lidar"]) <= 5 - 1.5) and np.all(
+        np.abs(env.state.centers["camera"]) <= 5 - 3.5
+    )
+    assert (
+        np.std(env.state.poses[:, 2]) > 1.0 and np.std(env.state.centers["lidar"]) > 0.5
+    )  # the initial state is random
+    assert not np.allclose(env.state.centers["lidar"], env.state.centers["camera"])  # independent per sensor
 
 
 def test_no_observation_entry_is_constant_and_robot_stays_in_the_map():
@@ -143,7 +164,7 @@ def test_no_observation_entry_is_constant_and_robot_stays_in_the_map():
     for _ in range(100):
         obs, *_ = env.step(rng.uniform([0, -1], [1, 1], (64, 2)))
         seen.append(obs)
-        assert np.all(np.abs(env.poses[:, :2]) < 5.35)
+        assert np.all(np.abs(env.state.poses[:, :2]) < 5.35)
     assert np.all(np.concatenate(seen).std(axis=0) > 0)
 
 
@@ -226,8 +247,15 @@ def test_unknown_keyword_is_named():
 def test_numpy_numbers_are_accepted_and_kept_as_plain_python_numbers():
     import yaml
 
-    env = DeniedNavEnv(map="empty", max_steps=np.int64(30), lidar_rays=np.int64(40), image_size=(np.int32(16), 24),
-                       dt=np.float32(0.25), lidar_zone=np.float32(2.0), goal_position=(np.float64(1.0), 2))  # fmt: skip
+    env = DeniedNavEnv(
+        map="empty",
+        max_steps=np.int64(30),
+        lidar_rays=np.int64(40),
+        image_size=(np.int32(16), 24),
+        dt=np.float32(0.25),
+        lidar_zone=np.float32(2.0),
+        goal_position=(np.float64(1.0), 2),
+    )
     c = env.config
     assert (c.max_steps, c.lidar_rays, c.image_shape, c.dt, c.lidar_zone) == (30, 40, (16, 24), 0.25, 2.0)
     assert type(c.max_steps) is int and type(c.image_size[0]) is int and type(c.dt) is float
@@ -243,8 +271,9 @@ def test_bool_is_still_not_a_number():
 def test_stepping_before_reset_or_after_the_episode_ended_needs_a_reset():
     from gymnasium.error import ResetNeeded
 
-    env = DeniedNavEnv(map="empty", goal="static", goal_position=(0.65, 0.0), spawn_pose=(0.0, 0.0, 0.0),
-                       wheel_ramp=False)  # fmt: skip
+    env = DeniedNavEnv(
+        map="empty", goal="static", goal_position=(0.65, 0.0), spawn_pose=(0.0, 0.0, 0.0), wheel_ramp=False
+    )
     with pytest.raises(ResetNeeded, match="reset"):
         env.step([0.0, 0.0])
     env.reset(seed=0)
@@ -266,8 +295,11 @@ def test_a_map_too_small_for_the_goal_distance_names_the_map_and_the_requirement
     room = tmp_path / "closet.toml"
     room.write_text('name = "closet"\nspawn_bounds = [-1.0, 1.0, -1.0, 1.0]\n')
     env = DeniedNavEnv(map=str(room))
-    with pytest.raises(SamplingError, match=r"map 'closet': no free spawn and goal points at least "
-                                            r"goal_min_distance=4 m apart"):  # fmt: skip
+    with pytest.raises(
+        SamplingError,
+        match=r"map 'closet': no free spawn and goal points at least "
+        r"goal_min_distance=4 m apart",
+    ):
         env.reset(seed=0)
     assert issubclass(SamplingError, ValueError)
     DeniedNavEnv(map=str(room), goal_min_distance=1.0).reset(seed=0)  # a reachable distance is fine
@@ -295,7 +327,9 @@ z = [0.0, 2.0]
     path.write_text(path.read_text().replace(rule, "clearance = 0.3"))
     env = DeniedNavVectorEnv(200, map=str(path))
     env.reset(seed=0)
-    assert (np.abs(env.poses[:, :2]) > 3.0).any(axis=1).all() and (np.abs(env.goals) > 3.0).any(axis=1).all()
+    assert (np.abs(env.state.poses[:, :2]) > 3.0).any(axis=1).all() and (np.abs(env.state.goals) > 3.0).any(
+        axis=1
+    ).all()
 
 
 def test_a_numpy_seed_seeds_like_the_python_int():

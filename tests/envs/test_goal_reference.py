@@ -20,12 +20,12 @@ def free_points_sample(m, rng, n):
 def test_the_first_episode_after_seeding_measures_from_its_spawn():
     env = DeniedNavVectorEnv(256, goal_reference="previous_pose")
     env.reset(seed=3)
-    assert (np.hypot(*(env.goals - env.poses[:, :2]).T) >= 4.0).all()
+    assert (np.hypot(*(env.state.goals - env.state.poses[:, :2]).T) >= 4.0).all()
     env.step(np.tile([1.0, 0.3], (256, 1)))
     env.reset(seed=3)  # seeding again starts afresh: the same first episodes as before
-    first = env.goals.copy()
+    first = env.state.goals.copy()
     env.reset(seed=3)
-    assert np.array_equal(env.goals, first)
+    assert np.array_equal(env.state.goals, first)
 
 
 @pytest.mark.parametrize("autoreset_mode", ["NextStep", "SameStep"])
@@ -36,8 +36,8 @@ def test_an_autoreset_measures_from_the_final_pose_of_the_episode_before(autores
     rng = np.random.default_rng(0)
     checked = 0
     for _ in range(40):
-        before = env.poses[:, :2].copy()
-        starting = env._needs_reset.copy()  # NEXT_STEP: these environments start a new episode in this step
+        before = env.state.poses[:, :2].copy()
+        starting = env.state.needs_reset.copy()  # NEXT_STEP: these environments start a new episode in this step
         _, _, terminated, truncated, info = env.step(rng.uniform([0, -1], [1, 1], (n, 2)))
         if autoreset_mode == "NextStep":
             rows = np.flatnonzero(starting)
@@ -46,7 +46,7 @@ def test_an_autoreset_measures_from_the_final_pose_of_the_episode_before(autores
             rows = np.flatnonzero(terminated | truncated)
             final = info["final_info"]["position"][rows] if len(rows) else before[rows]
         if len(rows):
-            assert (np.hypot(*(env.goals[rows] - final).T) >= 4.0).all()
+            assert (np.hypot(*(env.state.goals[rows] - final).T) >= 4.0).all()
             checked += len(rows)
     assert checked > 200
 
@@ -56,7 +56,7 @@ def test_the_spawn_rule_keeps_every_goal_4_m_from_the_new_spawn():
     env.reset(seed=1)
     for _ in range(10):
         env.step(np.tile(STOP, (128, 1)))
-        assert (np.hypot(*(env.goals - env.poses[:, :2]).T) >= 4.0).all()
+        assert (np.hypot(*(env.state.goals - env.state.poses[:, :2]).T) >= 4.0).all()
 
 
 def test_the_share_of_goals_near_the_spawn_is_what_the_rule_gives():
@@ -70,7 +70,7 @@ def test_the_share_of_goals_near_the_spawn_is_what_the_rule_gives():
     for _ in range(rounds):
         env.step(np.tile(STOP, (n, 1)))  # NEXT_STEP: the step after a timeout starts the next episode
         env.step(np.tile(STOP, (n, 1)))
-        near.append(np.hypot(*(env.goals - env.poses[:, :2]).T) < 4.0)
+        near.append(np.hypot(*(env.state.goals - env.state.poses[:, :2]).T) < 4.0)
     share = np.mean(near)
     m = load_map("td3")
     rng = np.random.default_rng(0)
@@ -90,7 +90,7 @@ def test_the_single_env_measures_from_where_its_last_episode_ended():
             _, _, terminated, truncated, info = env.step(np.array([1.0, 0.5]))
         final = np.asarray(info["position"])
         env.reset()
-        assert np.hypot(*(np.asarray(env.vector.goals[0]) - final)) >= 4.0
+        assert np.hypot(*(np.asarray(env.vector.state.goals[0]) - final)) >= 4.0
 
 
 def test_goal_reference_is_checked():

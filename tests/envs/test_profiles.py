@@ -42,8 +42,9 @@ def test_the_gymnasium_ids_take_a_profile():
     assert gym.make("deniednav/Lidar-v0").unwrapped.vector.config.profile == "reference"
     env = gym.make("deniednav/Lidar-v0", profile="strict")
     assert env.unwrapped.vector.config.dt == 0.2
-    vec = gym.make_vec("deniednav/Camera-v0", num_envs=2, vectorization_mode="vector_entry_point", profile="strict",
-                       image_size=16)  # fmt: skip
+    vec = gym.make_vec(
+        "deniednav/Camera-v0", num_envs=2, vectorization_mode="vector_entry_point", profile="strict", image_size=16
+    )
     assert vec.config.goal_reference == "spawn"
 
 

@@ -45,8 +45,9 @@ def test_make_vec_equals_n_single_envs(env_id):
 
 
 def test_same_step_autoreset_reports_final_observation():
-    env = DeniedNavVectorEnv(num_envs=8, autoreset_mode="SameStep", map="empty", goal="static",
-                             goal_position=(3.0, 3.0))  # fmt: skip
+    env = DeniedNavVectorEnv(
+        num_envs=8, autoreset_mode="SameStep", map="empty", goal="static", goal_position=(3.0, 3.0)
+    )
     env.reset(seed=0)
     for _ in range(50):
         obs, reward, terminated, truncated, info = env.step(np.tile([0.0, 1.0], (8, 1)))
@@ -60,12 +61,12 @@ def test_same_step_autoreset_reports_final_observation():
 def test_reset_mask_and_seed_list():
     env = DeniedNavVectorEnv(num_envs=3)
     env.reset(seed=[5, 6, 7])
-    before = env.poses.copy()
+    before = env.state.poses.copy()
     env.reset(options={"reset_mask": np.array([False, True, False])})
-    assert np.array_equal(before[[0, 2]], env.poses[[0, 2]]) and not np.array_equal(before[1], env.poses[1])
+    assert np.array_equal(before[[0, 2]], env.state.poses[[0, 2]]) and not np.array_equal(before[1], env.state.poses[1])
     single = DeniedNavEnv()
     single.reset(seed=6)
-    assert np.array_equal(single.vector.poses[0], before[1])
+    assert np.array_equal(single.vector.state.poses[0], before[1])
 
 
 def test_step_before_reset_and_bad_shapes():

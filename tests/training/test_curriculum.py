@@ -5,6 +5,7 @@ import pytest
 
 from deniednav.agents.vec_env import DeniedNavSB3VecEnv
 from deniednav.envs.vector_env import DeniedNavVectorEnv
+from deniednav.sensors.kinds import SENSORS, Sensor
 from deniednav.training.train import train
 
 from ..support.tiny import tiny_config
@@ -15,11 +16,11 @@ def test_zone_scale_shrinks_every_zone_and_is_checked():
     env.reset(seed=0)
     full = env.zone_flags()[0].sum()
     env.set_zone_scale(0.5)
-    assert (env.lidar_zone.side, env.camera_zone.side, env.goal_zone.side) == (3.0, 2.0, 1.0)
+    assert tuple(env.world.square_side(s) for s in SENSORS) == (3.0, 2.0, 1.0)
     env.set_zone_scale(0.0)
-    assert not env.lidar_zone.active and not env.zone_flags()[0].any()
+    assert env.world.zones[Sensor.LIDAR].square is None and not env.zone_flags()[0].any()
     env.set_zone_scale(1.0)
-    assert env.lidar_zone.side == 6.0 and env.zone_flags()[0].sum() == full
+    assert env.world.square_side(Sensor.LIDAR) == 6.0 and env.zone_flags()[0].sum() == full
     with pytest.raises(ValueError, match=r"scale must be a number in \[0, 1\]"):
         env.set_zone_scale(1.5)
 

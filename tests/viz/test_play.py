@@ -29,6 +29,7 @@ def test_headless_play_refuses_with_a_clear_message(monkeypatch, capsys):
 
 def test_the_loop_runs_on_the_dummy_video_driver(monkeypatch):
     monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")
-    episodes = play(EnvConfig(modality="fusion", image_size=16, lidar_zone=5.0, camera_zone=5.0), speed=1000.0,
-                    frames=4)  # fmt: skip
+    episodes = play(
+        EnvConfig(modality="fusion", image_size=16, lidar_zone=5.0, camera_zone=5.0), speed=1000.0, frames=4
+    )
     assert episodes == 1  # no key held: the robot waits, and the episode goes on
