@@ -45,7 +45,7 @@ def draw_map(ax: Axes, m: Map, keepout: bool = True) -> None:
         for r in m.keepout:
             x0, x1 = max(r.x0, b.x0 - 1), min(r.x1, b.x1 + 1)
             y0, y1 = max(r.y0, b.y0 - 1), min(r.y1, b.y1 + 1)
-            hatched = {"fc": "none", "ec": "#9a9a9a", "hatch": "///", "lw": 0.4, "zorder": 1}
+            hatched: dict[str, Any] = {"fc": "none", "ec": "#9a9a9a", "hatch": "///", "lw": 0.4, "zorder": 1}
             ax.add_patch(mpatches.Rectangle((x0, y0), x1 - x0, y1 - y0, **hatched))
     for box in m.boxes:
         alpha = 0.45 if box.z0 > 0.288 or box.z1 < 0.288 else 1.0
@@ -68,7 +68,7 @@ def draw_zone(ax: Axes, center: np.ndarray, side: float, colour: str, label: str
     if side <= 0:
         return
     corner = (center[0] - side / 2, center[1] - side / 2)
-    style = {"fc": colour, "alpha": 0.18, "ec": colour, "lw": 1.2, "zorder": 2, "label": label}
+    style: dict[str, Any] = {"fc": colour, "alpha": 0.18, "ec": colour, "lw": 1.2, "zorder": 2, "label": label}
     ax.add_patch(mpatches.Rectangle(corner, side, side, **style))
 
 
@@ -112,7 +112,9 @@ def draw_frame(ax: Axes, frame: Frame, sectors: np.ndarray | None = None) -> Non
     for zone in frame.zones:
         draw_zone_view(ax, zone)
     goal = frame.goal
-    ax.add_patch(mpatches.Circle(goal, frame.goal_radius, fc=GOAL_COLOUR, alpha=0.25, ec=GOAL_COLOUR, zorder=4))
+    ax.add_patch(
+        mpatches.Circle((goal[0], goal[1]), frame.goal_radius, fc=GOAL_COLOUR, alpha=0.25, ec=GOAL_COLOUR, zorder=4)
+    )
     ax.plot(*goal, marker="*", color=GOAL_COLOUR, ms=12, mec="black", mew=0.5, zorder=7, ls="none", label="goal")
     draw_lidar(ax, frame.pose, frame.lidar if sectors is None else sectors)
     draw_robot(ax, frame.pose)

@@ -244,10 +244,12 @@ class DeniedNavVectorEnv(VectorEnv):
         place); ``record`` marks the rows whose clean readings the memory keeps (a step, or the new episodes of a
         reset), ``fresh`` those starting an episode."""
         flags = {str(sensor): coverage.inside[sensor] for sensor in SENSORS}
-        denied = Denied(envs=envs, **flags, severity=coverage.severity, record=record, fresh=fresh)
-        p = part
-        sensors = self.world.sensors
-        return sensors.observe(p.poses, p.goals, p.prev_actions, p.dist, p.angle, denied, p.sensor_stream, self.memory)
+        severity = {str(sensor): coverage.severity[sensor] for sensor in SENSORS}
+        denied = Denied(envs=envs, **flags, severity=severity, record=record, fresh=fresh)
+        p, memory = part, self.memory
+        return self.world.sensors.observe(
+            p.poses, p.goals, p.prev_actions, p.dist, p.angle, denied, p.sensor_stream, memory
+        )
 
     def _info(self, coverage: Coverage) -> dict[str, Any]:
         s = self.state
