@@ -11,10 +11,14 @@ __version__ = "0.1.0"
 register_envs()
 
 _LAZY = {
-    "train": "training.train", "TrainConfig": "training.config", "make_train_config": "training.config",
-    "evaluate": "training.evaluate", "record": "training.evaluate", "EvalSpec": "evaluation.spec",
+    "train": "training.train",
+    "TrainConfig": "training.config",
+    "make_train_config": "training.config",
+    "evaluate": "training.evaluate",
+    "record": "training.evaluate",
+    "EvalSpec": "evaluation.spec",
     "write_report": "analysis.report",
-}  # fmt: skip
+}
 """Training, evaluation and report names, imported on first use so that ``import deniednav`` does not load
 PyTorch."""
 
@@ -27,5 +31,19 @@ def __getattr__(name: str) -> Any:
     raise AttributeError(f"module 'deniednav' has no attribute {name!r}")
 
 
-__all__ = ["ENV_IDS", "DeniedNavEnv", "DeniedNavVectorEnv", "EnvConfig", "EvalSpec", "Outcome", "TrainConfig",
-           "__version__", "evaluate", "load_map", "make_train_config", "record", "train", "write_report"]  # fmt: skip
+__all__ = [
+    "ENV_IDS",
+    "DeniedNavEnv",
+    "DeniedNavVectorEnv",
+    "EnvConfig",
+    "EvalSpec",
+    "Outcome",
+    "TrainConfig",
+    "__version__",
+    "evaluate",
+    "load_map",
+    "make_train_config",
+    "record",
+    "train",
+    "write_report",
+]
