@@ -95,7 +95,8 @@ def check_writable(directory: Path | str, flag: str, value: Path | str | None = 
     try:
         fd, probe = tempfile.mkstemp(prefix=".deniednav-probe-", dir=existing)
     except OSError as exc:
-        raise NotWritableError(f"{given}: cannot create a file in {existing} ({exc.strerror}); "
-                               f"pick another {flag}") from exc  # fmt: skip
+        raise NotWritableError(
+            f"{given}: cannot create a file in {existing} ({exc.strerror}); pick another {flag}"
+        ) from exc
     os.close(fd)
     os.unlink(probe)

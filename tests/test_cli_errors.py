@@ -34,8 +34,10 @@ def test_disk_full_is_one_line_naming_the_path(tmp_path, capsys, monkeypatch):
 
     monkeypatch.setattr("deniednav.viz.topdown.render_overview", full)
     assert main([*RENDER, "--out", str(out)]) == 2
-    assert error_line(capsys) == (f"deniednav render: error: could not write ({out}): {os.strerror(errno.ENOSPC)}; "
-                                  "free some space and run the command again")  # fmt: skip
+    assert error_line(capsys) == (
+        f"deniednav render: error: could not write ({out}): {os.strerror(errno.ENOSPC)}; "
+        "free some space and run the command again"
+    )
 
 
 def test_permission_error_names_both_paths_of_a_rename(tmp_path, capsys, monkeypatch):
@@ -58,8 +60,9 @@ def test_an_output_below_a_file_is_refused_before_the_work(tmp_path, capsys, mon
     monkeypatch.setattr("deniednav.viz.topdown.render_overview", lambda *a, **k: pytest.fail("rendered"))
     assert main([*RENDER, "--out", str(tmp_path / "file" / "r.png")]) == 2
     file = tmp_path / "file"
-    assert error_line(capsys) == (f"deniednav render: error: --out {file / 'r.png'}: {file} is a file, not a "
-                                  "directory; pick another --out")  # fmt: skip
+    assert error_line(capsys) == (
+        f"deniednav render: error: --out {file / 'r.png'}: {file} is a file, not a directory; pick another --out"
+    )
 
 
 def test_train_into_an_unwritable_out_is_refused_before_training(tmp_path, capsys, monkeypatch):
@@ -107,8 +110,9 @@ def test_a_map_without_room_for_the_goal_distance_is_one_line(tmp_path, capsys):
     room.write_text('name = "closet"\nspawn_bounds = [-1.0, 1.0, -1.0, 1.0]\n')
     assert main(["render", "--map", str(room), "--out", str(tmp_path / "r.png")]) == 2
     line = error_line(capsys)
-    assert line.startswith("deniednav render: error: map 'closet': no free spawn and goal points at least "
-                           "goal_min_distance=4 m apart")  # fmt: skip
+    assert line.startswith(
+        "deniednav render: error: map 'closet': no free spawn and goal points at least goal_min_distance=4 m apart"
+    )
 
 
 # ------------------------------------------------------------------------------------------------ Ctrl-C
@@ -122,8 +126,9 @@ def test_ctrl_c_on_train_says_how_to_resume(tmp_path, capsys, monkeypatch):
     monkeypatch.setattr("deniednav.training.train.train", interrupt)
     run = tmp_path / "run"
     assert main(["train", "--algo", "td3", "--out", str(run), "--steps", "100"]) == 130
-    assert error_line(capsys) == (f"deniednav train: interrupted; {run} keeps its last checkpoint; continue with: "
-                                  f"deniednav train --resume {run}")  # fmt: skip
+    assert error_line(capsys) == (
+        f"deniednav train: interrupted; {run} keeps its last checkpoint; continue with: deniednav train --resume {run}"
+    )
 
 
 def test_ctrl_c_on_evaluate_says_what_was_kept(tmp_path, capsys, monkeypatch):
@@ -136,8 +141,9 @@ def test_ctrl_c_on_run_names_the_store(tmp_path, capsys, monkeypatch):
     monkeypatch.setattr("deniednav.suites.runner.run_suite", interrupt)
     store = tmp_path / "store"
     assert main(["run", "main", "--store", str(store)]) == 130
-    assert error_line(capsys) == (f"deniednav run: interrupted; the finished jobs are kept in the store {store}; run "
-                                  "the same command to continue")  # fmt: skip
+    assert error_line(capsys) == (
+        f"deniednav run: interrupted; the finished jobs are kept in the store {store}; run the same command to continue"
+    )
 
 
 # ----------------------------------------------------------------------------------------- flag ranges
@@ -212,9 +218,11 @@ def test_a_full_disk_without_a_path_names_the_output_and_how_to_go_on(tmp_path, 
     monkeypatch.setattr("deniednav.training.train.train", full)
     out = tmp_path / "run"
     assert main(["train", "--algo", "ppo", "--steps", "64", "--preset", "smoke", "--out", str(out)]) == 2
-    assert error_line(capsys) == (f"deniednav train: error: could not write (under {out}): "
-                                  f"{os.strerror(errno.ENOSPC)}; free some space, then: {out} keeps its last "
-                                  f"checkpoint; continue with: deniednav train --resume {out}")  # fmt: skip
+    assert error_line(capsys) == (
+        f"deniednav train: error: could not write (under {out}): "
+        f"{os.strerror(errno.ENOSPC)}; free some space, then: {out} keeps its last "
+        f"checkpoint; continue with: deniednav train --resume {out}"
+    )
 
 
 def test_render_wants_a_png_name_and_leaves_no_partial_file(tmp_path, capsys, monkeypatch):
@@ -234,9 +242,11 @@ def test_render_wants_a_png_name_and_leaves_no_partial_file(tmp_path, capsys, mo
 def test_report_into_a_figures_folder_that_is_a_file_is_one_clear_line(tmp_path, capsys):
     (tmp_path / "d_figures").write_text("mine")
     assert main(["report", str(tmp_path), "--out", str(tmp_path / "d.html")]) == 2
-    assert error_line(capsys) == (f"deniednav report: error: {tmp_path / 'd_figures'} is a file; the report at "
-                                  f"{tmp_path / 'd.html'} keeps its figures in a folder of that name: move the file "
-                                  "away, or choose another --out")  # fmt: skip
+    assert error_line(capsys) == (
+        f"deniednav report: error: {tmp_path / 'd_figures'} is a file; the report at "
+        f"{tmp_path / 'd.html'} keeps its figures in a folder of that name: move the file "
+        "away, or choose another --out"
+    )
     (tmp_path / "afile").write_text("mine")
     assert main(["report", str(tmp_path), "--out", str(tmp_path / "afile" / "x.html")]) == 2
     assert "is a file, not a directory; pick another --out" in error_line(capsys)

@@ -68,14 +68,22 @@ def _series(summary: pd.DataFrame, regimes: pd.Series) -> dict[str, str]:
     for _, rows in summary.drop_duplicates("policy_id").groupby(regimes):
         labels = series_labels(rows)
         shared |= {str(a) for p, a in zip(rows["policy_id"], rows["algo"], strict=True) if labels[str(p)] != a}
-    return {str(p): str(p) if (a in shared or not a) else str(a)
-            for p, a in zip(summary["policy_id"], summary["algo"], strict=True)}  # fmt: skip
+    return {
+        str(p): str(p) if (a in shared or not a) else str(a)
+        for p, a in zip(summary["policy_id"], summary["algo"], strict=True)
+    }
 
 
 def _panel(
-    ax: Axes, rows: pd.DataFrame, zones: list[float], width: float, columns: tuple[str, str],
-    labels: dict[str, str], colours: dict[str, int], ordered: bool = False,
-) -> None:  # fmt: skip
+    ax: Axes,
+    rows: pd.DataFrame,
+    zones: list[float],
+    width: float,
+    columns: tuple[str, str],
+    labels: dict[str, str],
+    colours: dict[str, int],
+    ordered: bool = False,
+) -> None:
     """One bar call per series, centred on each zone (in ``labels``' order if ``ordered``, else sorted by label);
     ``colours`` (label -> palette index) spans the panels."""
     mean, se = columns
@@ -89,9 +97,18 @@ def _panel(
         x = [zones.index(z) + (i + 0.5 - len(series) / 2) * width for z in own["eval_zone"]]
         style = series_style(colours.setdefault(label, len(colours)))
         mean_of_seeds = "seed_mean" in own and bool(own["seed_mean"].fillna(False).astype(bool).all())
-        ax.bar(x, own[mean].to_numpy(), width * 0.92, yerr=own[se].to_numpy(), label=label, color=style["color"],
-               hatch="///" if mean_of_seeds else None, edgecolor="white" if mean_of_seeds else None, capsize=2.5,
-               error_kw={"elinewidth": 0.9, "ecolor": "#333333"})  # fmt: skip
+        ax.bar(
+            x,
+            own[mean].to_numpy(),
+            width * 0.92,
+            yerr=own[se].to_numpy(),
+            label=label,
+            color=style["color"],
+            hatch="///" if mean_of_seeds else None,
+            edgecolor="white" if mean_of_seeds else None,
+            capsize=2.5,
+            error_kw={"elinewidth": 0.9, "ecolor": "#333333"},
+        )
     ax.set_xticks(range(len(zones)), [side_label(z) for z in zones])
     ax.grid(False, axis="x")
 
@@ -115,5 +132,7 @@ def _check(summary: pd.DataFrame, columns: list[str]) -> None:
     dup = summary[summary.duplicated(subset=["policy_id", "eval_zone"], keep=False)]
     if not dup.empty:
         first = dup.iloc[0]
-        raise ValueError(f"policy {first['policy_id']!r} has several conditions at eval zone {first['eval_zone']}: "
-                         "pass one study group (studies.study_groups) to success_bars")  # fmt: skip
+        raise ValueError(
+            f"policy {first['policy_id']!r} has several conditions at eval zone {first['eval_zone']}: "
+            "pass one study group (studies.study_groups) to success_bars"
+        )

@@ -88,8 +88,7 @@ class Page:
             "<tr>" + "".join(_cell(c) for c in row) + "</tr>" for row in table.rows
         )  # one row per line would bloat big tables for no reader
         self.html_parts.append(f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>")
-        lines = ["| " + " | ".join(md_escape(h) for h in table.header) + " |",
-                 "|" + "---|" * len(table.header)]  # fmt: skip
+        lines = ["| " + " | ".join(md_escape(h) for h in table.header) + " |", "|" + "---|" * len(table.header)]
         lines += ["| " + " | ".join(md_escape(c) for c in row) + " |" for row in table.rows]
         self.md_parts.append("\n".join(lines))
 
@@ -107,8 +106,7 @@ class Page:
             f'src="data:image/png;base64,{data}"><figcaption>{html.escape(caption)}</figcaption></figure>'
         )
         alt = md_inline(caption)
-        self.md_parts.append(f"![{alt}]({self.md_prefix}/{png.name})\n\n"
-                             f"{alt} ([SVG]({self.md_prefix}/{svg.name}))")  # fmt: skip
+        self.md_parts.append(f"![{alt}]({self.md_prefix}/{png.name})\n\n{alt} ([SVG]({self.md_prefix}/{svg.name}))")
         return name
 
     def details(self, summary: str, blocks: list[tuple[str, str]]) -> None:
@@ -122,9 +120,11 @@ class Page:
 
     def render_html(self, title: str) -> str:
         body = "\n".join(self.html_parts)
-        return (f'<!DOCTYPE html>\n<html lang="en">\n<head>\n<meta charset="utf-8">\n'
-                f"<title>{html.escape(title)}</title>\n<style>{CSS}</style>\n</head>\n<body>\n"
-                f"<h1>{html.escape(title)}</h1>\n{body}\n</body>\n</html>\n")  # fmt: skip
+        return (
+            f'<!DOCTYPE html>\n<html lang="en">\n<head>\n<meta charset="utf-8">\n'
+            f"<title>{html.escape(title)}</title>\n<style>{CSS}</style>\n</head>\n<body>\n"
+            f"<h1>{html.escape(title)}</h1>\n{body}\n</body>\n</html>\n"
+        )
 
     def render_markdown(self, title: str) -> str:
         return f"# {title}\n\n" + "\n\n".join(self.md_parts) + "\n"

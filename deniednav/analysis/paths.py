@@ -25,8 +25,11 @@ from deniednav.viz.topdown import (
 
 PATH_COLOUR = "#3a3a3a"
 OUTCOME_MARKERS = {"SUCCESS": "o", "COLLISION": "o", "TIMEOUT": "X"}
-ZONES = (("lidar", LIDAR_ZONE_COLOUR, "Lidar zone"), ("camera", CAMERA_ZONE_COLOUR, "camera zone"),
-         ("goal", GOAL_ZONE_COLOUR, "goal zone"))  # fmt: skip
+ZONES = (
+    ("lidar", LIDAR_ZONE_COLOUR, "Lidar zone"),
+    ("camera", CAMERA_ZONE_COLOUR, "camera zone"),
+    ("goal", GOAL_ZONE_COLOUR, "goal zone"),
+)
 PANEL_COLUMNS = 2
 """Path panels per row: wide enough to read a path, square enough for a page."""
 CONDITION = ("eval_map", "zone_placement", "denied", "eval_goal", "lidar_effect", "camera_effect", "goal_effect")
@@ -49,13 +52,15 @@ def select_episodes(
         mask &= episodes[column] == value
     chosen = episodes[mask]
     if chosen.empty:
-        raise ValueError(f"no episodes of policy {policy_id!r} at eval zone {eval_zone}, repeat {repeat}"
-                         + (f" with {dict(condition)}" if condition else ""))  # fmt: skip
+        where = f" with {dict(condition)}" if condition else ""
+        raise ValueError(f"no episodes of policy {policy_id!r} at eval zone {eval_zone}, repeat {repeat}{where}")
     fixed = [c for c in (*CONDITION, SOURCE) if c in chosen.columns]
     variants = chosen[fixed].drop_duplicates()
     if len(variants) > 1:
-        raise ValueError(f"policy {policy_id!r} at eval zone {eval_zone} has {len(variants)} conditions "
-                         f"({variants.to_dict('records')}); pick one with condition=...")  # fmt: skip
+        raise ValueError(
+            f"policy {policy_id!r} at eval zone {eval_zone} has {len(variants)} conditions "
+            f"({variants.to_dict('records')}); pick one with condition=..."
+        )
     return chosen.sort_values("episode")
 
 
@@ -74,8 +79,8 @@ def path_plot(
     fig = new_figure(5.0, 5.4)
     ax = fig.add_subplot()
     counts = draw_paths(ax, chosen, steps)
-    ax.set_title(title or f"{policy_id}, eval {side_label(eval_zone)} m on {chosen['eval_map'].iloc[0]}\n"
-                 + _counts_text(counts))  # fmt: skip
+    where = f"{policy_id}, eval {side_label(eval_zone)} m on {chosen['eval_map'].iloc[0]}"
+    ax.set_title(title or f"{where}\n{_counts_text(counts)}")
     _legend(ax)
     return fig
 
@@ -134,9 +139,19 @@ def draw_paths(ax: Axes, episodes: pd.DataFrame, steps: pd.DataFrame) -> dict[st
         ends = np.array([t[-1] for t, o in zip(tracks, episodes["outcome"], strict=True) if o == outcome])
         counts[outcome] = len(ends)
         if len(ends):
-            ax.plot(ends[:, 0], ends[:, 1], ls="none", marker=OUTCOME_MARKERS.get(outcome, "s"), ms=5, mec="white",
-                    mew=0.4, color=OUTCOME_COLOURS.get(outcome, "black"), zorder=8, gid=f"end-{outcome}",
-                    label=OUTCOME_NAMES.get(outcome, outcome.lower()))  # fmt: skip
+            ax.plot(
+                ends[:, 0],
+                ends[:, 1],
+                ls="none",
+                marker=OUTCOME_MARKERS.get(outcome, "s"),
+                ms=5,
+                mec="white",
+                mew=0.4,
+                color=OUTCOME_COLOURS.get(outcome, "black"),
+                zorder=8,
+                gid=f"end-{outcome}",
+                label=OUTCOME_NAMES.get(outcome, outcome.lower()),
+            )
     return counts
 
 
@@ -174,19 +189,36 @@ def _draw_zones(ax: Axes, episodes: pd.DataFrame, sensor: str, colour: str, labe
     if zones.empty:
         return
     alpha = min(0.18, 0.8 / len(zones))  # many overlapping zones add up to a density, not a solid block
-    squares = [np.array([[x - h, y - h], [x + h, y - h], [x + h, y + h], [x - h, y + h]])
-               for s, x, y in zones.itertuples(index=False) for h in [s / 2]]  # fmt: skip
-    ax.add_collection(PolyCollection(squares, facecolors=colour, edgecolors="none", alpha=alpha, zorder=2,
-                                     gid=f"{sensor}-zones"), autolim=False)  # fmt: skip
+    squares = [_square(x, y, side / 2) for side, x, y in zones.itertuples(index=False)]
+    zone_patches = PolyCollection(
+        squares, facecolors=colour, edgecolors="none", alpha=alpha, zorder=2, gid=f"{sensor}-zones"
+    )
+    ax.add_collection(zone_patches, autolim=False)
     ax.fill([], [], color=colour, alpha=0.3, label=label)  # the legend's swatch: one faint square is invisible
+
+
+def _square(x: float, y: float, h: float) -> np.ndarray:
+    """The corners of the square of half-side ``h`` centred on ``(x, y)``, counter-clockwise."""
+    return np.array([[x - h, y - h], [x + h, y - h], [x + h, y + h], [x - h, y + h]])
 
 
 def _draw_goals(ax: Axes, episodes: pd.DataFrame) -> None:
     goals = episodes[["goal_x", "goal_y"]].round(6).drop_duplicates()
     one = len(goals) == 1  # a static goal is drawn large, random goals as a faint scatter
-    ax.plot(goals["goal_x"], goals["goal_y"], ls="none", marker="*", ms=12 if one else 5, color=GOAL_COLOUR,
-            mec="black", mew=0.4 if one else 0.0, alpha=1.0 if one else 0.6, zorder=7, gid="goal",
-            label="goal")  # fmt: skip
+    ax.plot(
+        goals["goal_x"],
+        goals["goal_y"],
+        ls="none",
+        marker="*",
+        ms=12 if one else 5,
+        color=GOAL_COLOUR,
+        mec="black",
+        mew=0.4 if one else 0.0,
+        alpha=1.0 if one else 0.6,
+        zorder=7,
+        gid="goal",
+        label="goal",
+    )
 
 
 def _counts_text(counts: dict[str, int]) -> str:

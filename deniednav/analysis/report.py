@@ -35,10 +35,14 @@ DEFAULT_WINDOW = 100
 
 
 def write_report(
-    results_dir: Path, out: Path, window: int = DEFAULT_WINDOW, progress: bool = False,
-    sources: Sequence[Path] | None = None, path_policies: Collection[str] | None = None,
+    results_dir: Path,
+    out: Path,
+    window: int = DEFAULT_WINDOW,
+    progress: bool = False,
+    sources: Sequence[Path] | None = None,
+    path_policies: Collection[str] | None = None,
     jobs: tuple[str, Table] | None = None,
-) -> tuple[Path, Path]:  # fmt: skip
+) -> tuple[Path, Path]:
     """Write the report of every results directory at or under ``results_dir``; return ``(html, markdown)``.
 
     ``out`` (must end in ``.html``) is one self-contained page, figures embedded as base64 PNG, each
@@ -57,8 +61,10 @@ def write_report(
         raise ValueError(f"the report must be an .html file, got {out}")
     check_writable(out.parent, "--out", out)
     if figures_dir(out).exists() and not figures_dir(out).is_dir():
-        raise FileExistsError(f"{figures_dir(out)} is a file; the report at {out} keeps its figures in a folder of "
-                              "that name: move the file away, or choose another --out")  # fmt: skip
+        raise FileExistsError(
+            f"{figures_dir(out)} is a file; the report at {out} keeps its figures in a folder of "
+            "that name: move the file away, or choose another --out"
+        )
     results = load_results(Path(results_dir), sources)
     files = ReportFiles(out)
     files.check([files.html, files.markdown])  # before the slow part; the figures once drawn, before any is moved
@@ -88,8 +94,10 @@ def write_report(
 
 def _overview(page: Page, results: Results, root: Path) -> None:
     page.heading(2, "Policies")
-    page.text(f"{len(results.policies)} policies, {len(results.episodes)} evaluation episodes, from "
-              f"{len(results.sources)} results directories under {root}.")  # fmt: skip
+    page.text(
+        f"{len(results.policies)} policies, {len(results.episodes)} evaluation episodes, from "
+        f"{len(results.sources)} results directories under {root}."
+    )
     page.table(overview_table(results.policies))
 
 
@@ -99,23 +107,28 @@ def _success_sections(page: Page, results: Results) -> None:
     for group in study_groups(results.summary):
         s = group.summary
         page.heading(3, group.title)
-        page.text(f"Mean over {_span(s['repeats'])} repeats of {_span(s['episodes'] // s['repeats'])} episodes per "
-                  "condition; error bars and ± are the standard error across repeats. One panel per training regime "
-                  "(the training zone of the sensor the evaluation denies).")  # fmt: skip
+        page.text(
+            f"Mean over {_span(s['repeats'])} repeats of {_span(s['episodes'] // s['repeats'])} episodes per "
+            "condition; error bars and ± are the standard error across repeats. One panel per training regime "
+            "(the training zone of the sensor the evaluation denies)."
+        )
         seeded = with_seed_means(s, seeds)
         labels = None
         if len(seeded) > len(s):
             labels = seed_labels(seeded, seeds)
-            page.text("Policies that differ only in their training seed are drawn seed by seed, then as a hatched bar "
-                      "'mean of N seeds': the mean over the seeds, its error bar the standard deviation across seeds "
-                      "(not the standard error across repeats).")  # fmt: skip
+            page.text(
+                "Policies that differ only in their training seed are drawn seed by seed, then as a hatched bar "
+                "'mean of N seeds': the mean over the seeds, its error bar the standard deviation across seeds "
+                "(not the standard error across repeats)."
+            )
         fig = success_bars(seeded, title=group.title, labels=labels)
         page.figure(f"success_{group.title}", fig, f"Success rate: {group.title}")
         page.table(success_table(s))
         table = seed_table(s, seeds)
         if table is not None:
-            page.text("Across training seeds: the success of each seed, in seed order, and their mean ± standard "
-                      "deviation.")  # fmt: skip
+            page.text(
+                "Across training seeds: the success of each seed, in seed order, and their mean ± standard deviation."
+            )
             page.table(table)
 
 
@@ -125,17 +138,21 @@ def _robustness_section(page: Page, results: Results) -> None:
     if frame.empty:
         return
     page.heading(2, "Robustness under denial")
-    page.text("Each episode under denial is paired with the clean episode (eval zone 0) of the same condition, "
-              "repeat and index: same spawn and goal. Relative success is the success rate under denial over the "
-              "paired clean success rate; clean successes kept is the share of paired clean successes that also "
-              "succeed under denial (new successes cannot make up for lost ones). Success AUC is the area under "
-              "success against zone side, 0 included, over the largest side (1 = always succeeds). Crashes are "
-              "split by where they ended, inside or outside a zone, and failures into crashes (risky) and timeouts "
-              "(safe). These are means ± standard error across repeats.")  # fmt: skip
-    page.text("Blind distance is the mean distance an episode drives inside the denied sensor's zone [m]. After "
-              f"leaving a zone, steps to recover counts the steps until the distance to the goal is {RECOVERY_M:g} m "
-              "below its value at the exit, over the exits that recovered before the episode ended; exits recovered "
-              "is their share. These are pooled over all episodes.")  # fmt: skip
+    page.text(
+        "Each episode under denial is paired with the clean episode (eval zone 0) of the same condition, "
+        "repeat and index: same spawn and goal. Relative success is the success rate under denial over the "
+        "paired clean success rate; clean successes kept is the share of paired clean successes that also "
+        "succeed under denial (new successes cannot make up for lost ones). Success AUC is the area under "
+        "success against zone side, 0 included, over the largest side (1 = always succeeds). Crashes are "
+        "split by where they ended, inside or outside a zone, and failures into crashes (risky) and timeouts "
+        "(safe). These are means ± standard error across repeats."
+    )
+    page.text(
+        "Blind distance is the mean distance an episode drives inside the denied sensor's zone [m]. After "
+        f"leaving a zone, steps to recover counts the steps until the distance to the goal is {RECOVERY_M:g} m "
+        "below its value at the exit, over the exits that recovered before the episode ended; exits recovered "
+        "is their share. These are pooled over all episodes."
+    )
     for group in study_groups(frame):
         page.heading(3, f"Robustness: {group.title}")
         fig = relative_success_curves(group.summary, title=group.title)
@@ -154,8 +171,10 @@ def _training_section(page: Page, results: Results, window: int) -> None:
     if not panels:
         page.text("No training logs (training_episodes.csv) were found beside the results.")
         return
-    page.text(f"Episode return against training steps, rolling mean over {window} episodes (band: ± one standard "
-              "deviation over the same window). One panel per modality and training goal.")  # fmt: skip
+    page.text(
+        f"Episode return against training steps, rolling mean over {window} episodes (band: ± one standard "
+        "deviation over the same window). One panel per modality and training goal."
+    )
     page.figure("training_curves", training_curves(panels, window=window), "Training curves")
 
 
@@ -175,9 +194,11 @@ def _lr_section(page: Page, results: Results, window: int) -> None:
     if not studies:
         return
     page.heading(2, "Learning-rate study")
-    page.text("Policies that differ only in learning rate (same algorithm, modality, training environment, other "
-              "hyper-parameters, steps and preset): training curves coloured by rate and, where evaluated, "
-              "success on the clean evaluation against the rate.")  # fmt: skip
+    page.text(
+        "Policies that differ only in learning rate (same algorithm, modality, training environment, other "
+        "hyper-parameters, steps and preset): training curves coloured by rate and, where evaluated, "
+        "success on the clean evaluation against the rate."
+    )
     fig = lr_curves(studies, results.training_logs, results.summary, window=window)
     page.figure("learning_rate_study", fig, "Learning-rate study")
     for study in studies:
@@ -187,8 +208,10 @@ def _lr_section(page: Page, results: Results, window: int) -> None:
 
 def _paths_section(page: Page, results: Results, progress: bool, policies: Collection[str] | None) -> None:
     page.heading(2, "Paths")
-    page.text("Every episode of the first repeat: green dot success, red dot crash, grey cross timeout; denial "
-              "zones shaded (one static zone, or every episode's random zone faintly); stars mark goals.")  # fmt: skip
+    page.text(
+        "Every episode of the first repeat: green dot success, red dot crash, grey cross timeout; denial "
+        "zones shaded (one static zone, or every episode's random zone faintly); stars mark goals."
+    )
     episodes = results.episodes
     if policies is not None:
         page.text(f"Drawn for {', '.join(sorted(policies))}.")
@@ -199,10 +222,17 @@ def _paths_section(page: Page, results: Results, progress: bool, policies: Colle
         repeat = int(rows["repeat"].min())
         denied = DENIED_NAMES.get(str(condition["denied"]), str(condition["denied"]))
         effects = effect_words(condition)
-        where = f"{condition['eval_map']} map, {condition['zone_placement']} {denied} zones" + (
-            f" ({effects})" if effects else "")  # fmt: skip
-        fig = path_panels(episodes, results.steps, str(policy_id), repeat=repeat, condition=condition,
-                          title=f"{policy_id}: {where}, repeat {repeat}")  # fmt: skip
+        where = f"{condition['eval_map']} map, {condition['zone_placement']} {denied} zones"
+        if effects:
+            where += f" ({effects})"
+        fig = path_panels(
+            episodes,
+            results.steps,
+            str(policy_id),
+            repeat=repeat,
+            condition=condition,
+            title=f"{policy_id}: {where}, repeat {repeat}",
+        )
         name = f"paths_{policy_id}_{condition['eval_map']}_{condition['zone_placement']}_{condition['denied']}"
         page.figure(name, fig, f"Paths of {policy_id}, {where}")
 

@@ -68,8 +68,9 @@ class ReportFiles:
                 why = "was edited since deniednav report wrote it"
             else:
                 continue
-            raise ForeignFileError(f"{path} {why}; the report would overwrite or delete it. Move it away, or choose "
-                                   "another --out")  # fmt: skip
+            raise ForeignFileError(
+                f"{path} {why}; the report would overwrite or delete it. Move it away, or choose another --out"
+            )
 
     def stale(self, figures: Iterable[Path]) -> list[Path]:
         """The figure files of the last report that the new one, with ``figures``, does not write again."""
@@ -84,8 +85,10 @@ class ReportFiles:
         self.check([self.html, self.markdown, *targets, *stale])
         new = {self.name(self.html): _text_hash(html), self.name(self.markdown): _text_hash(markdown)}
         new.update({self.name(t): sha256(p) for t, p in zip(targets, built, strict=True)})
-        transition = {n: sorted({*self.owned.get(n, []), *([new[n]] if n in new else [])})
-                      for n in {*new, *(self.name(p) for p in stale)}}  # fmt: skip
+        transition = {
+            n: sorted({*self.owned.get(n, []), *([new[n]] if n in new else [])})
+            for n in {*new, *(self.name(p) for p in stale)}
+        }
         self._write(transition)
         for path in stale:
             path.unlink()
@@ -120,13 +123,17 @@ class ReportFiles:
             ):
                 raise ValueError("files must map names to lists of SHA-256 digests")
         except (OSError, ValueError, KeyError) as exc:
-            raise ForeignFileError(f"{self.manifest} is not a report manifest deniednav wrote ({exc}); move it away, "
-                                   "or choose another --out") from exc  # fmt: skip
+            raise ForeignFileError(
+                f"{self.manifest} is not a report manifest deniednav wrote ({exc}); move it away, "
+                "or choose another --out"
+            ) from exc
         allowed = re.compile(rf"{re.escape(self.folder.name)}/[A-Za-z0-9_][A-Za-z0-9._-]*\.(svg|png)")
         for name in files:
             if name not in (self.name(self.html), self.name(self.markdown)) and not allowed.fullmatch(name):
-                raise ForeignFileError(f"{self.manifest} lists {name!r}, which is not a file of this report; move "
-                                       "the manifest away, or choose another --out")  # fmt: skip
+                raise ForeignFileError(
+                    f"{self.manifest} lists {name!r}, which is not a file of this report; move "
+                    "the manifest away, or choose another --out"
+                )
         return {str(k): list(v) for k, v in files.items()}
 
     def _write(self, files: dict[str, list[str]]) -> None:

@@ -63,8 +63,11 @@ def find_result_dirs(root: Path) -> list[Path]:
         raise FileNotFoundError(f"results root {root} does not exist")
     if not root.is_dir():
         raise NotADirectoryError(f"results root {root} is not a directory")
-    found = sorted(p.parent for p in root.rglob(EPISODES_FILE)
-                   if p.is_file() and not any(part.startswith(".") for part in p.relative_to(root).parts))  # fmt: skip
+    found = sorted(
+        p.parent
+        for p in root.rglob(EPISODES_FILE)
+        if p.is_file() and not any(part.startswith(".") for part in p.relative_to(root).parts)
+    )
     if not found:
         raise FileNotFoundError(f"no results under {root}: no {EPISODES_FILE} at or below it (run deniednav evaluate)")
     return found
@@ -165,8 +168,10 @@ def _check_overlap(episodes: pd.DataFrame, sources: tuple[Path, ...]) -> None:
     same = dup[(dup[keys] == first[keys]).all(axis=1)]
     where = [str(sources[i]) for i in sorted(same[SOURCE])]
     condition = ", ".join(f"{k}={plain_scalar(first[k])!r}" for k in keys)
-    raise ValueError(f"{' and '.join(where)} both hold the condition ({condition}); keep one of them"
-                     f"{_store_hint(sources[int(same[SOURCE].iloc[0])])}")  # fmt: skip
+    raise ValueError(
+        f"{' and '.join(where)} both hold the condition ({condition}); keep one of them"
+        f"{_store_hint(sources[int(same[SOURCE].iloc[0])])}"
+    )
 
 
 def _store_hint(source: Path) -> str:

@@ -25,11 +25,23 @@ def _value(value: object, scale: float = 1.0, digits: int = 2) -> str:
 
 
 ROBUSTNESS_HEADER = (
-    "policy", "algo", "training regime", "eval zone [m]", "success [%]", "clean success [%]",
-    "relative success [% of clean]", "clean successes kept [%]", "success AUC", "crash in zone [%]",
-    "crash outside [%]", "failures: crash / timeout [%]", "blind distance [m]", "steps to recover",
-    "exits recovered [%]", "episodes",
-)  # fmt: skip
+    "policy",
+    "algo",
+    "training regime",
+    "eval zone [m]",
+    "success [%]",
+    "clean success [%]",
+    "relative success [% of clean]",
+    "clean successes kept [%]",
+    "success AUC",
+    "crash in zone [%]",
+    "crash outside [%]",
+    "failures: crash / timeout [%]",
+    "blind distance [m]",
+    "steps to recover",
+    "exits recovered [%]",
+    "episodes",
+)
 """The columns of :func:`format_robustness`."""
 
 
@@ -41,13 +53,26 @@ def format_robustness(frame: pd.DataFrame) -> Table:
         risky, safe = _value(r["risky_mean"], 100, 0), _value(r["safe_mean"], 100, 0)
         exits = "–" if pd.isna(r["exits"]) else f"{_value(r['recovered_share'], 100, 0)} of {int(r['exits'])}"
         exits = "no exits" if r["exits"] == 0 else exits
-        rows.append((str(r["policy_id"]), str(r["algo"]) or "?", regime_label(r), side_label(r["eval_zone"]),
-                     _mean_se(r, "success_denied", 100, 1), _mean_se(r, "success_clean", 100, 1),
-                     _mean_se(r, "relative_success", 100, 1), _mean_se(r, "kept", 100, 1), _mean_se(r, "auc", 1, 3),
-                     _mean_se(r, "crash_in_zone", 100, 1), _mean_se(r, "crash_outside", 100, 1),
-                     "–" if risky == "–" else f"{risky} / {safe}", _value(r["blind_distance"]),
-                     _value(r["recovery_steps"], digits=1), exits,
-                     f"{int(r['episodes'])} ({int(r['repeats'])} repeats)"))  # fmt: skip
+        rows.append(
+            (
+                str(r["policy_id"]),
+                str(r["algo"]) or "?",
+                regime_label(r),
+                side_label(r["eval_zone"]),
+                _mean_se(r, "success_denied", 100, 1),
+                _mean_se(r, "success_clean", 100, 1),
+                _mean_se(r, "relative_success", 100, 1),
+                _mean_se(r, "kept", 100, 1),
+                _mean_se(r, "auc", 1, 3),
+                _mean_se(r, "crash_in_zone", 100, 1),
+                _mean_se(r, "crash_outside", 100, 1),
+                "–" if risky == "–" else f"{risky} / {safe}",
+                _value(r["blind_distance"]),
+                _value(r["recovery_steps"], digits=1),
+                exits,
+                f"{int(r['episodes'])} ({int(r['repeats'])} repeats)",
+            )
+        )
     return Table(ROBUSTNESS_HEADER, tuple(rows))
 
 
@@ -65,13 +90,30 @@ def relative_success_curves(frame: pd.DataFrame, title: str | None = None) -> Fi
     fig = new_figure(7.0, 3.2 + 0.24 * rows_of_legend)
     ax = fig.subplots()
     if shown.empty:
-        ax.text(0.5, 0.5, "no policy succeeds clean: relative success is undefined", ha="center", va="center",
-                transform=ax.transAxes)  # fmt: skip
+        ax.text(
+            0.5,
+            0.5,
+            "no policy succeeds clean: relative success is undefined",
+            ha="center",
+            va="center",
+            transform=ax.transAxes,
+        )
     for i, (policy_id, rows) in enumerate(shown.sort_values("eval_zone").groupby("policy_id", sort=True)):
         style = series_style(i)
         x, y, se = (rows[c].to_numpy(float) for c in ("eval_zone", "relative_success_mean", "relative_success_se"))
-        ax.errorbar(x, y, yerr=se, marker="o", ms=4, capsize=3, lw=1.3, label=labels[str(policy_id)],
-                    gid="relative-success", color=style["color"], linestyle=style["linestyle"])  # fmt: skip
+        ax.errorbar(
+            x,
+            y,
+            yerr=se,
+            marker="o",
+            ms=4,
+            capsize=3,
+            lw=1.3,
+            label=labels[str(policy_id)],
+            gid="relative-success",
+            color=style["color"],
+            linestyle=style["linestyle"],
+        )
     ax.axhline(1.0, color="#8C8C8C", lw=0.9, linestyle="--")
     zones = sorted(frame["eval_zone"].unique())
     ax.set_xticks(zones, [side_label(z) for z in zones])

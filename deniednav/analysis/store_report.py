@@ -47,14 +47,22 @@ def write_store_report(
     asking = {s["name"] for s in studies if s.get("paths")}
     member = jobs["studies"].str.split(",").apply(lambda names: bool(asking & set(names)))
     paths = sorted(jobs.loc[(jobs["kind"] == "train") & member, "name"]) if asking else None
-    caption = (f"Suite {identity['suite']!r} at budget {identity['budget']!r}: "
-               f"{definition.get('description') or 'no description'}. A run that several studies share is trained "
-               "and evaluated once.")  # fmt: skip
+    caption = (
+        f"Suite {identity['suite']!r} at budget {identity['budget']!r}: "
+        f"{definition.get('description') or 'no description'}. A run that several studies share is trained "
+        "and evaluated once."
+    )
     if not out:
         ReportFiles(store / "report.html").adopt()
-    return write_report(store / "results", Path(out) if out else store / "report.html", window=window,
-                        progress=progress, sources=[store / p for p in done["output"]], path_policies=paths,
-                        jobs=(caption, studies_table(studies, jobs)))  # fmt: skip
+    return write_report(
+        store / "results",
+        Path(out) if out else store / "report.html",
+        window=window,
+        progress=progress,
+        sources=[store / p for p in done["output"]],
+        path_policies=paths,
+        jobs=(caption, studies_table(studies, jobs)),
+    )
 
 
 def studies_table(studies: list[dict[str, Any]], jobs: pd.DataFrame) -> Table:
@@ -62,8 +70,10 @@ def studies_table(studies: list[dict[str, Any]], jobs: pd.DataFrame) -> Table:
     rows = []
     for study in studies:
         mine = jobs[jobs["studies"].str.split(",").apply(lambda names, s=study["name"]: s in names)]
-        counts = [f"{int((of['state'] == 'done').sum())} / {len(of)}"
-                  for of in (mine[mine["kind"] == "train"], mine[mine["kind"] == "evaluate"])]  # fmt: skip
+        counts = [
+            f"{int((of['state'] == 'done').sum())} / {len(of)}"
+            for of in (mine[mine["kind"] == "train"], mine[mine["kind"] == "evaluate"])
+        ]
         failed = ", ".join(sorted(mine.loc[mine["state"] == "failed", "name"])) or "none"
         rows.append((str(study["name"]), str(study.get("title", "")), *counts, failed))
     return Table(("study", "what it shows", "training jobs done", "evaluations done", "failed"), tuple(rows))

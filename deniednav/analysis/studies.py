@@ -18,13 +18,25 @@ from deniednav.denial.effect_params import PRESETS
 from deniednav.envs.config import EnvConfig
 from deniednav.io import parse_json
 
-STUDY_KEYS = ("modality", "denied", "eval_map", "zone_placement", "eval_goal", "lidar_effect", "camera_effect",
-              "goal_effect")  # fmt: skip
+STUDY_KEYS = (
+    "modality",
+    "denied",
+    "eval_map",
+    "zone_placement",
+    "eval_goal",
+    "lidar_effect",
+    "camera_effect",
+    "goal_effect",
+)
 """What one success figure holds fixed: the policies' modality and every condition column but ``eval_zone``."""
 
 DENIED_NAMES = {"lidar": "Lidar", "camera": "camera", "both": "Lidar and camera", "goal": "GNSS"}
-DENIED_TITLES = {"lidar": "Lidar noise study", "camera": "Camera denial study", "both": "Lidar and camera denial study",
-                 "goal": "GNSS denial study"}  # fmt: skip
+DENIED_TITLES = {
+    "lidar": "Lidar noise study",
+    "camera": "Camera denial study",
+    "both": "Lidar and camera denial study",
+    "goal": "GNSS denial study",
+}
 """The paper's study titles, for evaluations with the paper's effects (:data:`PAPER_EFFECTS`)."""
 EFFECT_TITLES = {**DENIED_TITLES, "lidar": "Lidar denial study"}
 """The titles of studies whose effect is not the paper's, followed by that effect."""
@@ -36,8 +48,13 @@ effect is always named."""
 NATURAL_MODALITY = {"goal": "lidar"}
 """``denied`` -> the modality whose policies a study of it is about, when not the sensor itself: titles name any
 other modality (``GNSS denial study, fusion policies: ...``)."""
-DETAILS = {"eval_goal": "{} goal", "lidar_effect": "Lidar effect {}", "camera_effect": "camera effect {}",
-           "goal_effect": "goal effect {}", "modality": "{} policies"}  # fmt: skip
+DETAILS = {
+    "eval_goal": "{} goal",
+    "lidar_effect": "Lidar effect {}",
+    "camera_effect": "camera effect {}",
+    "goal_effect": "goal effect {}",
+    "modality": "{} policies",
+}
 """How a title names a value that tells groups of the same title apart; other keys as ``key value``."""
 MAIN_MAP = "td3"
 _ENV_DEFAULTS = {f.name: f.default for f in dataclasses.fields(EnvConfig)}
@@ -68,11 +85,13 @@ def study_groups(summary: pd.DataFrame) -> list[StudyGroup]:
         title = base + _suffix(values, alone=plain.count(base) == 1)
         groups.append(StudyGroup(title, key, rows.sort_values(["policy_id", "eval_zone"]).reset_index(drop=True)))
     titles = [g.title for g in groups]
-    return [
-        StudyGroup(f"{g.title} ({_details(g.key, [h.key for h in groups if h.title == g.title])})", g.key,
-                   g.summary) if titles.count(g.title) > 1 else g
-        for g in groups
-    ]  # fmt: skip
+    unique = []
+    for g in groups:
+        if titles.count(g.title) > 1:
+            details = _details(g.key, [h.key for h in groups if h.title == g.title])
+            g = StudyGroup(f"{g.title} ({details})", g.key, g.summary)
+        unique.append(g)
+    return unique
 
 
 def _rank(values: dict[str, Any]) -> tuple[int, bool]:
@@ -165,15 +184,19 @@ def regime_label(row: pd.Series | dict[str, Any]) -> str:
     config = _parse_config(str(row.get("train_config", "") or "")) or {}
     env = config.get("env") if isinstance(config.get("env"), dict) else None
     sensors = DENIED_SENSORS.get(str(row["denied"]), ("lidar", "camera"))
-    effects = [_trained_effect(env, s) if env is not None and side > 0 else None
-               for s, side in zip(sensors, sides, strict=True)]  # fmt: skip
+    effects = [
+        _trained_effect(env, s) if env is not None and side > 0 else None
+        for s, side in zip(sensors, sides, strict=True)
+    ]
     if not any(effects):
         label = regime_title(sides)
     elif len(sides) == 1:
         label = f"trained on {side_label(sides[0])} m {effects[0]} zones"
     else:
-        parts = [f"{side_label(side)} m {effect + ' ' if effect else ''}{DENIED_NAMES[sensor]}"
-                 for sensor, side, effect in zip(sensors, sides, effects, strict=True)]  # fmt: skip
+        parts = [
+            f"{side_label(side)} m {effect + ' ' if effect else ''}{DENIED_NAMES[sensor]}"
+            for sensor, side, effect in zip(sensors, sides, effects, strict=True)
+        ]
         label = f"trained on {' and '.join(parts)} zones"
     return label + _curriculum(config)
 
@@ -187,8 +210,12 @@ def _trained_effect(env: Mapping[str, Any], sensor: str) -> str | None:
         return f"{preset} preset"
     effect = str(env.get(f"{sensor}_effect") or _ENV_DEFAULTS[f"{sensor}_effect"])
     std = env.get("lidar_effect_std", _ENV_DEFAULTS["lidar_effect_std"])
-    if sensor == "lidar" and effect in ("gaussian", "range_gaussian") and isinstance(std, (int, float)) \
-            and std != _ENV_DEFAULTS["lidar_effect_std"]:  # fmt: skip
+    if (
+        sensor == "lidar"
+        and effect in ("gaussian", "range_gaussian")
+        and isinstance(std, (int, float))
+        and std != _ENV_DEFAULTS["lidar_effect_std"]
+    ):
         effect = f"{effect}(std={std:g})"
     return None if effect == PAPER_EFFECTS.get(sensor) else effect
 
@@ -225,8 +252,17 @@ def train_signature(policy: pd.Series | dict[str, Any]) -> str:
         signature: dict[str, Any] = {k: config.get(k) for k in ("algo", "env", "steps", "preset")}
         signature["params"] = params
     else:
-        names = ("algo", "modality", "preset", "train_steps", "train_map", "train_goal", "train_lidar_zone",
-                 "train_camera_zone", "train_goal_zone")  # fmt: skip
+        names = (
+            "algo",
+            "modality",
+            "preset",
+            "train_steps",
+            "train_map",
+            "train_goal",
+            "train_lidar_zone",
+            "train_camera_zone",
+            "train_goal_zone",
+        )
         signature = {k: _plain(policy[k]) for k in names if k in policy}
     return json.dumps(signature, sort_keys=True, default=str)
 

@@ -43,27 +43,68 @@ def mean_se(frame: pd.Series, name: str, percent: bool) -> str:
 
 def overview_table(policies: pd.DataFrame) -> Table:
     """One row per policy: what it is and how many evaluation episodes it has."""
-    header = ("policy", "algo", "modality", "preset", "train steps", "learning rate", "seed", "train map", "goal",
-              "train zones (Lidar / camera) [m]", "episodes")  # fmt: skip
+    header = (
+        "policy",
+        "algo",
+        "modality",
+        "preset",
+        "train steps",
+        "learning rate",
+        "seed",
+        "train map",
+        "goal",
+        "train zones (Lidar / camera) [m]",
+        "episodes",
+    )
     rows = []
     for p in policies.itertuples(index=False):
         zones = f"{side_label(p.train_lidar_zone)} / {side_label(p.train_camera_zone)}"
-        rows.append((str(p.policy_id), str(p.algo) or "?", str(p.modality), str(p.preset) or "?",
-                     number(p.train_steps), rate(p.learning_rate), number(p.train_seed), str(p.train_map),
-                     str(p.train_goal), zones, str(p.episodes)))  # fmt: skip
+        rows.append(
+            (
+                str(p.policy_id),
+                str(p.algo) or "?",
+                str(p.modality),
+                str(p.preset) or "?",
+                number(p.train_steps),
+                rate(p.learning_rate),
+                number(p.train_seed),
+                str(p.train_map),
+                str(p.train_goal),
+                zones,
+                str(p.episodes),
+            )
+        )
     return Table(header, tuple(rows))
 
 
 def success_table(summary: pd.DataFrame) -> Table:
     """One row per policy and evaluation zone: outcome rates [%] and SPL, each mean ± standard error."""
-    header = ("policy", "algo", "training regime", "eval zone [m]", "success [%]", "collision [%]", "timeout [%]",
-              "SPL", "episodes")  # fmt: skip
+    header = (
+        "policy",
+        "algo",
+        "training regime",
+        "eval zone [m]",
+        "success [%]",
+        "collision [%]",
+        "timeout [%]",
+        "SPL",
+        "episodes",
+    )
     rows = []
     for _, row in summary.sort_values(["policy_id", "eval_zone"]).iterrows():
-        rows.append((str(row["policy_id"]), str(row["algo"]) or "?", regime_label(row),
-                     side_label(row["eval_zone"]), mean_se(row, "success", True), mean_se(row, "collision", True),
-                     mean_se(row, "timeout", True), mean_se(row, "spl", False),
-                     f"{int(row['episodes'])} ({int(row['repeats'])} repeats)"))  # fmt: skip
+        rows.append(
+            (
+                str(row["policy_id"]),
+                str(row["algo"]) or "?",
+                regime_label(row),
+                side_label(row["eval_zone"]),
+                mean_se(row, "success", True),
+                mean_se(row, "collision", True),
+                mean_se(row, "timeout", True),
+                mean_se(row, "spl", False),
+                f"{int(row['episodes'])} ({int(row['repeats'])} repeats)",
+            )
+        )
     return Table(header, tuple(rows))
 
 

@@ -37,8 +37,9 @@ def rates_per_repeat(episodes: pd.DataFrame) -> pd.DataFrame:
     keys = [*CONDITION_KEYS, "repeat"]
     frame = episodes.assign(**{r: episodes["outcome"] == o for r, o in zip(RATES, OUTCOMES, strict=True)})
     grouped = frame.groupby(keys, sort=True, dropna=False)
-    out = grouped.agg(episodes=("outcome", "size"), **{r: (r, "mean") for r in RATES},
-                      **{m: (m, "mean") for m in MEANS})  # fmt: skip
+    out = grouped.agg(
+        episodes=("outcome", "size"), **{r: (r, "mean") for r in RATES}, **{m: (m, "mean") for m in MEANS}
+    )
     return out.reset_index()
 
 

@@ -42,13 +42,20 @@ class PolicyInfo:
         t = self.train_config or {}
         params = t.get("params") or {}
         return {
-            "policy_id": self.policy_id, "algo": t.get("algo", ""), "modality": self.env.modality,
-            "preset": t.get("preset", ""), "train_steps": int(t.get("steps", -1)), "train_seed": int(t.get("seed", -1)),
-            "learning_rate": float(params.get("learning_rate", np.nan)), "train_map": self.env.map,
-            "train_goal": self.env.goal, "train_lidar_zone": float(self.env.lidar_zone),
-            "train_camera_zone": float(self.env.camera_zone), "train_goal_zone": float(self.env.goal_zone),
+            "policy_id": self.policy_id,
+            "algo": t.get("algo", ""),
+            "modality": self.env.modality,
+            "preset": t.get("preset", ""),
+            "train_steps": int(t.get("steps", -1)),
+            "train_seed": int(t.get("seed", -1)),
+            "learning_rate": float(params.get("learning_rate", np.nan)),
+            "train_map": self.env.map,
+            "train_goal": self.env.goal,
+            "train_lidar_zone": float(self.env.lidar_zone),
+            "train_camera_zone": float(self.env.camera_zone),
+            "train_goal_zone": float(self.env.goal_zone),
             "train_config": json.dumps(t, sort_keys=True) if t else "",
-        }  # fmt: skip
+        }
 
 
 @dataclass(frozen=True)
@@ -82,9 +89,13 @@ def check_policy_space(policy: Policy, trained: EnvConfig) -> None:
 
 
 def evaluate_policy(
-    policy: Policy, info: PolicyInfo, spec: EvalSpec, num_envs: int = 100, record_steps: bool = True,
+    policy: Policy,
+    info: PolicyInfo,
+    spec: EvalSpec,
+    num_envs: int = 100,
+    record_steps: bool = True,
     progress: bool = True,
-) -> Records:  # fmt: skip
+) -> Records:
     """Run ``policy`` on every condition and repeat of ``spec`` and return the records."""
     check_policy_space(policy, info.env)
     configs = conditions(spec, info.env)
@@ -94,8 +105,15 @@ def evaluate_policy(
         for zone, config in zip(spec.zones, configs, strict=True):
             for repeat in range(spec.repeats):
                 seeds = [episode_seed(spec.seed, repeat, j) for j in range(spec.episodes)]
-                res = rollout(policy, config, seeds, num_envs=num_envs, deterministic=spec.deterministic,
-                              record_steps=record_steps, progress=bar.update)  # fmt: skip
+                res = rollout(
+                    policy,
+                    config,
+                    seeds,
+                    num_envs=num_envs,
+                    deterministic=spec.deterministic,
+                    record_steps=record_steps,
+                    progress=bar.update,
+                )
                 episode_frames.append(episode_frame(res, info, spec, config, float(zone), repeat))
                 if res.trajectory is not None:
                     step_frames.append(step_frame(res, info.policy_id, float(zone), repeat))
@@ -111,26 +129,48 @@ def episode_frame(
     straight = np.hypot(*(res.goal - res.spawn[:, :2]).T)
     success = res.outcome == Outcome.SUCCESS
     condition = {
-        "eval_map": config.map, "eval_goal": config.goal, "zone_placement": config.zone_placement,
-        "denied": spec.denied_sensor(config.modality), "eval_zone": zone, "lidar_effect": config.lidar_effect,
-        "camera_effect": config.camera_effect, "goal_effect": config.goal_effect,
+        "eval_map": config.map,
+        "eval_goal": config.goal,
+        "zone_placement": config.zone_placement,
+        "denied": spec.denied_sensor(config.modality),
+        "eval_zone": zone,
+        "lidar_effect": config.lidar_effect,
+        "camera_effect": config.camera_effect,
+        "goal_effect": config.goal_effect,
         "eval_config": json.dumps(asdict(config), sort_keys=True),
-    }  # fmt: skip
+    }
     columns: dict[str, Any] = {
-        **info.columns(), **condition, "spec_seed": spec.seed, "repeat": repeat, "episode": np.arange(n),
-        "episode_seed": res.seeds, "outcome": [Outcome(int(o)).name for o in res.outcome], "steps": res.lengths,
-        "return": res.returns, "path_length": res.path_length, "straight_line": straight,
+        **info.columns(),
+        **condition,
+        "spec_seed": spec.seed,
+        "repeat": repeat,
+        "episode": np.arange(n),
+        "episode_seed": res.seeds,
+        "outcome": [Outcome(int(o)).name for o in res.outcome],
+        "steps": res.lengths,
+        "return": res.returns,
+        "path_length": res.path_length,
+        "straight_line": straight,
         "spl": spl(success, straight - config.goal_radius, res.path_length),
-        "steps_in_lidar_zone": res.steps_in_lidar_zone, "steps_in_camera_zone": res.steps_in_camera_zone,
+        "steps_in_lidar_zone": res.steps_in_lidar_zone,
+        "steps_in_camera_zone": res.steps_in_camera_zone,
         "steps_in_goal_zone": res.steps_in_goal_zone,
-        "collision_in_zone": res.collision_in_zone, "start_x": res.spawn[:, 0], "start_y": res.spawn[:, 1],
-        "start_yaw": res.spawn[:, 2], "goal_x": res.goal[:, 0], "goal_y": res.goal[:, 1],
-        "lidar_zone": float(config.lidar_zone), "lidar_zone_x": res.lidar_center[:, 0],
-        "lidar_zone_y": res.lidar_center[:, 1], "camera_zone": float(config.camera_zone),
-        "camera_zone_x": res.camera_center[:, 0], "camera_zone_y": res.camera_center[:, 1],
-        "goal_zone": float(config.goal_zone), "goal_zone_x": res.goal_center[:, 0],
+        "collision_in_zone": res.collision_in_zone,
+        "start_x": res.spawn[:, 0],
+        "start_y": res.spawn[:, 1],
+        "start_yaw": res.spawn[:, 2],
+        "goal_x": res.goal[:, 0],
+        "goal_y": res.goal[:, 1],
+        "lidar_zone": float(config.lidar_zone),
+        "lidar_zone_x": res.lidar_center[:, 0],
+        "lidar_zone_y": res.lidar_center[:, 1],
+        "camera_zone": float(config.camera_zone),
+        "camera_zone_x": res.camera_center[:, 0],
+        "camera_zone_y": res.camera_center[:, 1],
+        "goal_zone": float(config.goal_zone),
+        "goal_zone_x": res.goal_center[:, 0],
         "goal_zone_y": res.goal_center[:, 1],
-    }  # fmt: skip
+    }
     frame = pd.DataFrame({k: np.repeat(v, n) if np.ndim(v) == 0 else v for k, v in columns.items()})
     return frame[list(EPISODE_COLUMNS)]
 

@@ -114,8 +114,15 @@ STEP_COLUMNS = {
 CONDITION_KEYS = ("policy_id", *[c for c in CONDITION_COLUMNS if c != "eval_config"])
 """The columns that identify one condition of one policy."""
 
-GOAL_ZONE_COLUMNS = ("train_goal_zone", "goal_effect", "steps_in_goal_zone", "goal_zone", "goal_zone_x",
-                     "goal_zone_y", "in_goal_zone")  # fmt: skip
+GOAL_ZONE_COLUMNS = (
+    "train_goal_zone",
+    "goal_effect",
+    "steps_in_goal_zone",
+    "goal_zone",
+    "goal_zone_x",
+    "goal_zone_y",
+    "in_goal_zone",
+)
 """The columns added with goal-vector (GNSS) evaluations; records written before lack them (see
 :func:`with_goal_zone_columns`)."""
 

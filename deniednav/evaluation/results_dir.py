@@ -22,8 +22,16 @@ from deniednav.evaluation.metrics import rates_per_repeat, summarize
 from deniednav.evaluation.robustness import robustness_table
 from deniednav.io import write_atomic, write_text_atomic
 
-RESULT_FILES = ("episodes.parquet", "steps.parquet", "repeats.csv", "summary.csv", "robustness.csv",
-                "evaluation.yaml", "training_episodes.csv", "job.json")  # fmt: skip
+RESULT_FILES = (
+    "episodes.parquet",
+    "steps.parquet",
+    "repeats.csv",
+    "summary.csv",
+    "robustness.csv",
+    "evaluation.yaml",
+    "training_episodes.csv",
+    "job.json",
+)
 """The files of a results directory (``job.json``: the identity of the suite's job that wrote it, written beside
 the others by :mod:`deniednav.suites.worker`)."""
 _TEMPORARY = re.compile(r"^\.(?P<name>.+)\.(?P<kind>tmp|old)(?P<pid>[0-9]+)$")
@@ -42,8 +50,10 @@ def check_out(out: Path, force: bool) -> None:
         return
     foreign = sorted(p.name for p in out.iterdir() if p.name not in RESULT_FILES and _temporary_of(p.name) is None)
     if foreign:
-        raise FileExistsError(f"{out} holds other files ({foreign[:5]}); a results directory holds only "
-                              f"{list(RESULT_FILES)}: pick another --out")  # fmt: skip
+        raise FileExistsError(
+            f"{out} holds other files ({foreign[:5]}); a results directory holds only "
+            f"{list(RESULT_FILES)}: pick another --out"
+        )
     if (out / "episodes.parquet").exists() and not force:
         raise FileExistsError(f"{out} already holds an evaluation; pass --force to replace it")
 

@@ -24,8 +24,12 @@ CURVE_KEYS = tuple(k for k in CONDITION_KEYS if k != "eval_zone")
 """A policy and a condition but its zone size: one success-vs-zone curve."""
 PAIR_KEYS = (*CURVE_KEYS, "spec_seed", "repeat", "episode")
 """What pairs an episode under denial with its clean twin (same spawn and goal)."""
-ZONE_FLAGS = {"lidar": ("in_lidar_zone",), "camera": ("in_camera_zone",), "both": ("in_lidar_zone", "in_camera_zone"),
-              "goal": ("in_goal_zone",)}  # fmt: skip
+ZONE_FLAGS = {
+    "lidar": ("in_lidar_zone",),
+    "camera": ("in_camera_zone",),
+    "both": ("in_lidar_zone", "in_camera_zone"),
+    "goal": ("in_goal_zone",),
+}
 """``denied`` -> the step flags of the zone that denies it (either one, for both)."""
 RECOVERY_M = 0.1
 """How far [m] the distance to the goal must fall below its value at a zone exit to count as recovered."""
@@ -77,10 +81,17 @@ def paired_success(episodes: pd.DataFrame) -> pd.DataFrame:
     pairs = paired_episodes(episodes)
     success, clean = pairs["outcome"] == "SUCCESS", pairs["clean_outcome"] == "SUCCESS"
     frame = pairs.assign(_denied=success, _clean=clean, _both=success & clean)
-    per = frame.groupby([*CONDITION_KEYS, "repeat"], sort=True, dropna=False).agg(
-        episodes=("_denied", "size"), success_denied=("_denied", "mean"), success_clean=("_clean", "mean"),
-        _kept=("_both", "sum"), _clean_n=("_clean", "sum"),
-    ).reset_index()  # fmt: skip
+    per = (
+        frame.groupby([*CONDITION_KEYS, "repeat"], sort=True, dropna=False)
+        .agg(
+            episodes=("_denied", "size"),
+            success_denied=("_denied", "mean"),
+            success_clean=("_clean", "mean"),
+            _kept=("_both", "sum"),
+            _clean_n=("_clean", "sum"),
+        )
+        .reset_index()
+    )
     per["relative_success"] = per["success_denied"] / per["success_clean"].where(per["success_clean"] > 0)
     per["kept"] = per["_kept"] / per["_clean_n"].where(per["_clean_n"] > 0)
     return _across_repeats(per, ("success_denied", "success_clean", "relative_success", "kept"))
@@ -99,10 +110,17 @@ def success_auc(episodes: pd.DataFrame) -> pd.DataFrame:
     curve = per.groupby([*CURVE_KEYS, "repeat"], sort=False, dropna=False)
     area = (per["eval_zone"] - curve["eval_zone"].shift()) * (per["success"] + curve["success"].shift()) / 2
     per = per.assign(_area=area.fillna(0.0))
-    curves = per.groupby([*CURVE_KEYS, "repeat"], sort=True, dropna=False).agg(
-        episodes=("episodes", "sum"), low=("eval_zone", "min"), largest_zone=("eval_zone", "max"),
-        sides=("eval_zone", "size"), area=("_area", "sum"),
-    ).reset_index()  # fmt: skip
+    curves = (
+        per.groupby([*CURVE_KEYS, "repeat"], sort=True, dropna=False)
+        .agg(
+            episodes=("episodes", "sum"),
+            low=("eval_zone", "min"),
+            largest_zone=("eval_zone", "max"),
+            sides=("eval_zone", "size"),
+            area=("_area", "sum"),
+        )
+        .reset_index()
+    )
     every_side = curves.groupby(list(CURVE_KEYS), dropna=False)["sides"].transform("max")
     curves = curves[(curves["low"] == 0) & (curves["largest_zone"] > 0) & (curves["sides"] == every_side)]
     curves = curves.assign(auc=curves["area"] / curves["largest_zone"])
@@ -125,10 +143,17 @@ def collisions_by_place(episodes: pd.DataFrame) -> pd.DataFrame:
     crash, failed = denied["outcome"] == "COLLISION", denied["outcome"] != "SUCCESS"
     in_zone = denied["collision_in_zone"].astype(bool)
     frame = denied.assign(_in=crash & in_zone, _out=crash & ~in_zone, _crash=crash, _fail=failed)
-    per = frame.groupby([*CONDITION_KEYS, "repeat"], sort=True, dropna=False).agg(
-        episodes=("_in", "size"), crash_in_zone=("_in", "mean"), crash_outside=("_out", "mean"),
-        _crashes=("_crash", "sum"), _failures=("_fail", "sum"),
-    ).reset_index()  # fmt: skip
+    per = (
+        frame.groupby([*CONDITION_KEYS, "repeat"], sort=True, dropna=False)
+        .agg(
+            episodes=("_in", "size"),
+            crash_in_zone=("_in", "mean"),
+            crash_outside=("_out", "mean"),
+            _crashes=("_crash", "sum"),
+            _failures=("_fail", "sum"),
+        )
+        .reset_index()
+    )
     per["risky"] = per["_crashes"] / per["_failures"].where(per["_failures"] > 0)
     per["safe"] = 1.0 - per["risky"]
     return _across_repeats(per, ("crash_in_zone", "crash_outside", "risky", "safe"))
@@ -191,9 +216,11 @@ def blind_driving_per_episode(episodes: pd.DataFrame, steps: pd.DataFrame) -> pd
     recovery = np.zeros(len(joined))
     recovery[exits] = _recovery_steps(joined["dist_to_goal"].to_numpy(float), np.flatnonzero(exits), ends)
     rows = joined[[*keys, *extra]].assign(
-        blind_distance=np.where(inside, moved, 0.0), exits=exits.astype(int),
-        recovered=(exits & ~np.isnan(recovery)).astype(int), recovery_steps=np.nan_to_num(recovery),
-    )  # fmt: skip
+        blind_distance=np.where(inside, moved, 0.0),
+        exits=exits.astype(int),
+        recovered=(exits & ~np.isnan(recovery)).astype(int),
+        recovery_steps=np.nan_to_num(recovery),
+    )
     sums = ["blind_distance", "exits", "recovered", "recovery_steps"]
     return rows.groupby([*keys, *extra], sort=True, dropna=False)[sums].sum().reset_index()
 
@@ -205,8 +232,12 @@ def blind_driving(episodes: pd.DataFrame, steps: pd.DataFrame) -> pd.DataFrame:
     ``recovered_share`` (recovered exits / exits); the last two NaN without exits or recoveries."""
     per = blind_driving_per_episode(episodes, steps)
     grouped = per.groupby(list(CONDITION_KEYS), sort=True, dropna=False)
-    out = grouped.agg(blind_distance=("blind_distance", "mean"), exits=("exits", "sum"),
-                      _recovered=("recovered", "sum"), _steps=("recovery_steps", "sum")).reset_index()  # fmt: skip
+    out = grouped.agg(
+        blind_distance=("blind_distance", "mean"),
+        exits=("exits", "sum"),
+        _recovered=("recovered", "sum"),
+        _steps=("recovery_steps", "sum"),
+    ).reset_index()
     out["recovery_steps"] = out["_steps"] / out["_recovered"].where(out["_recovered"] > 0)
     out["recovered_share"] = out["_recovered"] / out["exits"].where(out["exits"] > 0)
     return out.drop(columns=["_recovered", "_steps"])

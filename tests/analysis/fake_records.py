@@ -50,11 +50,24 @@ class FakePolicy:
 
     @property
     def train_config(self) -> dict[str, object]:
-        env = {"modality": self.modality, "map": "td3", "goal": self.train_goal, "lidar_zone": self.train_lidar_zone,
-               "camera_zone": self.train_camera_zone, "goal_zone": self.train_goal_zone, **self.train_env}  # fmt: skip
-        return {"algo": self.algo, "env": env, "params": {**self.params, "learning_rate": self.learning_rate},
-                "steps": self.train_steps, "seed": self.seed, "preset": "cpu",
-                "curriculum_steps": self.curriculum_steps}  # fmt: skip
+        env = {
+            "modality": self.modality,
+            "map": "td3",
+            "goal": self.train_goal,
+            "lidar_zone": self.train_lidar_zone,
+            "camera_zone": self.train_camera_zone,
+            "goal_zone": self.train_goal_zone,
+            **self.train_env,
+        }
+        return {
+            "algo": self.algo,
+            "env": env,
+            "params": {**self.params, "learning_rate": self.learning_rate},
+            "steps": self.train_steps,
+            "seed": self.seed,
+            "preset": "cpu",
+            "curriculum_steps": self.curriculum_steps,
+        }
 
 
 def outcome(episode: int, repeat: int, zone_index: int) -> str:
@@ -72,14 +85,31 @@ def episode_frames(p: FakePolicy) -> tuple[pd.DataFrame, pd.DataFrame]:
                 episodes.append(row)
                 xs = np.linspace(row["start_x"], row["goal_x"], p.steps + 1)[1:]
                 ys = np.linspace(row["start_y"], row["goal_y"], p.steps + 1)[1:]
-                for k in range(p.steps):
-                    steps.append({"policy_id": p.policy_id, "eval_zone": zone, "repeat": repeat, "episode": e,
-                                  "step": k + 1, "x": xs[k], "y": ys[k], "yaw": 0.0, "v": 0.5, "w": 0.0,
-                                  "reward": -0.02, "in_lidar_zone": False, "in_camera_zone": False,
-                                  "in_goal_zone": False, "dist_to_goal": 1.0})  # fmt: skip
+                steps += [_step_row(p, zone, repeat, e, k, xs[k], ys[k]) for k in range(p.steps)]
     ep, st = pd.DataFrame(episodes), pd.DataFrame(steps)
     assert list(ep.columns) == list(EPISODE_COLUMNS) and list(st.columns) == list(STEP_COLUMNS)
     return ep, st
+
+
+def _step_row(p: FakePolicy, zone: float, repeat: int, e: int, k: int, x: float, y: float) -> dict:
+    """Step ``k`` of an episode: driving at 0.5 m/s, outside every zone."""
+    return {
+        "policy_id": p.policy_id,
+        "eval_zone": zone,
+        "repeat": repeat,
+        "episode": e,
+        "step": k + 1,
+        "x": x,
+        "y": y,
+        "yaw": 0.0,
+        "v": 0.5,
+        "w": 0.0,
+        "reward": -0.02,
+        "in_lidar_zone": False,
+        "in_camera_zone": False,
+        "in_goal_zone": False,
+        "dist_to_goal": 1.0,
+    }
 
 
 def _episode_row(p: FakePolicy, zone: float, repeat: int, e: int, out: str, rng: np.random.Generator) -> dict:
@@ -90,21 +120,57 @@ def _episode_row(p: FakePolicy, zone: float, repeat: int, e: int, out: str, rng:
     goal = zone if p.denied == "goal" else 0.0
     success = out == "SUCCESS"
     return {
-        "policy_id": p.policy_id, "algo": p.algo, "modality": p.modality, "preset": "cpu",
-        "train_steps": p.train_steps, "train_seed": p.seed, "learning_rate": p.learning_rate, "train_map": "td3",
-        "train_goal": p.train_goal, "train_lidar_zone": p.train_lidar_zone, "train_camera_zone": p.train_camera_zone,
-        "train_goal_zone": p.train_goal_zone, "train_config": json.dumps(p.train_config), "eval_map": p.eval_map,
-        "eval_goal": p.train_goal, "zone_placement": p.zone_placement, "denied": p.denied, "eval_zone": zone,
-        "lidar_effect": p.lidar_effect, "camera_effect": p.camera_effect, "goal_effect": p.goal_effect,
-        "eval_config": json.dumps({"map": p.eval_map}), "spec_seed": 0,
-        "repeat": repeat, "episode": e, "episode_seed": 1000 * repeat + e, "outcome": out, "steps": p.steps,
-        "return": 0.9 if success else -1.0, "path_length": 5.0, "straight_line": 4.0, "spl": 0.7 if success else 0.0,
-        "steps_in_lidar_zone": 0, "steps_in_camera_zone": 0, "steps_in_goal_zone": 0, "collision_in_zone": False,
-        "start_x": sx, "start_y": sy, "start_yaw": 0.0, "goal_x": gx, "goal_y": gy,
-        "lidar_zone": lidar, "lidar_zone_x": centre[0], "lidar_zone_y": centre[1],
-        "camera_zone": camera, "camera_zone_x": centre[0], "camera_zone_y": centre[1],
-        "goal_zone": goal, "goal_zone_x": centre[0], "goal_zone_y": centre[1],
-    }  # fmt: skip
+        "policy_id": p.policy_id,
+        "algo": p.algo,
+        "modality": p.modality,
+        "preset": "cpu",
+        "train_steps": p.train_steps,
+        "train_seed": p.seed,
+        "learning_rate": p.learning_rate,
+        "train_map": "td3",
+        "train_goal": p.train_goal,
+        "train_lidar_zone": p.train_lidar_zone,
+        "train_camera_zone": p.train_camera_zone,
+        "train_goal_zone": p.train_goal_zone,
+        "train_config": json.dumps(p.train_config),
+        "eval_map": p.eval_map,
+        "eval_goal": p.train_goal,
+        "zone_placement": p.zone_placement,
+        "denied": p.denied,
+        "eval_zone": zone,
+        "lidar_effect": p.lidar_effect,
+        "camera_effect": p.camera_effect,
+        "goal_effect": p.goal_effect,
+        "eval_config": json.dumps({"map": p.eval_map}),
+        "spec_seed": 0,
+        "repeat": repeat,
+        "episode": e,
+        "episode_seed": 1000 * repeat + e,
+        "outcome": out,
+        "steps": p.steps,
+        "return": 0.9 if success else -1.0,
+        "path_length": 5.0,
+        "straight_line": 4.0,
+        "spl": 0.7 if success else 0.0,
+        "steps_in_lidar_zone": 0,
+        "steps_in_camera_zone": 0,
+        "steps_in_goal_zone": 0,
+        "collision_in_zone": False,
+        "start_x": sx,
+        "start_y": sy,
+        "start_yaw": 0.0,
+        "goal_x": gx,
+        "goal_y": gy,
+        "lidar_zone": lidar,
+        "lidar_zone_x": centre[0],
+        "lidar_zone_y": centre[1],
+        "camera_zone": camera,
+        "camera_zone_x": centre[0],
+        "camera_zone_y": centre[1],
+        "goal_zone": goal,
+        "goal_zone_x": centre[0],
+        "goal_zone_y": centre[1],
+    }
 
 
 def training_frame(p: FakePolicy, episodes: int = 60) -> pd.DataFrame:
@@ -118,14 +184,32 @@ def training_frame(p: FakePolicy, episodes: int = 60) -> pd.DataFrame:
 def write_fake_results(folder: Path, p: FakePolicy) -> Path:
     """A complete results directory for ``p`` at ``folder``; returns ``folder``."""
     episodes, steps = episode_frames(p)
-    spec = {"zones": list(p.zones), "denied": p.denied, "map": p.eval_map, "goal": p.train_goal,
-            "zone_placement": p.zone_placement, "zone_center": [0.0, 0.0], "lidar_effect": p.lidar_effect,
-            "lidar_effect_std": 3.0, "camera_effect": p.camera_effect, "goal_effect": p.goal_effect,
-            "episodes": p.episodes, "repeats": p.repeats,
-            "seed": 0, "deterministic": True}  # fmt: skip
-    evaluation = {"policy_id": p.policy_id, "run_dir": f"runs/{p.policy_id}", "model": "model.zip",
-                  "train_config": p.train_config, "spec": spec, "num_envs": 4, "wall_s": 1.5,
-                  "version": "0.1.0"}  # fmt: skip
+    spec = {
+        "zones": list(p.zones),
+        "denied": p.denied,
+        "map": p.eval_map,
+        "goal": p.train_goal,
+        "zone_placement": p.zone_placement,
+        "zone_center": [0.0, 0.0],
+        "lidar_effect": p.lidar_effect,
+        "lidar_effect_std": 3.0,
+        "camera_effect": p.camera_effect,
+        "goal_effect": p.goal_effect,
+        "episodes": p.episodes,
+        "repeats": p.repeats,
+        "seed": 0,
+        "deterministic": True,
+    }
+    evaluation = {
+        "policy_id": p.policy_id,
+        "run_dir": f"runs/{p.policy_id}",
+        "model": "model.zip",
+        "train_config": p.train_config,
+        "spec": spec,
+        "num_envs": 4,
+        "wall_s": 1.5,
+        "version": "0.1.0",
+    }
     write_text_atomic(yaml.safe_dump(evaluation, sort_keys=False), folder / "evaluation.yaml")
     if p.training_log:
         write_atomic(training_frame(p), folder / "training_episodes.csv")
@@ -147,8 +231,15 @@ LR_STUDY = (
 )
 """With LIDAR_STUDY's ppo-lidar-z0 (lr 3e-3): three PPO Lidar runs that differ only in learning rate."""
 
-CAMERA_EMPTY = FakePolicy("ppo-camera-z0-empty", modality="camera", train_goal="static", eval_map="empty",
-                          zone_placement="static", denied="camera", params={"n_steps": 32})  # fmt: skip
+CAMERA_EMPTY = FakePolicy(
+    "ppo-camera-z0-empty",
+    modality="camera",
+    train_goal="static",
+    eval_map="empty",
+    zone_placement="static",
+    denied="camera",
+    params={"n_steps": 32},
+)
 """A camera policy on the empty map with a static zone."""
 
 

@@ -89,8 +89,11 @@ def test_other_metrics_and_missing_columns(summary):
 def test_a_label_means_one_policy_set_in_the_whole_figure(tmp_path):
     # two PPO policies trained clean (an LR pair) beside one PPO trained on 3x3 zones: all PPO bars are named by
     # policy, so that "ppo" does not stand for different things in different panels
-    grid = (FakePolicy("ppo-a", algo="ppo", zones=(0.0, 3.0)), FakePolicy("ppo-b", algo="ppo", zones=(0.0, 3.0)),
-            FakePolicy("ppo-z3", algo="ppo", train_lidar_zone=3.0, zones=(0.0, 3.0)),
-            FakePolicy("td3-z3", algo="td3", train_lidar_zone=3.0, zones=(0.0, 3.0)))  # fmt: skip
+    grid = (
+        FakePolicy("ppo-a", algo="ppo", zones=(0.0, 3.0)),
+        FakePolicy("ppo-b", algo="ppo", zones=(0.0, 3.0)),
+        FakePolicy("ppo-z3", algo="ppo", train_lidar_zone=3.0, zones=(0.0, 3.0)),
+        FakePolicy("td3-z3", algo="td3", train_lidar_zone=3.0, zones=(0.0, 3.0)),
+    )
     fig = success_bars(load_results(write_study(tmp_path, grid)).summary)
     assert sorted(t.get_text() for t in fig.legends[0].get_texts()) == ["ppo-a", "ppo-b", "ppo-z3", "td3"]

@@ -10,8 +10,15 @@ from deniednav.analysis.studies import lr_studies
 
 
 def log(n, start=-1.0, stop=1.0):
-    return pd.DataFrame({"step": np.arange(1, n + 1) * 10, "env": 0, "return": np.linspace(start, stop, n),
-                         "length": 20, "outcome": "SUCCESS"})  # fmt: skip
+    return pd.DataFrame(
+        {
+            "step": np.arange(1, n + 1) * 10,
+            "env": 0,
+            "return": np.linspace(start, stop, n),
+            "length": 20,
+            "outcome": "SUCCESS",
+        }
+    )
 
 
 def curves(ax):

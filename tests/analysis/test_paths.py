@@ -56,8 +56,12 @@ def test_a_path_starts_at_the_spawn_and_follows_every_step(results):
     assert len(first) == spawn["steps"] + 1
     assert tuple(first[0]) == (spawn["start_x"], spawn["start_y"])
     st = results.steps
-    on_path = st[(st["policy_id"] == "td3-lidar-z0") & (st["eval_zone"] == 0) & (st["repeat"] == 0)
-                 & (st["episode"] == spawn["episode"])]  # fmt: skip
+    on_path = st[
+        (st["policy_id"] == "td3-lidar-z0")
+        & (st["eval_zone"] == 0)
+        & (st["repeat"] == 0)
+        & (st["episode"] == spawn["episode"])
+    ]
     np.testing.assert_allclose(first[1:], on_path.sort_values("step")[["x", "y"]])
 
 

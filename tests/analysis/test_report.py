@@ -51,9 +51,16 @@ def test_html_is_self_contained(full_report):
 
 def test_sections_follow_the_studies(full_report):
     html, md = full_report[0].read_text(), full_report[1].read_text()
-    for heading in ("Policies", "Success vs evaluation zone size", "Lidar noise study",
-                    "Camera denial study — empty map, static zone", "Training curves", "Learning-rate study",
-                    "Paths", "Configurations"):  # fmt: skip
+    for heading in (
+        "Policies",
+        "Success vs evaluation zone size",
+        "Lidar noise study",
+        "Camera denial study — empty map, static zone",
+        "Training curves",
+        "Learning-rate study",
+        "Paths",
+        "Configurations",
+    ):
         assert heading in md and heading in html
     assert html.count("<details>") == 6
     assert "learning_rate: 0.03" in md  # the training config as YAML
@@ -149,15 +156,27 @@ def test_cli_writes_the_report_and_names_bad_input(lidar_root, tmp_path, capsys)
 
 def test_new_denials_get_their_own_sections_and_labels(tmp_path):
     dropout = "dropout(probability=0.5)"
-    write_study(tmp_path, (
-        FakePolicy("ppo-dropout", lidar_effect=dropout, train_lidar_zone=7.0, train_env={"lidar_effect": dropout},
-                   curriculum_steps=500),
-        FakePolicy("ppo-gnss", denied="goal", train_goal_zone=3.0),
-    ))  # fmt: skip
+    write_study(
+        tmp_path,
+        (
+            FakePolicy(
+                "ppo-dropout",
+                lidar_effect=dropout,
+                train_lidar_zone=7.0,
+                train_env={"lidar_effect": dropout},
+                curriculum_steps=500,
+            ),
+            FakePolicy("ppo-gnss", denied="goal", train_goal_zone=3.0),
+        ),
+    )
     md = write_report(tmp_path, tmp_path / "r.html")[1].read_text()
-    for text in ("### Lidar denial study: dropout(probability=0.5)", "### GNSS denial study: goal_noise",
-                 "### Robustness: GNSS denial study: goal_noise",
-                 "trained on 7x7 m dropout(probability=0.5) zones, grown over the first 50 % of steps",
-                 "trained on 3x3 m goal_noise zones", r"Paths of ppo-gnss, td3 map, random GNSS zones (goal\_noise)",
-                 "Paths of ppo-dropout, td3 map, random Lidar zones (dropout(probability=0.5))"):  # fmt: skip
+    for text in (
+        "### Lidar denial study: dropout(probability=0.5)",
+        "### GNSS denial study: goal_noise",
+        "### Robustness: GNSS denial study: goal_noise",
+        "trained on 7x7 m dropout(probability=0.5) zones, grown over the first 50 % of steps",
+        "trained on 3x3 m goal_noise zones",
+        r"Paths of ppo-gnss, td3 map, random GNSS zones (goal\_noise)",
+        "Paths of ppo-dropout, td3 map, random Lidar zones (dropout(probability=0.5))",
+    ):
         assert text in md, text

@@ -27,18 +27,57 @@ S, C, T = "SUCCESS", "COLLISION", "TIMEOUT"
 def episode(**values: object) -> dict[str, object]:
     """One episodes.parquet row of policy ``p`` on the td3 map, Lidar denied; ``values`` override any column."""
     row: dict[str, object] = {
-        "policy_id": "p", "algo": "ppo", "modality": "lidar", "preset": "cpu", "train_steps": 1000,
-        "train_seed": 0, "learning_rate": 3e-4, "train_map": "td3", "train_goal": "random", "train_lidar_zone": 0.0,
-        "train_camera_zone": 0.0, "train_goal_zone": 0.0, "train_config": "", "eval_map": "td3",
-        "eval_goal": "random", "zone_placement": "random", "denied": "lidar", "eval_zone": 0.0,
-        "lidar_effect": "gaussian", "camera_effect": "blackout", "goal_effect": "goal_noise", "eval_config": "{}",
-        "spec_seed": 0, "repeat": 0, "episode": 0, "episode_seed": 0, "outcome": S, "steps": 5, "return": 0.0,
-        "path_length": 1.0, "straight_line": 1.0, "spl": 0.0, "steps_in_lidar_zone": 0, "steps_in_camera_zone": 0,
-        "steps_in_goal_zone": 0, "collision_in_zone": False, "start_x": 0.0, "start_y": 0.0, "start_yaw": 0.0,
-        "goal_x": 5.0, "goal_y": 0.0, "lidar_zone": 0.0, "lidar_zone_x": 0.0, "lidar_zone_y": 0.0,
-        "camera_zone": 0.0, "camera_zone_x": 0.0, "camera_zone_y": 0.0, "goal_zone": 0.0, "goal_zone_x": 0.0,
+        "policy_id": "p",
+        "algo": "ppo",
+        "modality": "lidar",
+        "preset": "cpu",
+        "train_steps": 1000,
+        "train_seed": 0,
+        "learning_rate": 3e-4,
+        "train_map": "td3",
+        "train_goal": "random",
+        "train_lidar_zone": 0.0,
+        "train_camera_zone": 0.0,
+        "train_goal_zone": 0.0,
+        "train_config": "",
+        "eval_map": "td3",
+        "eval_goal": "random",
+        "zone_placement": "random",
+        "denied": "lidar",
+        "eval_zone": 0.0,
+        "lidar_effect": "gaussian",
+        "camera_effect": "blackout",
+        "goal_effect": "goal_noise",
+        "eval_config": "{}",
+        "spec_seed": 0,
+        "repeat": 0,
+        "episode": 0,
+        "episode_seed": 0,
+        "outcome": S,
+        "steps": 5,
+        "return": 0.0,
+        "path_length": 1.0,
+        "straight_line": 1.0,
+        "spl": 0.0,
+        "steps_in_lidar_zone": 0,
+        "steps_in_camera_zone": 0,
+        "steps_in_goal_zone": 0,
+        "collision_in_zone": False,
+        "start_x": 0.0,
+        "start_y": 0.0,
+        "start_yaw": 0.0,
+        "goal_x": 5.0,
+        "goal_y": 0.0,
+        "lidar_zone": 0.0,
+        "lidar_zone_x": 0.0,
+        "lidar_zone_y": 0.0,
+        "camera_zone": 0.0,
+        "camera_zone_x": 0.0,
+        "camera_zone_y": 0.0,
+        "goal_zone": 0.0,
+        "goal_zone_x": 0.0,
         "goal_zone_y": 0.0,
-    }  # fmt: skip
+    }
     assert set(values) <= set(row)
     return {**row, **values}
 
@@ -46,8 +85,11 @@ def episode(**values: object) -> dict[str, object]:
 def episodes_of(outcomes: dict[tuple[float, int], str], **values: object) -> list[dict[str, object]]:
     """Rows from ``{(eval_zone, repeat): "SSCT"}``: one episode per letter, indexed in order."""
     letters = {"S": S, "C": C, "T": T}
-    return [episode(eval_zone=zone, repeat=repeat, episode=e, outcome=letters[o], **values)
-            for (zone, repeat), text in outcomes.items() for e, o in enumerate(text)]  # fmt: skip
+    return [
+        episode(eval_zone=zone, repeat=repeat, episode=e, outcome=letters[o], **values)
+        for (zone, repeat), text in outcomes.items()
+        for e, o in enumerate(text)
+    ]
 
 
 def frame(rows: list[dict[str, object]]) -> pd.DataFrame:
@@ -80,8 +122,11 @@ def test_no_clean_success_makes_relative_success_undefined_and_one_repeat_has_no
 
 
 def test_conditions_without_a_clean_evaluation_or_another_episode_set_are_left_out():
-    rows = [*episodes_of(PAIRING), *episodes_of({(3.0, 0): "SS"}, eval_map="empty"),
-            *episodes_of({(0.0, 0): "SS", (3.0, 0): "SS"}, policy_id="q", spec_seed=1)]  # fmt: skip
+    rows = [
+        *episodes_of(PAIRING),
+        *episodes_of({(3.0, 0): "SS"}, eval_map="empty"),
+        *episodes_of({(0.0, 0): "SS", (3.0, 0): "SS"}, policy_id="q", spec_seed=1),
+    ]
     rows[-1]["spec_seed"] = 2  # q's denied episodes come from another spec seed: other spawns, no twin
     rows[-2]["spec_seed"] = 2
     out = paired_success(frame(rows))
@@ -109,8 +154,10 @@ def test_success_auc_is_the_trapezoid_over_the_zone_sides_divided_by_the_largest
 
 def test_success_auc_skips_curves_without_a_clean_side_and_repeats_missing_a_side():
     # p's repeat 0: success 1, 1/2, 0 at sides 0, 2, 4 -> (2 * 3/4 + 2 * 1/4) / 4 = 1/2; its repeat 1 lacks side 2
-    rows = [*episodes_of({(0.0, 0): "SS", (2.0, 0): "SC", (4.0, 0): "CC", (0.0, 1): "SS", (4.0, 1): "SS"}),
-            *episodes_of({(2.0, 0): "S", (4.0, 0): "S"}, policy_id="q")]  # fmt: skip
+    rows = [
+        *episodes_of({(0.0, 0): "SS", (2.0, 0): "SC", (4.0, 0): "CC", (0.0, 1): "SS", (4.0, 1): "SS"}),
+        *episodes_of({(2.0, 0): "S", (4.0, 0): "S"}, policy_id="q"),
+    ]
     out = success_auc(frame(rows))
     assert list(out["policy_id"]) == ["p"]
     assert out.iloc[0]["repeats"] == 1 and out.iloc[0]["auc_mean"] == pytest.approx(0.5)
@@ -135,16 +182,33 @@ LIDAR_IN = (True, False, True, False, False)
 CAMERA_IN = (False, True, False, True, True)
 
 
-def steps_rows(policy_id: str, x, lidar, camera, dist=None, zone: float = 3.0, e: int = 0, repeat: int = 0,
-               goal=None) -> list:  # fmt: skip
+def steps_rows(
+    policy_id: str, x, lidar, camera, dist=None, zone: float = 3.0, e: int = 0, repeat: int = 0, goal=None
+) -> list:
     """steps.parquet rows of one episode along y = 0; ``dist`` defaults to 5 - x (the goal at x = 5), ``goal``
     (inside the goal zone) to never."""
     dist = dist if dist is not None else [5.0 - v for v in x]
     goal = goal if goal is not None else [False] * len(x)
-    return [{"policy_id": policy_id, "eval_zone": zone, "repeat": repeat, "episode": e, "step": k + 1, "x": x[k],
-             "y": 0.0, "yaw": 0.0, "v": 0.5, "w": 0.0, "reward": 0.0, "in_lidar_zone": lidar[k],
-             "in_camera_zone": camera[k], "in_goal_zone": goal[k], "dist_to_goal": dist[k]}
-            for k in range(len(x))]  # fmt: skip
+    return [
+        {
+            "policy_id": policy_id,
+            "eval_zone": zone,
+            "repeat": repeat,
+            "episode": e,
+            "step": k + 1,
+            "x": x[k],
+            "y": 0.0,
+            "yaw": 0.0,
+            "v": 0.5,
+            "w": 0.0,
+            "reward": 0.0,
+            "in_lidar_zone": lidar[k],
+            "in_camera_zone": camera[k],
+            "in_goal_zone": goal[k],
+            "dist_to_goal": dist[k],
+        }
+        for k in range(len(x))
+    ]
 
 
 @pytest.mark.parametrize(("denied", "distance"), [("lidar", 0.5 + 1.0), ("camera", 0.5 + 2.0 + 0.5), ("both", 4.5)])
@@ -161,10 +225,19 @@ def test_recovery_steps_count_one_recovered_and_one_unrecovered_exit():
     dist = (3.0, 2.9, 2.85, 2.8, 2.7, 2.6, 2.65, 2.6)
     # exit at step 3 (2.85): 2.75 or less first at step 5 -> 2 steps; exit at step 7 (2.65): never 2.55 -> lost.
     # It ends inside, and episode 1 starts outside: that is no exit (a new episode starts at the spawn)
-    steps = pd.DataFrame([*steps_rows("p", [0.1 * k for k in range(1, 9)], inside, [False] * 8, dist),
-                          *steps_rows("p", [0.2, 0.4], [False] * 2, [True] * 2, [3.0, 2.0], e=1)])  # fmt: skip
-    episodes = frame([episode(eval_zone=3.0, outcome=T), episode(eval_zone=3.0, episode=1, outcome=S),
-                      episode(eval_zone=0.0, outcome=S)])  # fmt: skip
+    steps = pd.DataFrame(
+        [
+            *steps_rows("p", [0.1 * k for k in range(1, 9)], inside, [False] * 8, dist),
+            *steps_rows("p", [0.2, 0.4], [False] * 2, [True] * 2, [3.0, 2.0], e=1),
+        ]
+    )
+    episodes = frame(
+        [
+            episode(eval_zone=3.0, outcome=T),
+            episode(eval_zone=3.0, episode=1, outcome=S),
+            episode(eval_zone=0.0, outcome=S),
+        ]
+    )
     per = blind_driving_per_episode(episodes, steps).set_index("episode")
     assert per.loc[0, "exits"] == 2 and per.loc[0, "recovered"] == 1 and per.loc[0, "recovery_steps"] == 2
     assert per.loc[1, "exits"] == 0 and per.loc[1, "blind_distance"] == 0.0
@@ -176,8 +249,14 @@ def test_recovery_steps_count_one_recovered_and_one_unrecovered_exit():
 def test_the_table_joins_the_measures_and_formats_them():
     # every denied episode drives X: blind 0.5 + 1.0; exits at steps 2 (4.0 m to go) and 4 (1.0 m), each
     # followed by a step that brings the goal at least 0.1 m closer (3.0 m, 0.5 m): recovered in 1 step
-    steps = pd.DataFrame([row for repeat in (0, 1) for e in range(4)
-                          for row in steps_rows("p", X, LIDAR_IN, CAMERA_IN, e=e, repeat=repeat)])  # fmt: skip
+    steps = pd.DataFrame(
+        [
+            row
+            for repeat in (0, 1)
+            for e in range(4)
+            for row in steps_rows("p", X, LIDAR_IN, CAMERA_IN, e=e, repeat=repeat)
+        ]
+    )
     table = robustness_table(frame(episodes_of(PAIRING)), steps)
     assert len(table) == 1 and table.iloc[0]["algo"] == "ppo"
     (cells,) = format_robustness(table).rows
@@ -249,8 +328,9 @@ def test_goal_denied_steps_need_the_goal_zone_flag():
 
 
 def test_a_goal_denied_table_counts_crashes_in_the_goal_zone_and_names_the_training_regime():
-    config = json.dumps({"env": {"goal_zone": 5.0, "goal_effect": "goal_freeze"}, "steps": 1000,
-                         "curriculum_steps": 500})  # fmt: skip
+    config = json.dumps(
+        {"env": {"goal_zone": 5.0, "goal_effect": "goal_freeze"}, "steps": 1000, "curriculum_steps": 500}
+    )
     policy = {"denied": "goal", "goal_effect": "goal_noise", "train_goal_zone": 5.0, "train_config": config}
     rows = episodes_of({(0.0, 0): "SSSS", (3.0, 0): "CCST"}, **policy)
     for r in rows:

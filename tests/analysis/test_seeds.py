@@ -26,9 +26,12 @@ def results(tmp_path_factory):
 
 def test_policies_that_differ_only_in_seed_form_a_group(results):
     assert seed_groups(results.policies) == {
-        "ppo-lidar-random-z0-500k": ["ppo-lidar-random-z0-500k", "ppo-lidar-random-z0-500k-s1",
-                                     "ppo-lidar-random-z0-500k-s2"]
-    }  # fmt: skip
+        "ppo-lidar-random-z0-500k": [
+            "ppo-lidar-random-z0-500k",
+            "ppo-lidar-random-z0-500k-s1",
+            "ppo-lidar-random-z0-500k-s2",
+        ]
+    }
 
 
 def test_the_group_row_is_the_mean_over_seeds_with_their_standard_deviation(results):
@@ -38,8 +41,9 @@ def test_the_group_row_is_the_mean_over_seeds_with_their_standard_deviation(resu
     mean = seeded[seeded["policy_id"] == "ppo-lidar-random-z0-500k (mean of 3 seeds)"]
     assert len(mean) == summary["eval_zone"].nunique() and len(seeded) == len(summary) + len(mean)
     for row in mean.itertuples():
-        members = summary[summary["policy_id"].isin(groups["ppo-lidar-random-z0-500k"])
-                          & (summary["eval_zone"] == row.eval_zone)]  # fmt: skip
+        members = summary[
+            summary["policy_id"].isin(groups["ppo-lidar-random-z0-500k"]) & (summary["eval_zone"] == row.eval_zone)
+        ]
         assert row.success_mean == pytest.approx(members["success_mean"].mean())
         assert row.success_se == pytest.approx(np.std(members["success_mean"], ddof=1))
         assert members["success_mean"].nunique() > 1  # the fake seeds differ, so the spread is not zero
@@ -76,9 +80,12 @@ def test_the_bars_label_a_seed_group_by_seed_then_its_hatched_mean(results):
     groups = seed_groups(results.policies)
     seeded = with_seed_means(study_groups(results.summary)[0].summary, groups)
     labels = seed_labels(seeded, groups)
-    assert list(labels.values())[:4] == ["ppo-lidar-random-z0-500k, seed 0", "ppo-lidar-random-z0-500k, seed 1",
-                                         "ppo-lidar-random-z0-500k, seed 2",
-                                         "ppo-lidar-random-z0-500k, mean of 3 seeds"]  # fmt: skip
+    assert list(labels.values())[:4] == [
+        "ppo-lidar-random-z0-500k, seed 0",
+        "ppo-lidar-random-z0-500k, seed 1",
+        "ppo-lidar-random-z0-500k, seed 2",
+        "ppo-lidar-random-z0-500k, mean of 3 seeds",
+    ]
     fig = success_bars(seeded, labels=labels)
     bars = [c for c in fig.axes[0].containers if isinstance(c, BarContainer)]
     hatched = [c.get_label() for c in bars if c.patches[0].get_hatch()]

@@ -20,8 +20,9 @@ def test_a_lidar_study_alone_is_plainly_titled(lidar_root):
 
 
 def test_camera_groups_name_their_map(tmp_path):
-    write_study(tmp_path, (CAMERA_EMPTY, replace(CAMERA_EMPTY, policy_id="cam-main", eval_map="td3",
-                                                 zone_placement="random")))  # fmt: skip
+    write_study(
+        tmp_path, (CAMERA_EMPTY, replace(CAMERA_EMPTY, policy_id="cam-main", eval_map="td3", zone_placement="random"))
+    )
     titles = [g.title for g in study_groups(load_results(tmp_path).summary)]
     assert titles == ["Camera denial study — empty map, static zone", "Camera denial study — main map"]
 
@@ -57,14 +58,17 @@ DROPOUT = "dropout(probability=0.5)"
 
 
 def test_titles_name_an_effect_that_is_not_the_papers(tmp_path):
-    write_study(tmp_path, (
-        LIDAR_STUDY[0],
-        FakePolicy("ppo-dropout", lidar_effect=DROPOUT, camera_effect="jpeg(quality=10)"),  # camera: irrelevant
-        CAMERA_EMPTY,
-        FakePolicy("ppo-jpeg", modality="camera", denied="camera", camera_effect="jpeg(quality=10)"),
-        FakePolicy("ppo-gnss", denied="goal"),
-        FakePolicy("fusion-gnss", modality="fusion", denied="goal", goal_effect="goal_freeze"),
-    ))  # fmt: skip
+    write_study(
+        tmp_path,
+        (
+            LIDAR_STUDY[0],
+            FakePolicy("ppo-dropout", lidar_effect=DROPOUT, camera_effect="jpeg(quality=10)"),  # camera: irrelevant
+            CAMERA_EMPTY,
+            FakePolicy("ppo-jpeg", modality="camera", denied="camera", camera_effect="jpeg(quality=10)"),
+            FakePolicy("ppo-gnss", denied="goal"),
+            FakePolicy("fusion-gnss", modality="fusion", denied="goal", goal_effect="goal_freeze"),
+        ),
+    )
     titles = [g.title for g in study_groups(load_results(tmp_path).summary)]
     assert titles == [
         "Lidar noise study",  # the paper's effects first, with the paper's titles
@@ -77,8 +81,14 @@ def test_titles_name_an_effect_that_is_not_the_papers(tmp_path):
 
 
 def test_groups_sharing_a_title_are_told_apart_only_by_what_differs(tmp_path):
-    write_study(tmp_path, (LIDAR_STUDY[0], FakePolicy("ppo-jpeg", camera_effect="jpeg(quality=10)"),
-                           FakePolicy("ppo-static", train_goal="static")))  # fmt: skip
+    write_study(
+        tmp_path,
+        (
+            LIDAR_STUDY[0],
+            FakePolicy("ppo-jpeg", camera_effect="jpeg(quality=10)"),
+            FakePolicy("ppo-static", train_goal="static"),
+        ),
+    )
     titles = [g.title for g in study_groups(load_results(tmp_path).summary)]
     assert titles == [
         "Lidar noise study — main map (random goal, camera effect blackout)",
@@ -90,8 +100,13 @@ def test_groups_sharing_a_title_are_told_apart_only_by_what_differs(tmp_path):
 def row(denied: str = "lidar", lidar: float = 0.0, camera: float = 0.0, goal: float = 0.0, env=None, **config):
     """A summary row of a policy trained on the given zone sides, with a training config when ``env`` is given."""
     text = json.dumps({"env": env, "steps": 1000, **config}) if env is not None else ""
-    return {"denied": denied, "train_lidar_zone": lidar, "train_camera_zone": camera, "train_goal_zone": goal,
-            "train_config": text}  # fmt: skip
+    return {
+        "denied": denied,
+        "train_lidar_zone": lidar,
+        "train_camera_zone": camera,
+        "train_goal_zone": goal,
+        "train_config": text,
+    }
 
 
 @pytest.mark.parametrize(
@@ -137,8 +152,9 @@ def test_the_goal_regime_is_the_training_goal_zone():
 
 
 def test_the_success_table_labels_regimes_from_the_training_config(tmp_path):
-    trained = FakePolicy("ppo-cur", lidar_effect=DROPOUT, train_lidar_zone=7.0, train_env={"lidar_effect": DROPOUT},
-                         curriculum_steps=500)  # fmt: skip
+    trained = FakePolicy(
+        "ppo-cur", lidar_effect=DROPOUT, train_lidar_zone=7.0, train_env={"lidar_effect": DROPOUT}, curriculum_steps=500
+    )
     write_study(tmp_path, (LIDAR_STUDY[0], trained))
     cells = {r[0]: r[2] for r in success_table(load_results(tmp_path).summary).rows}
     assert cells == {

@@ -15,9 +15,17 @@ def records(outcomes_per_repeat, zone=0.0, policy="p"):
     for repeat, outcomes in enumerate(outcomes_per_repeat):
         for j, outcome in enumerate(outcomes):
             row = {k: "x" for k in CONDITION_KEYS}
-            row.update(policy_id=policy, eval_zone=zone, repeat=repeat, episode=j, outcome=outcome,
-                       steps=10 + j, spl=1.0 if outcome == "SUCCESS" else 0.0, path_length=2.0,
-                       **{"return": 1.0 if outcome == "SUCCESS" else -1.0})  # fmt: skip
+            row.update(
+                policy_id=policy,
+                eval_zone=zone,
+                repeat=repeat,
+                episode=j,
+                outcome=outcome,
+                steps=10 + j,
+                spl=1.0 if outcome == "SUCCESS" else 0.0,
+                path_length=2.0,
+                **{"return": 1.0 if outcome == "SUCCESS" else -1.0},
+            )
             rows.append(row)
     return pd.DataFrame(rows)
 

@@ -44,8 +44,11 @@ def test_the_episode_set_is_the_same_for_every_policy_and_zone_size(records):
 def test_episodes_and_steps_agree(records):
     eps, steps = records.episodes, records.steps
     keys = ["eval_zone", "repeat", "episode"]
-    per = steps.groupby(keys).agg(n=("step", "size"), last=("step", "max"), ret=("reward", "sum"),
-                                  lidar=("in_lidar_zone", "sum")).reset_index()  # fmt: skip
+    per = (
+        steps.groupby(keys)
+        .agg(n=("step", "size"), last=("step", "max"), ret=("reward", "sum"), lidar=("in_lidar_zone", "sum"))
+        .reset_index()
+    )
     merged = eps.merge(per, on=keys)
     assert len(merged) == len(eps) == 2 * 2 * 12
     assert (merged["n"] == merged["steps"]).all() and (merged["last"] == merged["steps"]).all()
@@ -83,8 +86,14 @@ def test_a_zone_that_does_not_fit_is_refused_before_any_episode():
     assert policy.calls == 0
 
 
-GNSS = EvalSpec(zones=(0.0, 5.0), episodes=12, repeats=2, seed=3, denied="goal",
-                goal_effect="goal_noise(distance_std=2, angle_std=1)")  # fmt: skip
+GNSS = EvalSpec(
+    zones=(0.0, 5.0),
+    episodes=12,
+    repeats=2,
+    seed=3,
+    denied="goal",
+    goal_effect="goal_noise(distance_std=2, angle_std=1)",
+)
 
 
 @pytest.fixture(scope="module")

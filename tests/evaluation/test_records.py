@@ -61,8 +61,9 @@ def test_the_docs_describe_every_column():
 
 def test_records_written_before_goal_zones_are_read_with_their_columns(tmp_path):
     info = PolicyInfo("p", EnvConfig(), {"algo": "ppo", "env": {"goal_zone": 0.0}})
-    new = evaluate_policy(TurnToGoal(), info, EvalSpec(zones=(0.0, 3.0), episodes=4, repeats=1), num_envs=4,
-                          progress=False)  # fmt: skip
+    new = evaluate_policy(
+        TurnToGoal(), info, EvalSpec(zones=(0.0, 3.0), episodes=4, repeats=1), num_envs=4, progress=False
+    )
     for name, frame, columns in (("episodes", new.episodes, EPISODE_COLUMNS), ("steps", new.steps, STEP_COLUMNS)):
         old = frame.drop(columns=[c for c in GOAL_ZONE_COLUMNS if c in frame.columns])
         write_atomic(old, tmp_path / f"{name}.parquet")
@@ -72,11 +73,16 @@ def test_records_written_before_goal_zones_are_read_with_their_columns(tmp_path)
 
 def test_a_goal_zone_old_records_did_not_follow_is_marked_unknown():
     def condition(placement: str) -> str:
-        return json.dumps({"goal_zone": 3.0, "goal_effect": "goal_freeze", "zone_placement": placement,
-                           "zone_center": [1.0, 2.0]})  # fmt: skip
+        return json.dumps(
+            {"goal_zone": 3.0, "goal_effect": "goal_freeze", "zone_placement": placement, "zone_center": [1.0, 2.0]}
+        )
 
-    frame = pd.DataFrame({"train_config": ['{"env": {"goal_zone": 5.0}}', "", ""],
-                          "eval_config": [condition("random"), condition("static"), "not json"]})  # fmt: skip
+    frame = pd.DataFrame(
+        {
+            "train_config": ['{"env": {"goal_zone": 5.0}}', "", ""],
+            "eval_config": [condition("random"), condition("static"), "not json"],
+        }
+    )
     out = with_goal_zone_columns(frame)
     assert out["train_goal_zone"].tolist() == [5.0, 0.0, 0.0]
     assert out["goal_effect"].tolist() == ["goal_freeze", "goal_freeze", "goal_noise"]

@@ -47,11 +47,22 @@ def test_the_zone_denies_the_policys_sensor(modality, lidar, camera):
 
 
 def test_spec_overrides_map_goal_placement_and_effects():
-    spec = EvalSpec(map="empty", goal="random", zone_placement="static", zone_center=(1.0, 2.0),
-                    lidar_effect="range_gaussian", lidar_effect_std=1.0, denied="both")  # fmt: skip
+    spec = EvalSpec(
+        map="empty",
+        goal="random",
+        zone_placement="static",
+        zone_center=(1.0, 2.0),
+        lidar_effect="range_gaussian",
+        lidar_effect_std=1.0,
+        denied="both",
+    )
     config = spec.condition(EnvConfig(goal="static"), 3.0)
-    assert (config.map, config.goal, config.zone_placement, config.zone_center) == ("empty", "random", "static",
-                                                                                   (1.0, 2.0))  # fmt: skip
+    assert (config.map, config.goal, config.zone_placement, config.zone_center) == (
+        "empty",
+        "random",
+        "static",
+        (1.0, 2.0),
+    )
     assert (config.lidar_effect, config.lidar_effect_std, config.camera_zone) == ("range_gaussian", 1.0, 3.0)
 
 
@@ -74,8 +85,9 @@ def test_episode_seed_is_a_pure_function_of_its_arguments():
 
 @pytest.mark.parametrize("modality", ["lidar", "fusion"])
 def test_a_goal_denied_condition_puts_the_zone_on_the_goal_vector_alone(modality):
-    trained = EnvConfig(modality=modality, lidar_zone=3.0, camera_zone=3.0 if modality == "fusion" else 0.0,
-                        image_size=32)  # fmt: skip
+    trained = EnvConfig(
+        modality=modality, lidar_zone=3.0, camera_zone=3.0 if modality == "fusion" else 0.0, image_size=32
+    )
     spec = EvalSpec(denied="goal", goal_effect="goal_noise(distance_std=2, angle_std=1)")
     config = spec.condition(trained, 5.0)
     assert (config.goal_zone, config.lidar_zone, config.camera_zone) == (5.0, 0.0, 0.0)
