@@ -24,3 +24,18 @@ def test_evaluation_api_is_the_function_the_cli_calls():
 
     assert deniednav.evaluate is evaluate_module.evaluate and deniednav.record is evaluate_module.record
     assert deniednav.EvalSpec is EvalSpec
+
+
+def test_the_command_runs_as_a_module_and_from_its_entry_point():
+    import importlib
+    import tomllib
+    from pathlib import Path
+
+    from deniednav.cli import main
+
+    scripts = tomllib.loads((Path(__file__).parents[1] / "pyproject.toml").read_text())["project"]["scripts"]
+    module, _, name = scripts["deniednav"].partition(":")
+    assert getattr(importlib.import_module(module), name) is main
+    for package in ("deniednav", "deniednav.cli"):
+        run = subprocess.run([sys.executable, "-m", package, "--help"], capture_output=True, text=True)
+        assert run.returncode == 0 and run.stdout.startswith("usage: deniednav "), run.stderr
