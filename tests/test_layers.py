@@ -30,7 +30,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("training",),
     ("suites",),
     ("analysis",),
-    ("cli", "cli_flags", "__init__", "__main__"),
+    ("cli", "__init__", "__main__"),
 )
 """The layers, lowest first, by the first name below ``deniednav`` (the package's own ``__init__`` is the CLI's)."""
 

@@ -7,7 +7,7 @@ import pytest
 
 import deniednav  # noqa: F401
 from deniednav import EnvConfig
-from deniednav.cli_flags import given_fields
+from deniednav.cli.flags import given_fields
 from deniednav.envs.profiles import DEFAULT_PROFILE, PROFILES
 
 
@@ -51,7 +51,7 @@ def test_the_gymnasium_ids_take_a_profile():
 def test_the_command_line_takes_a_profile():
     import argparse
 
-    from deniednav.cli_flags import add_dataclass_arguments
+    from deniednav.cli.flags import add_dataclass_arguments
 
     parser = argparse.ArgumentParser()
     add_dataclass_arguments(parser, EnvConfig)
