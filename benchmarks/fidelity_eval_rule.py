@@ -23,7 +23,7 @@ def back_to_back(model: object, env_kwargs: dict[str, object], episodes: int, se
     """Success rate of ``episodes`` episodes run back to back in 100 environments side by side: each environment
     runs the same number (so short episodes are not over-sampled), after one warm-up episode that is dropped (an
     environment's first episode after seeding measures its goal from the spawn)."""
-    from deniednav.agents.vec_env import to_sb3_obs
+    from deniednav.envs.layout import to_sb3_obs
     from deniednav.envs.task import Outcome
     from deniednav.envs.vector_env import DeniedNavVectorEnv
 

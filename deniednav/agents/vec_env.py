@@ -22,29 +22,12 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from gymnasium import spaces
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvObs, VecEnvStepReturn
 
 from deniednav.envs.config import EnvConfig
+from deniednav.envs.layout import channels_first, one_to_sb3_obs, to_sb3_obs
 from deniednav.envs.task import Outcome
 from deniednav.envs.vector_env import DeniedNavVectorEnv
-
-
-def to_sb3_obs(obs: Any) -> Any:
-    """A batched deniednav observation in SB3's layout: images ``(N, H, W, 3)`` become ``(N, 3, H, W)``."""
-    if isinstance(obs, dict):
-        return {k: to_sb3_obs(v) for k, v in obs.items()}
-    return np.ascontiguousarray(obs.transpose(0, 3, 1, 2)) if obs.ndim == 4 else obs
-
-
-def channels_first(space: spaces.Space) -> spaces.Space:
-    """The observation space with every ``(H, W, 3)`` image box turned into ``(3, H, W)``."""
-    if isinstance(space, spaces.Dict):
-        return spaces.Dict({k: channels_first(v) for k, v in space.spaces.items()})
-    if isinstance(space, spaces.Box) and len(space.shape) == 3:
-        h, w, c = space.shape
-        return spaces.Box(0, 255, (c, h, w), dtype=np.uint8)
-    return space
 
 
 class DeniedNavSB3VecEnv(VecEnv):
@@ -58,11 +41,6 @@ class DeniedNavSB3VecEnv(VecEnv):
         self._returns = np.zeros(num_envs)
         self._lengths = np.zeros(num_envs, dtype=np.int64)
         self._start = time.perf_counter()
-
-    def _one_to_sb3(self, obs: Any) -> Any:
-        if isinstance(obs, dict):
-            return {k: self._one_to_sb3(v) for k, v in obs.items()}
-        return np.ascontiguousarray(obs.transpose(2, 0, 1)) if obs.ndim == 3 else obs
 
     # --------------------------------------------------------------- VecEnv API
 
@@ -92,7 +70,7 @@ class DeniedNavSB3VecEnv(VecEnv):
         elapsed = round(time.perf_counter() - self._start, 6)
         for i in np.flatnonzero(done):
             infos[i]["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
-            infos[i]["terminal_observation"] = self._one_to_sb3(info["final_obs"][i])
+            infos[i]["terminal_observation"] = one_to_sb3_obs(info["final_obs"][i])
             infos[i]["episode"] = {"r": float(self._returns[i]), "l": int(self._lengths[i]), "t": elapsed}
             infos[i]["is_success"] = bool(outcome[i] == Outcome.SUCCESS)
             self._returns[i] = 0.0

@@ -15,7 +15,7 @@ import numpy as np
 import pandas as pd
 from tqdm.auto import tqdm
 
-from deniednav.agents.vec_env import channels_first
+from deniednav.envs.layout import channels_first
 from deniednav.envs.config import EnvConfig
 from deniednav.envs.observations import observation_space
 from deniednav.envs.task import Outcome

@@ -11,7 +11,7 @@ import numpy as np
 from PIL import Image
 from tqdm.auto import tqdm
 
-from deniednav.agents.vec_env import to_sb3_obs
+from deniednav.envs.layout import to_sb3_obs
 from deniednav.envs.task import Outcome
 from deniednav.envs.vector_env import DeniedNavVectorEnv
 from deniednav.evaluation.protocol import PolicyInfo, check_policy_space

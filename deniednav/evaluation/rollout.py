@@ -14,7 +14,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from deniednav.agents.vec_env import to_sb3_obs
+from deniednav.envs.layout import to_sb3_obs
 from deniednav.envs.config import EnvConfig
 from deniednav.envs.task import Outcome
 from deniednav.envs.vector_env import DeniedNavVectorEnv

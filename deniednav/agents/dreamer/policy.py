@@ -24,7 +24,7 @@ from deniednav.agents.dreamer.config import observation_keys
 from deniednav.agents.dreamer.env import DictObservation, make_env, sheeprl_observation_space
 from deniednav.agents.dreamer.files import load_checkpoint
 from deniednav.agents.dreamer.requirement import sheeprl_version
-from deniednav.agents.vec_env import channels_first
+from deniednav.envs.layout import channels_first
 from deniednav.envs.config import EnvConfig
 from deniednav.envs.observations import observation_space
 from deniednav.envs.vector_env import ACTION_LOW
