@@ -1,7 +1,7 @@
 """Where a suite's jobs run: ``local`` (worker processes on this machine) or ``ray`` (tasks on a Ray cluster).
 
 Both run :func:`deniednav.suites.worker.execute` with each job in a process of its own and hand back its
-:class:`~deniednav.suites.worker.Outcome`; the suite's process decides what runs when and keeps the index.
+:class:`~deniednav.suites.jobs.JobResult`; the suite's process decides what runs when and keeps the index.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from multiprocessing.connection import wait as wait_for
 from multiprocessing.process import BaseProcess
 from typing import Any, Protocol
 
-from deniednav.suites.jobs import Job, Outcome
+from deniednav.suites.jobs import Job, JobResult
 
 EXECUTORS = ("local", "ray")
 EXIT_S = 10.0
@@ -36,7 +36,7 @@ class Executor(Protocol):
 
     def start(self, job: Job) -> None: ...
 
-    def wait(self, timeout: float) -> list[Outcome]:
+    def wait(self, timeout: float) -> list[JobResult]:
         """The jobs that ended within ``timeout`` seconds (maybe none)."""
         ...
 
@@ -122,7 +122,7 @@ class LocalExecutor:
             send.close()
         self.jobs[job.id] = (job, process, receive, gpu)
 
-    def wait(self, timeout: float) -> list[Outcome]:
+    def wait(self, timeout: float) -> list[JobResult]:
         if not self.jobs:
             time.sleep(timeout)
             return []
@@ -131,12 +131,12 @@ class LocalExecutor:
         ended = [i for i, (_, p, r, _) in self.jobs.items() if p.sentinel in ready or r in ready]
         return [self._collect(job_id) for job_id in ended]
 
-    def _collect(self, job_id: str) -> Outcome:
+    def _collect(self, job_id: str) -> JobResult:
         job, process, receive, gpu = self.jobs.pop(job_id)
         try:
-            outcome = receive.recv() if receive.poll() else None
+            result = receive.recv() if receive.poll() else None
         except (EOFError, OSError):
-            outcome = None
+            result = None
         receive.close()
         process.join(EXIT_S)
         if process.is_alive():  # it reported but does not exit (a stuck thread): it is done with the store
@@ -146,9 +146,9 @@ class LocalExecutor:
         process.close()
         if gpu is not None:
             self.free_gpus.append(gpu)
-        if isinstance(outcome, Outcome):
-            return outcome
-        return Outcome(job.id, "failed", 0.0, f"the job's process ended with exit code {code} before reporting "
+        if isinstance(result, JobResult):
+            return result
+        return JobResult(job.id, "failed", 0.0, f"the job's process ended with exit code {code} before reporting "
                        "(killed, out of memory, or crashed); see its log")  # fmt: skip
 
     def close(self) -> None:
@@ -161,7 +161,7 @@ class LocalExecutor:
 
 
 def _child(job: Job, root: str, send: Connection, suite_pid: int, gpu: str | None) -> None:
-    """A job's process: run it, send the outcome; exit at once if the suite's process dies."""
+    """A job's process: run it, send the result; exit at once if the suite's process dies."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the suite's to handle: it stops its jobs
     threading.Thread(target=_exit_with, args=(suite_pid,), daemon=True).start()
     # before anything initialises CUDA: a GPU job sees its GPU as cuda:0, a CPU job sees none
@@ -238,19 +238,19 @@ class RayExecutor:
         ref = self.task.options(num_cpus=job.cpus, num_gpus=job.gpus, name=job.name).remote(job, self.root)
         self.refs[ref] = job
 
-    def wait(self, timeout: float) -> list[Outcome]:
+    def wait(self, timeout: float) -> list[JobResult]:
         if not self.refs:
             time.sleep(timeout)
             return []
         ready, _ = self.ray.wait(list(self.refs), num_returns=len(self.refs), timeout=timeout)
-        outcomes = []
+        results = []
         for ref in ready:
             job = self.refs.pop(ref)
             try:
-                outcomes.append(self.ray.get(ref))
+                results.append(self.ray.get(ref))
             except self.ray.exceptions.RayError as exc:  # the task's worker or node died
-                outcomes.append(Outcome(job.id, "failed", 0.0, f"the Ray task failed: {exc}"))
-        return outcomes
+                results.append(JobResult(job.id, "failed", 0.0, f"the Ray task failed: {exc}"))
+        return results
 
     def close(self) -> None:
         for ref in self.refs:

@@ -24,7 +24,7 @@ from deniednav.suites.identity import ID_LENGTH, eval_identity, job_id, map_iden
 from deniednav.suites.spec import Evaluation, Suite, TrainGrid
 from deniednav.training.config import TrainConfig, make_train_config
 
-__all__ = ["ID_LENGTH", "Job", "Outcome", "count_by_study", "expand", "job_id", "train_name"]
+__all__ = ["ID_LENGTH", "Job", "JobResult", "count_by_study", "expand", "job_id", "train_name"]
 KINDS = ("train", "evaluate")
 EVAL_NUM_ENVS = 100
 """Environments side by side in an evaluation job (the records do not depend on it)."""
@@ -71,8 +71,9 @@ class Job:
 
 
 @dataclass(frozen=True)
-class Outcome:
-    """How a job ended."""
+class JobResult:
+    """How a job ended (``done`` or ``failed``): what the worker reports and the index records. Not an episode's
+    :class:`~deniednav.envs.task.Outcome`."""
 
     job_id: str
     """The job."""

@@ -15,7 +15,7 @@ from pathlib import Path
 from tqdm.auto import tqdm
 
 from deniednav.suites.executors import Executor, make_executor
-from deniednav.suites.jobs import Job, Outcome, expand
+from deniednav.suites.jobs import Job, JobResult, expand
 from deniednav.suites.migrate import adopt
 from deniednav.suites.spec import Suite
 from deniednav.suites.store import JobIndex, ResultsStore
@@ -95,8 +95,8 @@ class _Scheduler:
         try:  # on an exception (Ctrl-C included) run_suite closes the executor: no job is left behind
             while self.todo or self.executor.running:
                 self._start_ready()
-                for outcome in self.executor.wait(POLL_S):
-                    self._record(outcome)
+                for result in self.executor.wait(POLL_S):
+                    self._record(result)
                 bar.n = len(self.done) + len(self.failed)
                 bar.set_postfix(done=len(self.done), running=self.executor.running, failed=len(self.failed))
         finally:
@@ -115,14 +115,14 @@ class _Scheduler:
         if self.todo and not self.executor.running:
             raise RuntimeError(f"{len(self.todo)} jobs can never start (they need more than the executor has): a bug")
 
-    def _record(self, outcome: Outcome) -> None:
-        wall = round(outcome.wall_s, 2)
-        if outcome.state == "done":
-            self.done.add(outcome.job_id)
-            self.index.mark(outcome.job_id, "done", wall_s=wall, error="")
+    def _record(self, result: JobResult) -> None:
+        wall = round(result.wall_s, 2)
+        if result.state == "done":
+            self.done.add(result.job_id)
+            self.index.mark(result.job_id, "done", wall_s=wall, error="")
         else:
-            self.failed.add(outcome.job_id)
-            self.index.mark(outcome.job_id, "failed", wall_s=wall, error=outcome.error)
+            self.failed.add(result.job_id)
+            self.index.mark(result.job_id, "failed", wall_s=wall, error=result.error)
 
 
 def _last_line(error: str) -> str:

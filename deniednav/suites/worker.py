@@ -1,7 +1,7 @@
 """One job, run in its own process: a training run (resumed if interrupted) or an evaluation of a trained policy.
 
 The same :func:`execute` runs under both executors, a local process or a Ray task: it writes only the job's own
-directory (and its log) in the store, and returns an :class:`Outcome` instead of raising, with the traceback of
+directory (and its log) in the store, and returns a :class:`~deniednav.suites.jobs.JobResult` instead of raising, with the traceback of
 a failure, so that the process running the suite records it and carries on with the other jobs.
 
 Once its output is whole a job writes ``job.json`` (:mod:`deniednav.suites.identity`) into its directory:
@@ -24,13 +24,13 @@ import yaml
 
 from deniednav.evaluation.spec import EvalSpec
 from deniednav.suites.identity import IDENTITY_FILE, stored_id, write_identity
-from deniednav.suites.jobs import EVAL_NUM_ENVS, Job, Outcome
+from deniednav.suites.jobs import EVAL_NUM_ENVS, Job, JobResult
 from deniednav.suites.store import ResultsStore
 from deniednav.training.config import TrainConfig
 from deniednav.training.run_dir import RunDir
 
 
-def execute(job: Job, root: str) -> Outcome:
+def execute(job: Job, root: str) -> JobResult:
     """Run ``job`` against the store at ``root``, its output going to ``logs/<id>.log``; never raises an Exception.
 
     The job holds a shared lock on the store's ``.jobs.lock`` while it runs: a new suite process waits for the jobs
@@ -49,8 +49,8 @@ def execute(job: Job, root: str) -> Outcome:
         error = traceback.format_exc()
         with contextlib.suppress(OSError), open(log, "a") as f:
             f.write(error)
-        return Outcome(job.id, "failed", time.perf_counter() - start, error)
-    return Outcome(job.id, "done", time.perf_counter() - start)
+        return JobResult(job.id, "failed", time.perf_counter() - start, error)
+    return JobResult(job.id, "done", time.perf_counter() - start)
 
 
 def run_job(job: Job, root: Path) -> Path:

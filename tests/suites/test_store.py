@@ -105,11 +105,11 @@ def test_local_executor_gives_each_gpu_job_one_gpu_and_cpu_jobs_none(tmp_path, p
             assert executor.has_room(job)
             executor.start(job)
         assert not executor.has_room(jobs[0]) and executor.free_gpus == []  # both GPUs held
-        outcomes = []
+        results = []
         while executor.running:
-            outcomes += executor.wait(1.0)
+            results += executor.wait(1.0)
     finally:
         executor.close()
-    assert {o.state for o in outcomes} == {"failed"} and sorted(executor.free_gpus) == ["5", "7"]
+    assert {o.state for o in results} == {"failed"} and sorted(executor.free_gpus) == ["5", "7"]
     seen = [(tmp_path / "logs" / f"{j.id}.log").read_text().splitlines()[0].split(", ")[2] for j in jobs]
     assert seen == ["CUDA_VISIBLE_DEVICES='5'", "CUDA_VISIBLE_DEVICES='7'", "CUDA_VISIBLE_DEVICES=''"]
