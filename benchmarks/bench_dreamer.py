@@ -40,8 +40,17 @@ def speed(a: argparse.Namespace) -> dict[str, Any]:
     shutil.rmtree(out, ignore_errors=True)
     env = {"goal": a.goal} if a.goal else {}
     params = {"sheeprl": (f"metric.log_every={a.steps}",), "device": a.device}
-    config = make_train_config("dreamerv3", a.modality, steps=a.steps, preset=a.preset, env=env, params=params,
-                               out=str(out), eval_every=0, checkpoint_every=10 * a.steps)  # fmt: skip
+    config = make_train_config(
+        "dreamerv3",
+        a.modality,
+        steps=a.steps,
+        preset=a.preset,
+        env=env,
+        params=params,
+        out=str(out),
+        eval_every=0,
+        checkpoint_every=10 * a.steps,
+    )
     start = time.perf_counter()
     train(config, progress=False)
     wall = time.perf_counter() - start
@@ -55,14 +64,22 @@ def speed(a: argparse.Namespace) -> dict[str, Any]:
     trained_steps = max(a.steps - p.learning_starts, 0)  # type: ignore[attr-defined]
     gradient_steps = scalars.get("Params/replay_ratio", 0.0) * a.steps
     return {
-        "modality": a.modality, "preset": a.preset, "steps": a.steps, "threads": a.threads, "device": a.device,
-        "size": p.size, "replay_ratio": p.replay_ratio, "batch": [p.batch_size, p.sequence_length],  # type: ignore[attr-defined]
+        "modality": a.modality,
+        "preset": a.preset,
+        "steps": a.steps,
+        "threads": a.threads,
+        "device": a.device,
+        "size": p.size,
+        "replay_ratio": p.replay_ratio,
+        "batch": [p.batch_size, p.sequence_length],  # type: ignore[attr-defined]
         "env_steps_per_s_interaction": round(scalars.get("Time/sps_env_interaction", float("nan")), 1),
         "gradient_steps_per_s_training": round(scalars.get("Time/sps_train", float("nan")), 3),
-        "wall_s": round(wall, 1), "env_steps_per_s_wall": round(a.steps / wall, 1),
-        "gradient_steps": round(gradient_steps), "gradient_steps_per_s_wall": round(gradient_steps / wall, 3),
+        "wall_s": round(wall, 1),
+        "env_steps_per_s_wall": round(a.steps / wall, 1),
+        "gradient_steps": round(gradient_steps),
+        "gradient_steps_per_s_wall": round(gradient_steps / wall, 3),
         "steps_after_learning_starts_per_s_wall": round(trained_steps / wall, 1),
-    }  # fmt: skip
+    }
 
 
 def curve(a: argparse.Namespace) -> dict[str, Any]:
@@ -78,10 +95,15 @@ def curve(a: argparse.Namespace) -> dict[str, Any]:
     for lo, hi in itertools.pairwise(edges):
         inside = (steps > lo) & (steps <= hi)
         if inside.any():
-            bins.append({"steps": f"{int(lo)}-{int(hi)}", "episodes": int(inside.sum()),
-                         "mean_return": round(float(returns[inside].mean()), 3),
-                         "success": round(float((outcomes[inside] == "SUCCESS").mean()), 3),
-                         "collision": round(float((outcomes[inside] == "COLLISION").mean()), 3)})  # fmt: skip
+            bins.append(
+                {
+                    "steps": f"{int(lo)}-{int(hi)}",
+                    "episodes": int(inside.sum()),
+                    "mean_return": round(float(returns[inside].mean()), 3),
+                    "success": round(float((outcomes[inside] == "SUCCESS").mean()), 3),
+                    "collision": round(float((outcomes[inside] == "COLLISION").mean()), 3),
+                }
+            )
     return {"run_dir": a.run_dir, "episodes": len(rows), "bins": bins}
 
 

@@ -29,8 +29,9 @@ from deniednav.training.config import TrainConfig
 
 def smoke(store: Path) -> float:
     start = time.perf_counter()
-    subprocess.run(["deniednav", "run", "paper", "--budget", "smoke", "--store", str(store), "--no-progress"],
-                   check=True)  # fmt: skip
+    subprocess.run(
+        ["deniednav", "run", "paper", "--budget", "smoke", "--store", str(store), "--no-progress"], check=True
+    )
     return time.perf_counter() - start
 
 
@@ -83,16 +84,33 @@ def estimate(
             warm, start_steps, rate = probe(group[0], steps, device, Path(tmp) / f"{algo}-{modality}")
             total = sum(int(j.config["steps"]) for j in group)
             hours = sum(job_hours(j, warm, start_steps, rate) for j in group)
-            rows.append({"algo": algo, "modality": modality, "jobs": len(group), "steps": total,
-                         "learning_start_s": round(warm, 1), "env_steps_per_s": round(rate, 1),
-                         "hours": round(hours, 2)})  # fmt: skip
-            print(f"{algo:>14} {modality:>7}: {len(group):2d} jobs, {total:>9,} steps, {rate:8.1f} env-steps/s "
-                  f"after a learning start of {warm:.0f} s, {hours:6.2f} h", flush=True)  # fmt: skip
+            rows.append(
+                {
+                    "algo": algo,
+                    "modality": modality,
+                    "jobs": len(group),
+                    "steps": total,
+                    "learning_start_s": round(warm, 1),
+                    "env_steps_per_s": round(rate, 1),
+                    "hours": round(hours, 2),
+                }
+            )
+            print(
+                f"{algo:>14} {modality:>7}: {len(group):2d} jobs, {total:>9,} steps, {rate:8.1f} env-steps/s "
+                f"after a learning start of {warm:.0f} s, {hours:6.2f} h",
+                flush=True,
+            )
     hours = sum(float(r["hours"]) for r in rows)
     count = sum(int(r["jobs"]) for r in rows)
     print(f"budget {budget} on {device}: {count} training jobs, {hours:.1f} h one at a time")
-    return {"budget": budget, "device": device, "threads": threads, "probe_steps": steps, "kinds": rows,
-            "training_hours": round(hours, 2)}  # fmt: skip
+    return {
+        "budget": budget,
+        "device": device,
+        "threads": threads,
+        "probe_steps": steps,
+        "kinds": rows,
+        "training_hours": round(hours, 2),
+    }
 
 
 def main() -> None:
@@ -106,8 +124,12 @@ def main() -> None:
     p.add_argument("--device", default="cpu")
     p.add_argument("--threads", type=int, default=1, help="PyTorch threads (a suite job uses 1)")
     p.add_argument("--modalities", nargs="+", default=["lidar", "camera"], help="only these jobs (default: all)")
-    p.add_argument("--algos", nargs="+", default=["td3", "ppo", "recurrent_ppo", "dreamerv3"],
-                   help="only these algorithms (default: all)")  # fmt: skip
+    p.add_argument(
+        "--algos",
+        nargs="+",
+        default=["td3", "ppo", "recurrent_ppo", "dreamerv3"],
+        help="only these algorithms (default: all)",
+    )
     p.add_argument("--json", help="write the numbers to this file")
     ns = parser.parse_args()
     if ns.command == "smoke":

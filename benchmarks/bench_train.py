@@ -43,9 +43,9 @@ def main() -> None:
 
     import torch
 
-    from deniednav.agents.builders import load_model
     from deniednav.envs.task import Outcome
     from deniednav.evaluation.rollout import run_episodes
+    from deniednav.training.backends.sb3_models import load_model
     from deniednav.training.config import make_train_config
     from deniednav.training.run_dir import RunDir
     from deniednav.training.train import train
@@ -54,8 +54,17 @@ def main() -> None:
     env = {"goal": a.goal} if a.goal else {}
     params = {"learning_rate": a.lr} if a.lr else {}
     out = a.out or f"runs/bench-{a.algo}-{a.modality}-{a.preset}"
-    config = make_train_config(a.algo, a.modality, steps=a.steps, preset=a.preset, seed=a.seed, env=env,
-                               params=params, out=out, eval_every=max(a.steps // 10, 1))  # fmt: skip
+    config = make_train_config(
+        a.algo,
+        a.modality,
+        steps=a.steps,
+        preset=a.preset,
+        seed=a.seed,
+        env=env,
+        params=params,
+        out=out,
+        eval_every=max(a.steps // 10, 1),
+    )
     if a.minutes:
         timer = threading.Timer(a.minutes * 60, _interrupt)
         timer.daemon = True
@@ -70,9 +79,16 @@ def main() -> None:
     run = RunDir(out)
     state = run.read_state()
     steps = _episode_log_steps(run) if not finished else state.steps
-    figures: dict[str, object] = {"algo": a.algo, "modality": a.modality, "preset": a.preset, "goal": config.env.goal,
-                                  "steps": steps, "finished": finished, "wall_s": round(wall, 1),
-                                  "steps_per_s": round(steps / wall, 1)}  # fmt: skip
+    figures: dict[str, object] = {
+        "algo": a.algo,
+        "modality": a.modality,
+        "preset": a.preset,
+        "goal": config.env.goal,
+        "steps": steps,
+        "finished": finished,
+        "wall_s": round(wall, 1),
+        "steps_per_s": round(steps / wall, 1),
+    }
     models = {"final": run.final_model, "best": run.best_model}
     if not finished:
         models = {"last_checkpoint": run.path / state.checkpoint / "model.zip", "best": run.best_model}
@@ -81,9 +97,12 @@ def main() -> None:
             continue
         model = load_model(config, path, device="cpu")
         res = run_episodes(model, config.env, a.episodes, seed=123_456, num_envs=16)
-        figures[name] = {"success": res.rate(Outcome.SUCCESS), "collision": res.rate(Outcome.COLLISION),
-                         "timeout": res.rate(Outcome.TIMEOUT),
-                         "mean_return": round(float(np.mean(res.returns)), 4)}  # fmt: skip
+        figures[name] = {
+            "success": res.rate(Outcome.SUCCESS),
+            "collision": res.rate(Outcome.COLLISION),
+            "timeout": res.rate(Outcome.TIMEOUT),
+            "mean_return": round(float(np.mean(res.returns)), 4),
+        }
     figures["train_mean_return_last_10pct"] = _late_training_return(run)
     print(json.dumps(figures, indent=2))
     if a.json:

@@ -53,9 +53,9 @@ def main() -> None:
 
     import torch
 
-    from deniednav.agents.builders import load_model
     from deniednav.envs.task import Outcome
     from deniednav.evaluation.rollout import run_episodes
+    from deniednav.training.backends.sb3_models import load_model
     from deniednav.training.config import TrainConfig
     from deniednav.training.run_dir import RunDir
 

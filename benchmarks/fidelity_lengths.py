@@ -72,7 +72,7 @@ def main() -> None:
 
     import torch
 
-    from deniednav.agents.builders import load_model
+    from deniednav.training.backends.sb3_models import load_model
     from deniednav.training.config import TrainConfig
     from deniednav.training.run_dir import RunDir
 

@@ -1,12 +1,8 @@
-"""Build, save and load the SB3 models of TD3, PPO and RecurrentPPO on any modality (SPEC 5)."""
+"""Build the SB3 models of TD3, PPO and RecurrentPPO on any modality (SPEC 5)."""
 
 from __future__ import annotations
 
-import warnings
-import zipfile
-from dataclasses import replace
-from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 from stable_baselines3 import PPO, TD3
@@ -15,7 +11,6 @@ from stable_baselines3.common.noise import NormalActionNoise
 from stable_baselines3.common.vec_env import VecEnv
 
 from deniednav.agents.features import FusionExtractor, PaperCNN
-from deniednav.agents.model_files import check_algorithm, custom_objects, read_model_data
 from deniednav.agents.params import (
     SB3_ALGORITHMS,
     AlgoParams,
@@ -25,10 +20,6 @@ from deniednav.agents.params import (
     TD3Params,
     params_class,
 )
-from deniednav.agents.vec_env import DeniedNavSB3VecEnv
-
-if TYPE_CHECKING:
-    from deniednav.training.config import TrainConfig
 
 POLICIES = {
     "lidar": ("MlpPolicy", "MlpLstmPolicy"),
@@ -61,8 +52,11 @@ def policy_kwargs(params: SB3Params, modality: str) -> dict[str, Any]:
     elif modality == "fusion":
         kwargs["features_extractor_class"] = FusionExtractor
     if isinstance(params, RecurrentPPOParams):
-        kwargs.update(lstm_hidden_size=params.lstm_hidden_size, n_lstm_layers=params.n_lstm_layers,
-                      enable_critic_lstm=params.enable_critic_lstm)  # fmt: skip
+        kwargs.update(
+            lstm_hidden_size=params.lstm_hidden_size,
+            n_lstm_layers=params.n_lstm_layers,
+            enable_critic_lstm=params.enable_critic_lstm,
+        )
     return kwargs
 
 
@@ -70,17 +64,33 @@ def algorithm_kwargs(params: AlgoParams) -> dict[str, Any]:
     """The constructor arguments of the SB3 class that the hyper-parameters map to one to one."""
     common = {"learning_rate": params.learning_rate, "gamma": params.gamma, "device": params.device}
     if isinstance(params, PPOParams):
-        return {**common, "n_steps": params.n_steps, "batch_size": params.batch_size, "n_epochs": params.n_epochs,
-                "gae_lambda": params.gae_lambda, "clip_range": params.clip_range, "ent_coef": params.ent_coef,
-                "vf_coef": params.vf_coef, "max_grad_norm": params.max_grad_norm}  # fmt: skip
+        return {
+            **common,
+            "n_steps": params.n_steps,
+            "batch_size": params.batch_size,
+            "n_epochs": params.n_epochs,
+            "gae_lambda": params.gae_lambda,
+            "clip_range": params.clip_range,
+            "ent_coef": params.ent_coef,
+            "vf_coef": params.vf_coef,
+            "max_grad_norm": params.max_grad_norm,
+        }
     if isinstance(params, TD3Params):
         sigma = params.action_noise_sigma
         noise = NormalActionNoise(np.zeros(2), np.full(2, sigma)) if sigma > 0 else None
-        return {**common, "buffer_size": params.buffer_size, "learning_starts": params.learning_starts,
-                "batch_size": params.batch_size, "tau": params.tau, "train_freq": params.train_freq,
-                "gradient_steps": params.gradient_steps, "action_noise": noise, "policy_delay": params.policy_delay,
-                "target_policy_noise": params.target_policy_noise,
-                "target_noise_clip": params.target_noise_clip}  # fmt: skip
+        return {
+            **common,
+            "buffer_size": params.buffer_size,
+            "learning_starts": params.learning_starts,
+            "batch_size": params.batch_size,
+            "tau": params.tau,
+            "train_freq": params.train_freq,
+            "gradient_steps": params.gradient_steps,
+            "action_noise": noise,
+            "policy_delay": params.policy_delay,
+            "target_policy_noise": params.target_policy_noise,
+            "target_noise_clip": params.target_noise_clip,
+        }
     raise TypeError(f"no SB3 mapping for {type(params).__name__}")
 
 
@@ -95,42 +105,12 @@ def build_model(
     policy = POLICIES[modality][algo == "recurrent_ppo"]
     cls = algorithm_class(algo)
     assert isinstance(params, SB3Params)
-    return cls(policy, env, policy_kwargs=policy_kwargs(params, modality), seed=seed, verbose=0,
-               tensorboard_log=tensorboard_log, **algorithm_kwargs(params))  # fmt: skip
-
-
-def template_model(config: TrainConfig, env: VecEnv | None = None) -> BaseAlgorithm:
-    """A fresh model of the run's algorithm, hyper-parameters and modality, on the CPU: what a saved model's
-    pickled entries are rebuilt from (a one-robot environment of ``config.env`` when no ``env`` is given)."""
-    params = replace(config.params, device="cpu")
-    if isinstance(params, TD3Params):  # the buffer's class, not its memory
-        params = replace(params, buffer_size=1)
-    own = env is None
-    vec_env = DeniedNavSB3VecEnv(config.env, 1) if env is None else env
-    try:
-        with warnings.catch_warnings():  # PPO's batch size against one robot's rollout: the template never learns
-            warnings.simplefilter("ignore", UserWarning)
-            return build_model(config.algo, params, vec_env, config.env.modality, config.seed)
-    finally:
-        if own:
-            vec_env.close()
-
-
-def load_model(
-    config: TrainConfig, path: Path | str, env: VecEnv | None = None, device: str = "auto", trusted: bool = False
-) -> BaseAlgorithm:
-    """Load the run's saved model without unpickling anything from the file (docs/security.md).
-
-    Every pickled entry of the file's ``data`` is replaced by the value a fresh model built from ``config`` has
-    (:func:`template_model`); an entry it cannot rebuild is an :class:`~deniednav.trust.UntrustedFileError`,
-    unless ``trusted``, which loads the file with SB3's plain ``load`` (that unpickles). A missing, corrupt or
-    truncated file, or a model of another algorithm, is a clear error naming the file.
-    """
-    path = Path(path)
-    data = read_model_data(path)
-    check_algorithm(path, data, config.algo)
-    objects = None if trusted else custom_objects(path, data, template_model(config, env))
-    try:
-        return algorithm_class(config.algo).load(path, env=env, device=device, custom_objects=objects)
-    except (zipfile.BadZipFile, KeyError, EOFError, RuntimeError, ValueError, AssertionError) as exc:
-        raise ValueError(f"could not load the {config.algo} model {path}: {exc}") from exc
+    return cls(
+        policy,
+        env,
+        policy_kwargs=policy_kwargs(params, modality),
+        seed=seed,
+        verbose=0,
+        tensorboard_log=tensorboard_log,
+        **algorithm_kwargs(params),
+    )

@@ -41,8 +41,10 @@ def read_model_data(path: Path) -> dict[str, Any]:
             names = set(archive.namelist())
             missing = sorted({"data", WEIGHTS} - names)
             if missing:
-                raise ValueError(f"{not_a_model}: the archive lacks {missing} (it is truncated, emptied or was "
-                                 f"written by another program)")  # fmt: skip
+                raise ValueError(
+                    f"{not_a_model}: the archive lacks {missing} (it is truncated, emptied or was "
+                    f"written by another program)"
+                )
             text = archive.read("data").decode()
     except (zipfile.BadZipFile, EOFError, OSError, UnicodeDecodeError) as exc:
         raise ValueError(f"{not_a_model}: the archive is corrupt ({exc})") from exc
@@ -79,8 +81,10 @@ def check_algorithm(path: Path, data: dict[str, Any], algo: str) -> None:
     if saved == algo:
         return
     held = f"a {saved} model" if saved else "a model of none of td3, ppo and recurrent_ppo"
-    raise ValueError(f"{path} holds {held}, but the run is {algo}: pick a {algo} model file (or a run of the "
-                     f"algorithm this file was trained with)")  # fmt: skip
+    raise ValueError(
+        f"{path} holds {held}, but the run is {algo}: pick a {algo} model file (or a run of the "
+        f"algorithm this file was trained with)"
+    )
 
 
 def save_keys(model: BaseAlgorithm) -> set[str]:
@@ -98,6 +102,7 @@ def custom_objects(path: Path, data: dict[str, Any], template: BaseAlgorithm) ->
     known = save_keys(template)
     unknown = [key for key in serialized_keys(data) if key not in known]
     if unknown:
-        raise UntrustedFileError(path, f"pickled entries {unknown} that deniednav cannot rebuild from the run's "
-                                       f"config.yaml")  # fmt: skip
+        raise UntrustedFileError(
+            path, f"pickled entries {unknown} that deniednav cannot rebuild from the run's config.yaml"
+        )
     return {key: getattr(template, key) for key in serialized_keys(data)}

@@ -67,10 +67,14 @@ class SB3Params(AlgoParams):
     def __post_init__(self) -> None:
         super().__post_init__()
         arch = self.net_arch
-        if not isinstance(arch, tuple) or not 1 <= len(arch) <= MAX_LAYERS or \
-                any(not is_integer(n) or not 1 <= n <= MAX_WIDTH for n in arch):  # fmt: skip
-            raise ValueError(f"net_arch must be 1 to {MAX_LAYERS} layer widths, each an integer in [1, {MAX_WIDTH}], "
-                             f"got {arch!r}")  # fmt: skip
+        if (
+            not isinstance(arch, tuple)
+            or not 1 <= len(arch) <= MAX_LAYERS
+            or any(not is_integer(n) or not 1 <= n <= MAX_WIDTH for n in arch)
+        ):
+            raise ValueError(
+                f"net_arch must be 1 to {MAX_LAYERS} layer widths, each an integer in [1, {MAX_WIDTH}], got {arch!r}"
+            )
 
 
 @dataclass(frozen=True)
@@ -219,8 +223,11 @@ class DreamerV3Params(AlgoParams):
 
 
 ALGORITHMS: dict[str, type[AlgoParams]] = {
-    "td3": TD3Params, "ppo": PPOParams, "recurrent_ppo": RecurrentPPOParams, "dreamerv3": DreamerV3Params,
-}  # fmt: skip
+    "td3": TD3Params,
+    "ppo": PPOParams,
+    "recurrent_ppo": RecurrentPPOParams,
+    "dreamerv3": DreamerV3Params,
+}
 """Every algorithm ``deniednav train`` knows, with its hyper-parameter class."""
 SB3_ALGORITHMS = ("td3", "ppo", "recurrent_ppo")
 """The algorithms trained with Stable-Baselines3 / sb3-contrib (the others: ``dreamerv3``, with sheeprl)."""

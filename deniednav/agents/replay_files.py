@@ -73,8 +73,9 @@ def load_replay_buffer(buffer: ReplayBuffer, path: Path) -> None:
             raise ValueError(f"{wrong}: state.{name} must be one integer or boolean, got {value.dtype} {value.shape}")
     for name in ("buffer_size", "n_envs", "optimize_memory_usage", "handle_timeout_termination"):
         if state[name].item() != getattr(buffer, name):
-            raise ValueError(f"{wrong}: it was saved with {name}={state[name].item()}, the run's model has "
-                             f"{getattr(buffer, name)}")  # fmt: skip
+            raise ValueError(
+                f"{wrong}: it was saved with {name}={state[name].item()}, the run's model has {getattr(buffer, name)}"
+            )
     pos, full = int(state["pos"]), bool(state["full"])
     if not 0 <= pos < buffer.buffer_size:
         raise ValueError(f"{wrong}: state.pos={pos} is outside [0, {buffer.buffer_size})")
@@ -85,8 +86,9 @@ def load_replay_buffer(buffer: ReplayBuffer, path: Path) -> None:
     for name, target in targets.items():
         value, shape = saved[name], (rows, *target.shape[1:])
         if value.shape != shape or value.dtype != target.dtype:
-            raise ValueError(f"{wrong}: {name} is {value.dtype} {value.shape}, the run's model needs "
-                             f"{target.dtype} {shape}")  # fmt: skip
+            raise ValueError(
+                f"{wrong}: {name} is {value.dtype} {value.shape}, the run's model needs {target.dtype} {shape}"
+            )
     for name, target in targets.items():
         target[:rows] = saved[name]
         target[rows:] = 0

@@ -90,12 +90,15 @@ class DeniedNavSB3VecEnv(VecEnv):
     BATCH_METHODS = ("set_zone_scale",)
     """Methods of the batched environment that act on every environment at once."""
 
-    def env_method(self, method_name: str, *method_args: Any, indices: VecEnvIndices = None,
-                   **method_kwargs: Any) -> list[Any]:  # fmt: skip
+    def env_method(
+        self, method_name: str, *method_args: Any, indices: VecEnvIndices = None, **method_kwargs: Any
+    ) -> list[Any]:
         """Only the batch methods (``set_zone_scale``), on every environment at once (``indices`` must be None)."""
         if method_name not in self.BATCH_METHODS or indices is not None:
-            raise AttributeError(f"{type(self).__name__} has no per-environment method {method_name!r}; it calls "
-                                 f"{list(self.BATCH_METHODS)} on all its environments at once")  # fmt: skip
+            raise AttributeError(
+                f"{type(self).__name__} has no per-environment method {method_name!r}; it calls "
+                f"{list(self.BATCH_METHODS)} on all its environments at once"
+            )
         result = getattr(self.env, method_name)(*method_args, **method_kwargs)
         return [result] * self.num_envs
 

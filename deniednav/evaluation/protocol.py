@@ -15,8 +15,8 @@ import numpy as np
 import pandas as pd
 from tqdm.auto import tqdm
 
-from deniednav.envs.layout import channels_first
 from deniednav.envs.config import EnvConfig
+from deniednav.envs.layout import channels_first
 from deniednav.envs.observations import observation_space
 from deniednav.envs.task import Outcome
 from deniednav.envs.vector_env import DeniedNavVectorEnv

@@ -14,8 +14,8 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from deniednav.envs.layout import to_sb3_obs
 from deniednav.envs.config import EnvConfig
+from deniednav.envs.layout import to_sb3_obs
 from deniednav.envs.task import Outcome
 from deniednav.envs.vector_env import DeniedNavVectorEnv
 from deniednav.evaluation.spec import episode_seed

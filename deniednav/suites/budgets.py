@@ -88,13 +88,41 @@ CPU_LIDAR_STEPS = (("ppo", 500_000), ("recurrent_ppo", 500_000), ("td3", 100_000
 100k with the ``reference`` profile (docs/fidelity.md); RecurrentPPO gets PPO's."""
 
 BUDGETS: dict[str, Budget] = {
-    "paper": Budget("paper", 1.0, 1, episodes=100, repeats=5, checkpoints=10, evaluations=10, eval_episodes=50,
-                    gpu_jobs=PAPER_GPU_JOBS, note="the published steps, episodes and repeats; camera, DreamerV3 and "
-                    "TD3 jobs on a GPU"),
-    "cpu": Budget("cpu", 0.2, 1000, episodes=100, repeats=5, checkpoints=5, evaluations=5, eval_episodes=50,
-                  lidar_steps=CPU_LIDAR_STEPS, note="the CPU presets (not the paper's): Lidar runs to their plateau, "
-                  "image runs for a fifth of the steps, the full evaluation protocol"),
-    "smoke": Budget("smoke", 0.002, 256, episodes=10, repeats=2, checkpoints=1, evaluations=0, eval_episodes=10,
-                    note="tiny networks and a few hundred steps per run, to check the whole pipeline in minutes"),
-}  # fmt: skip
+    "paper": Budget(
+        "paper",
+        1.0,
+        1,
+        episodes=100,
+        repeats=5,
+        checkpoints=10,
+        evaluations=10,
+        eval_episodes=50,
+        gpu_jobs=PAPER_GPU_JOBS,
+        note="the published steps, episodes and repeats; camera, DreamerV3 and TD3 jobs on a GPU",
+    ),
+    "cpu": Budget(
+        "cpu",
+        0.2,
+        1000,
+        episodes=100,
+        repeats=5,
+        checkpoints=5,
+        evaluations=5,
+        eval_episodes=50,
+        lidar_steps=CPU_LIDAR_STEPS,
+        note="the CPU presets (not the paper's): Lidar runs to their plateau, "
+        "image runs for a fifth of the steps, the full evaluation protocol",
+    ),
+    "smoke": Budget(
+        "smoke",
+        0.002,
+        256,
+        episodes=10,
+        repeats=2,
+        checkpoints=1,
+        evaluations=0,
+        eval_episodes=10,
+        note="tiny networks and a few hundred steps per run, to check the whole pipeline in minutes",
+    ),
+}
 """The budgets every suite has; a suite file may add its own."""

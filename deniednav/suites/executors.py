@@ -53,8 +53,9 @@ def available_cores() -> int:
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
 
 
-def make_executor(name: str, root: str, jobs: list[Job], workers: int | None = None,
-                  address: str | None = None) -> Executor:  # fmt: skip
+def make_executor(
+    name: str, root: str, jobs: list[Job], workers: int | None = None, address: str | None = None
+) -> Executor:
     """The executor ``name``, checked against what ``jobs`` need (GPUs, for one) before any job starts."""
     if name not in EXECUTORS:
         raise ValueError(f"unknown executor {name!r}; choose one of {list(EXECUTORS)}")
@@ -78,9 +79,11 @@ def _local_gpus(jobs: list[Job]) -> list[str]:
 
     count = torch.cuda.device_count()
     if count == 0:
-        raise ValueError(f"{needing} jobs run on a CUDA GPU (see the budget's gpu_jobs), but PyTorch "
-                         "sees none here: run them on a GPU machine or a Ray cluster with GPUs, or use --budget "
-                         "cpu")  # fmt: skip
+        raise ValueError(
+            f"{needing} jobs run on a CUDA GPU (see the budget's gpu_jobs), but PyTorch "
+            "sees none here: run them on a GPU machine or a Ray cluster with GPUs, or use --budget "
+            "cpu"
+        )
     visible = [d.strip() for d in os.environ.get("CUDA_VISIBLE_DEVICES", "").split(",") if d.strip()]
     return visible[:count] if visible else [str(i) for i in range(count)]
 
@@ -148,8 +151,13 @@ class LocalExecutor:
             self.free_gpus.append(gpu)
         if isinstance(result, JobResult):
             return result
-        return JobResult(job.id, "failed", 0.0, f"the job's process ended with exit code {code} before reporting "
-                       "(killed, out of memory, or crashed); see its log")  # fmt: skip
+        return JobResult(
+            job.id,
+            "failed",
+            0.0,
+            f"the job's process ended with exit code {code} before reporting "
+            "(killed, out of memory, or crashed); see its log",
+        )
 
     def close(self) -> None:
         for _, process, receive, _ in self.jobs.values():
@@ -167,6 +175,7 @@ def _child(job: Job, root: str, send: Connection, suite_pid: int, gpu: str | Non
     # before anything initialises CUDA: a GPU job sees its GPU as cuda:0, a CPU job sees none
     os.environ["CUDA_VISIBLE_DEVICES"] = gpu if gpu is not None else ""
     from deniednav.suites.worker import execute  # preloaded by the fork server
+
     send.send(execute(job, root))
     send.close()
 
@@ -211,13 +220,17 @@ class RayExecutor:
         self.cpus, self.gpus = int(resources.get("CPU", 0)), int(resources.get("GPU", 0))
         if self.cpus < max((j.cpus for j in jobs), default=1):
             ray.shutdown()
-            raise ValueError(f"the Ray cluster at {address} offers {self.cpus} CPUs; its jobs need at least one "
-                             "each: start its nodes with --num-cpus")  # fmt: skip
+            raise ValueError(
+                f"the Ray cluster at {address} offers {self.cpus} CPUs; its jobs need at least one "
+                "each: start its nodes with --num-cpus"
+            )
         needing = sum(1 for j in jobs if j.gpus)
         if needing and not self.gpus:
             ray.shutdown()
-            raise ValueError(f"{needing} jobs need a GPU (see the budget's gpu_jobs), but the Ray "
-                             f"cluster at {address} has none: add GPU nodes, or use --budget cpu")  # fmt: skip
+            raise ValueError(
+                f"{needing} jobs need a GPU (see the budget's gpu_jobs), but the Ray "
+                f"cluster at {address} has none: add GPU nodes, or use --budget cpu"
+            )
         self.slots = min(workers or self.cpus, self.cpus)
         self.root = root
         from deniednav.suites.worker import execute
@@ -266,10 +279,13 @@ def _check_reachable(address: str) -> None:
         return
     host, sep, port = address.rpartition(":")
     if not sep or not port.isdigit():
-        raise ValueError(f"--address must be HOST:PORT (the head's GCS port, 6379 by default), 'auto' or "
-                         f"ray://HOST:PORT, got {address!r}")  # fmt: skip
+        raise ValueError(
+            f"--address must be HOST:PORT (the head's GCS port, 6379 by default), 'auto' or "
+            f"ray://HOST:PORT, got {address!r}"
+        )
     try:
         socket.create_connection((host, int(port)), timeout=5).close()
     except OSError as exc:
-        raise ValueError(f"no Ray cluster answers at {address} ({exc}); start one with 'ray start --head' "
-                         "or check --address") from exc  # fmt: skip
+        raise ValueError(
+            f"no Ray cluster answers at {address} ({exc}); start one with 'ray start --head' or check --address"
+        ) from exc

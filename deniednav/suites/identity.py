@@ -107,15 +107,27 @@ def eval_identity(train: str, policy_id: str, spec: Mapping[str, Any], model: st
     values = dict(plain(spec))
     if is_map_file(values.get("map")):
         values["map"] = map_identity(values["map"])
-    return {"train": train, "policy_id": policy_id, "model": model, "spec": without_defaults(values, EvalSpec),
-            "behaviour": BEHAVIOUR_VERSION}  # fmt: skip
+    return {
+        "train": train,
+        "policy_id": policy_id,
+        "model": model,
+        "spec": without_defaults(values, EvalSpec),
+        "behaviour": BEHAVIOUR_VERSION,
+    }
 
 
-def write_identity(out: Path, job_id_: str, kind: str, name: str, identity: Mapping[str, Any],
-                   config: Mapping[str, Any]) -> None:  # fmt: skip
+def write_identity(
+    out: Path, job_id_: str, kind: str, name: str, identity: Mapping[str, Any], config: Mapping[str, Any]
+) -> None:
     """Write ``out/job.json`` atomically."""
-    data = {"format": FORMAT_VERSION, "id": job_id_, "kind": kind, "name": name, "identity": dict(identity),
-            "config": dict(config)}  # fmt: skip
+    data = {
+        "format": FORMAT_VERSION,
+        "id": job_id_,
+        "kind": kind,
+        "name": name,
+        "identity": dict(identity),
+        "config": dict(config),
+    }
     write_text_atomic(json.dumps(data, indent=2, sort_keys=True), Path(out) / IDENTITY_FILE)
 
 

@@ -99,8 +99,11 @@ def expand(suite: Suite, budget_name: str) -> list[Job]:
         for index, grid in enumerate(study.train):
             for config, name, content in _grid_configs(grid, budget, f"study {study.name!r}, train[{index}]"):
                 train = _merge(trains, _train_job(config, name, content, study.name))
-                wanted += [(train.id, study.name, e) for e in suite.evaluations_of(study)
-                           if config.env.modality in e.modalities]  # fmt: skip
+                wanted += [
+                    (train.id, study.name, e)
+                    for e in suite.evaluations_of(study)
+                    if config.env.modality in e.modalities
+                ]
     _check_tasks(trains, wanted)
     evaluations: dict[str, Job] = {}
     for train_id, asking, evaluation in wanted:
@@ -112,12 +115,16 @@ def expand(suite: Suite, budget_name: str) -> list[Job]:
 
 def _grid_configs(grid: TrainGrid, budget: Budget, where: str) -> Iterator[tuple[TrainConfig, str, dict[str, Any]]]:
     """Each run of the grid, with its name and identity."""
-    combos = itertools.product(grid.algos, grid.modalities, grid.goals or (None,), grid.zones,
-                               grid.learning_rates or (None,), grid.seeds)  # fmt: skip
+    combos = itertools.product(
+        grid.algos, grid.modalities, grid.goals or (None,), grid.zones, grid.learning_rates or (None,), grid.seeds
+    )
     for algo, modality, goal, zone, rate, seed in combos:
         denied = MODALITY_DENIED[modality]
-        env = {**grid.env, "lidar_zone": zone if denied in ("lidar", "both") else 0.0,
-               "camera_zone": zone if denied in ("camera", "both") else 0.0}  # fmt: skip
+        env = {
+            **grid.env,
+            "lidar_zone": zone if denied in ("lidar", "both") else 0.0,
+            "camera_zone": zone if denied in ("camera", "both") else 0.0,
+        }
         if goal is not None:
             env["goal"] = goal
         on_gpu = algo in budget.gpu_jobs or modality in budget.gpu_jobs
@@ -125,18 +132,23 @@ def _grid_configs(grid: TrainGrid, budget: Budget, where: str) -> Iterator[tuple
         if rate is not None:
             params["learning_rate"] = rate
         steps = budget.steps(grid.steps_for(zone), algo, modality)
-        run = {"checkpoint_every": max(1, steps // budget.checkpoints), "eval_episodes": budget.eval_episodes,
-               "eval_every": steps // budget.evaluations if budget.evaluations else 0,
-               "curriculum_steps": round(grid.curriculum * steps) if zone else 0,
-               "curriculum_start": round(grid.curriculum_start * steps) if zone and grid.curriculum else 0}  # fmt: skip
+        run = {
+            "checkpoint_every": max(1, steps // budget.checkpoints),
+            "eval_episodes": budget.eval_episodes,
+            "eval_every": steps // budget.evaluations if budget.evaluations else 0,
+            "curriculum_steps": round(grid.curriculum * steps) if zone else 0,
+            "curriculum_start": round(grid.curriculum_start * steps) if zone and grid.curriculum else 0,
+        }
         try:
-            config = make_train_config(algo, modality, steps=steps, preset=budget.preset, seed=seed, env=env,
-                                       params=params, **run)  # fmt: skip
+            config = make_train_config(
+                algo, modality, steps=steps, preset=budget.preset, seed=seed, env=env, params=params, **run
+            )
             plain_env = {k: v for k, v in env.items() if k not in grid.env}
             plain_params = {k: v for k, v in params.items() if k not in grid.params}
             plain_params.setdefault("device", "cuda" if on_gpu else "cpu")
-            base = make_train_config(algo, modality, steps=steps, preset=budget.preset, seed=seed, env=plain_env,
-                                     params=plain_params, **run)  # fmt: skip
+            base = make_train_config(
+                algo, modality, steps=steps, preset=budget.preset, seed=seed, env=plain_env, params=plain_params, **run
+            )
             overrides = _difference(base.to_dict(), config.to_dict())
             if "map" in overrides["env"]:  # by content, as in the id: the name does not depend on where it lies
                 overrides["env"]["map"] = map_identity(overrides["env"]["map"])
@@ -172,8 +184,10 @@ def _check_tasks(trains: dict[str, Job], wanted: list[tuple[str, str, Evaluation
             denied = evaluation.spec.denied_sensor(env.modality)
             first = owners.setdefault((train_id, f"{key}|{denied}"), evaluation.name)
             if first != evaluation.name:
-                raise ValueError(f"evaluations {first!r} and {evaluation.name!r} both run {job.name} on zone "
-                                 f"{zone:g} of the same condition; drop the zone from one of them")  # fmt: skip
+                raise ValueError(
+                    f"evaluations {first!r} and {evaluation.name!r} both run {job.name} on zone "
+                    f"{zone:g} of the same condition; drop the zone from one of them"
+                )
 
 
 def _build(config: EnvConfig, built: set[str], what: str, studies: tuple[str, ...]) -> str:
@@ -235,8 +249,16 @@ def _eval_job(train: Job, evaluation: Evaluation, budget: Budget, study: str) ->
     values = spec.to_dict()
     config = {"train": train.id, "policy_id": train.name, "spec": values, "model": "final"}
     content = eval_identity(train.id, train.name, values, "final")
-    return Job(job_id("evaluate", content), "evaluate", f"{train.name}/{evaluation.name}", (study,), config,
-               needs=train.id, gpus=train.gpus, identity=content)  # fmt: skip
+    return Job(
+        job_id("evaluate", content),
+        "evaluate",
+        f"{train.name}/{evaluation.name}",
+        (study,),
+        config,
+        needs=train.id,
+        gpus=train.gpus,
+        identity=content,
+    )
 
 
 def _merge(jobs: dict[str, Job], job: Job) -> Job:
@@ -257,8 +279,10 @@ def _check_names(jobs: list[Job]) -> None:
     for job in jobs:
         other = seen.setdefault(job.name, job)
         if other is not job:
-            raise ValueError(f"two different jobs are both named {job.name!r} (studies {list(other.studies)} and "
-                             f"{list(job.studies)}); give their grids different values")  # fmt: skip
+            raise ValueError(
+                f"two different jobs are both named {job.name!r} (studies {list(other.studies)} and "
+                f"{list(job.studies)}); give their grids different values"
+            )
 
 
 def count_by_study(jobs: list[Job]) -> dict[str, dict[str, int]]:

@@ -77,8 +77,12 @@ def _eval_id(meta_file: Path) -> str | None:
         model, policy_id = Path(str(meta["model"])).stem, meta["policy_id"]
     except (OSError, ValueError, TypeError, KeyError, AttributeError, yaml.YAMLError):
         return None
-    if model != "final_model" or not isinstance(policy_id, str) or is_map_file(train["env"]["map"]) \
-            or is_map_file(spec["map"]):  # fmt: skip
+    if (
+        model != "final_model"
+        or not isinstance(policy_id, str)
+        or is_map_file(train["env"]["map"])
+        or is_map_file(spec["map"])
+    ):
         return None
     train_id = job_id("train", train_identity(train))
     return job_id("evaluate", eval_identity(train_id, policy_id, spec, "final"))

@@ -42,9 +42,15 @@ class SuiteRun:
 
 
 def run_suite(
-    suite: Suite, budget: str, store_dir: Path | str, *, executor: str = "local", workers: int | None = None,
-    address: str | None = None, progress: bool = True,
-) -> SuiteRun:  # fmt: skip
+    suite: Suite,
+    budget: str,
+    store_dir: Path | str,
+    *,
+    executor: str = "local",
+    workers: int | None = None,
+    address: str | None = None,
+    progress: bool = True,
+) -> SuiteRun:
     """Run every job of ``suite`` at ``budget`` that the store does not hold yet.
 
     Every check (the suite's values, the store's owner, the executor's address and GPUs) is done before the first
@@ -90,8 +96,14 @@ class _Scheduler:
         self.names = {j.id: j.name for j in jobs}
 
     def run(self, title: str, progress: bool) -> None:
-        bar = tqdm(total=len(self.jobs), initial=len(self.done), desc=f"suite {title}", unit="job",
-                   disable=not progress, dynamic_ncols=True)  # fmt: skip
+        bar = tqdm(
+            total=len(self.jobs),
+            initial=len(self.done),
+            desc=f"suite {title}",
+            unit="job",
+            disable=not progress,
+            dynamic_ncols=True,
+        )
         try:  # on an exception (Ctrl-C included) run_suite closes the executor: no job is left behind
             while self.todo or self.executor.running:
                 self._start_ready()

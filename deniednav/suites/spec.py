@@ -107,16 +107,20 @@ class TrainGrid:
         if self.curriculum_start and not self.curriculum:
             raise ValueError("curriculum_start delays a curriculum: it needs curriculum > 0")
         if self.curriculum_start + self.curriculum > 1.0:
-            raise ValueError(f"curriculum_start + curriculum must be at most 1 (the zones reach full size within "
-                             f"the run), got {self.curriculum_start} + {self.curriculum}")  # fmt: skip
+            raise ValueError(
+                f"curriculum_start + curriculum must be at most 1 (the zones reach full size within "
+                f"the run), got {self.curriculum_start} + {self.curriculum}"
+            )
         for name in ("modality", "goal", "lidar_zone", "camera_zone"):
             if name in self.env:
                 raise ValueError(f"env may not set {name!r}: the grid's modalities, goals and zones do")
         if "learning_rate" in self.params:
             raise ValueError("params may not set 'learning_rate': use learning_rates")
         if self.params.get("device", "cpu") not in ("cpu", "cuda"):
-            raise ValueError(f"params.device must be 'cpu' or 'cuda' (a job on a GPU gets one of its own), got "
-                             f"{self.params['device']!r}")  # fmt: skip
+            raise ValueError(
+                f"params.device must be 'cpu' or 'cuda' (a job on a GPU gets one of its own), got "
+                f"{self.params['device']!r}"
+            )
 
     def steps_for(self, zone: float) -> int:
         """The ``paper``-budget steps of the run trained on ``zone``."""
@@ -185,8 +189,10 @@ class Suite:
         _name("suite", self.name)
         if not self.studies:
             raise ValueError(f"suite {self.name!r} has no studies")
-        for what, names in (("study", [s.name for s in self.studies]), ("evaluation",
-                            [e.name for e in self.evaluations])):  # fmt: skip
+        for what, names in (
+            ("study", [s.name for s in self.studies]),
+            ("evaluation", [e.name for e in self.evaluations]),
+        ):
             repeated = sorted({n for n in names if names.count(n) > 1})
             if repeated:
                 raise ValueError(f"suite {self.name!r} has more than one {what} named {repeated}")
@@ -219,10 +225,12 @@ class Suite:
         check_fields(cls, data, f"key(s) in {source}")
         values = dict(data)
         base = Path(folder if folder is not None else ".").absolute()
-        values["studies"] = tuple(_study(s, f"{source}: studies[{i}]", base)
-                                  for i, s in enumerate(_list(data, "studies")))  # fmt: skip
-        values["evaluations"] = tuple(_evaluation(e, f"{source}: evaluations[{i}]", base)
-                                      for i, e in enumerate(_list(data, "evaluations")))  # fmt: skip
+        values["studies"] = tuple(
+            _study(s, f"{source}: studies[{i}]", base) for i, s in enumerate(_list(data, "studies"))
+        )
+        values["evaluations"] = tuple(
+            _evaluation(e, f"{source}: evaluations[{i}]", base) for i, e in enumerate(_list(data, "evaluations"))
+        )
         budgets = data.get("budgets") or {}
         if not isinstance(budgets, dict):
             raise ValueError(f"{source}: budgets must be a table of budgets, got {type(budgets).__name__}")
@@ -237,8 +245,9 @@ class Suite:
     def to_dict(self) -> dict[str, Any]:
         """Plain data (lists, not tuples), the inverse of :meth:`from_dict`."""
         data = dataclasses.asdict(self)
-        data["evaluations"] = [{"name": e.name, "modalities": list(e.modalities), **e.spec.to_dict()}
-                               for e in self.evaluations]  # fmt: skip
+        data["evaluations"] = [
+            {"name": e.name, "modalities": list(e.modalities), **e.spec.to_dict()} for e in self.evaluations
+        ]
         for key in BUDGET_FIELDS_FROM_EVAL:
             for evaluation in data["evaluations"]:
                 evaluation.pop(key)
@@ -260,8 +269,9 @@ def load_suite(ref: str | Path) -> Suite:
     if str(ref) in shipped_suites():
         return load_suite_file(SUITES_DIR / f"{ref}.toml")
     if Path(ref).suffix not in (".toml", ".yaml", ".yml"):
-        raise ValueError(f"unknown suite {str(ref)!r}: name a shipped suite {shipped_suites()} or a .toml / .yaml "
-                         "suite file")  # fmt: skip
+        raise ValueError(
+            f"unknown suite {str(ref)!r}: name a shipped suite {shipped_suites()} or a .toml / .yaml suite file"
+        )
     return load_suite_file(ref)
 
 
@@ -311,8 +321,9 @@ def _grid(data: Any, source: str, base: Path) -> TrainGrid:
     for key in ("algos", "modalities", "goals", "zones", "learning_rates", "seeds"):
         if isinstance(values.get(key), (str, int, float)):
             values[key] = (values[key],)
-    values["zones"] = tuple(float(z) if isinstance(z, int) and not isinstance(z, bool) else z
-                            for z in values.get("zones", (0.0,)))  # fmt: skip
+    values["zones"] = tuple(
+        float(z) if isinstance(z, int) and not isinstance(z, bool) else z for z in values.get("zones", (0.0,))
+    )
     for key in ("env", "params"):
         if not isinstance(values.get(key, {}), dict):
             raise ValueError(f"{source}: {key} must be a table, got {values[key]!r}")
@@ -357,8 +368,11 @@ def _budget(data: Any, source: str) -> Budget:
 
 def _build(cls: Any, values: dict[str, Any], source: str) -> Any:
     """``cls(**values)``, with a missing field or a bad value named with where it is."""
-    required = [f.name for f in dataclasses.fields(cls)
-                if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING]  # fmt: skip
+    required = [
+        f.name
+        for f in dataclasses.fields(cls)
+        if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING
+    ]
     missing = [name for name in required if name not in values]
     if missing:
         raise ValueError(f"{source} lacks {missing}")

@@ -97,21 +97,29 @@ class ResultsStore:
                 if self.index_file.is_file():
                     self.read_index()  # a store whose store.yaml was moved away: taken over if its index reads
                 elif not self.job_dirs():
-                    raise StoreError(f"{self.root} is not empty and is not a deniednav store (no {IDENTITY_FILE}, "
-                                     f"no {INDEX_FILE}, no runs/*/{JOB_FILE} or results/*/*/{JOB_FILE}); pick "
-                                     "another --store")  # fmt: skip
+                    raise StoreError(
+                        f"{self.root} is not empty and is not a deniednav store (no {IDENTITY_FILE}, "
+                        f"no {INDEX_FILE}, no runs/*/{JOB_FILE} or results/*/*/{JOB_FILE}); pick "
+                        "another --store"
+                    )
             return
         data = self.read_identity()
         owner, at = data["suite"], data["budget"]
         if (owner, at) != (suite.name, budget):
-            raise StoreError(f"{self.root} belongs to suite {owner!r} at budget {at!r}, not {suite.name!r} at "
-                             f"{budget!r}: pick another --store (a store holds one suite at one budget)")  # fmt: skip
+            raise StoreError(
+                f"{self.root} belongs to suite {owner!r} at budget {at!r}, not {suite.name!r} at "
+                f"{budget!r}: pick another --store (a store holds one suite at one budget)"
+            )
 
     def job_dirs(self) -> list[Path]:
         """The run and results directories that hold a ``job.json``: a store that lost ``store.yaml`` and
         ``jobs.parquet`` is still known as one by them."""
-        return sorted(p.parent for pattern in (f"runs/*/{JOB_FILE}", f"results/*/*/{JOB_FILE}")
-                      for p in self.root.glob(pattern) if p.is_file())  # fmt: skip
+        return sorted(
+            p.parent
+            for pattern in (f"runs/*/{JOB_FILE}", f"results/*/*/{JOB_FILE}")
+            for p in self.root.glob(pattern)
+            if p.is_file()
+        )
 
     def read_identity(self) -> dict[str, Any]:
         """``store.yaml``: ``suite``, ``budget``, ``jobs`` (the current job ids), ``definition`` and ``format``
@@ -125,10 +133,12 @@ class ResultsStore:
             if not isinstance(data["suite"], str) or not isinstance(data["budget"], str):
                 raise KeyError("suite and budget must be names")
         except (OSError, UnicodeDecodeError, yaml.YAMLError, KeyError) as exc:
-            raise StoreError(f"{self.identity} is not a valid store file ({exc}). To recover the store, move it "
-                             f"away (mv {self.identity} {self.identity}.broken) and run the same deniednav run "
-                             f"command again: it writes a new {IDENTITY_FILE} and keeps every finished job (each "
-                             "directory's job.json says which job it holds)") from exc  # fmt: skip
+            raise StoreError(
+                f"{self.identity} is not a valid store file ({exc}). To recover the store, move it "
+                f"away (mv {self.identity} {self.identity}.broken) and run the same deniednav run "
+                f"command again: it writes a new {IDENTITY_FILE} and keeps every finished job (each "
+                "directory's job.json says which job it holds)"
+            ) from exc
         return data
 
     @contextmanager
@@ -148,16 +158,23 @@ class ResultsStore:
                 fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
             except BlockingIOError as exc:
                 lock.seek(0)
-                raise StoreError(f"another deniednav run ({lock.read().strip() or 'unknown process'}) is using "
-                                 f"{self.root}; wait for it or pick another --store") from exc  # fmt: skip
+                raise StoreError(
+                    f"another deniednav run ({lock.read().strip() or 'unknown process'}) is using "
+                    f"{self.root}; wait for it or pick another --store"
+                ) from exc
             lock.seek(0)
             lock.truncate()
             lock.write(f"pid {os.getpid()} on {os.uname().nodename}")
             lock.flush()
             self.check(suite, budget)  # again, now that no other suite process can write it
             self._wait_for_old_jobs()
-            identity = {"suite": suite.name, "budget": budget, "format": FORMAT_VERSION, "jobs": job_ids,
-                        "definition": suite.to_dict()}  # fmt: skip
+            identity = {
+                "suite": suite.name,
+                "budget": budget,
+                "format": FORMAT_VERSION,
+                "jobs": job_ids,
+                "definition": suite.to_dict(),
+            }
             write_text_atomic(yaml.safe_dump(identity, sort_keys=False), self.identity)
             try:
                 yield
@@ -174,8 +191,10 @@ class ResultsStore:
                     break
                 except BlockingIOError as exc:
                     if time.monotonic() > deadline:
-                        raise StoreError(f"jobs of an earlier run still write to {self.root} after {JOBS_GONE_S:g} "
-                                         "s; stop them, then run again") from exc  # fmt: skip
+                        raise StoreError(
+                            f"jobs of an earlier run still write to {self.root} after {JOBS_GONE_S:g} "
+                            "s; stop them, then run again"
+                        ) from exc
                     time.sleep(0.1)
             fcntl.flock(lock, fcntl.LOCK_UN)
 
@@ -196,8 +215,10 @@ class ResultsStore:
         try:  # one read of the bytes: the suite may replace the file meanwhile, and pyarrow opens a path twice
             frame = pd.read_parquet(io.BytesIO(self.index_file.read_bytes()))
         except Exception as exc:  # pyarrow raises several kinds
-            raise StoreError(f"{self.index_file} is not a readable index ({exc}); move it away to rebuild it "
-                             "(finished jobs are recognised from their directories)") from exc  # fmt: skip
+            raise StoreError(
+                f"{self.index_file} is not a readable index ({exc}); move it away to rebuild it "
+                "(finished jobs are recognised from their directories)"
+            ) from exc
         missing = sorted(set(INDEX_COLUMNS) - set(frame.columns))
         if missing:
             raise StoreError(f"{self.index_file} lacks the column(s) {missing}: it is not a deniednav job index")
@@ -258,11 +279,22 @@ class JobIndex:
 
 def _new_row(job: Job) -> dict[str, Any]:
     return {
-        "job_id": job.id, "kind": job.kind, "name": job.name, "studies": ",".join(job.studies),
-        "needs": job.needs or "", "state": "pending", "attempts": 0, "error": "", "started": "", "finished": "",
-        "wall_s": float("nan"), "output": job.output, "cpus": job.cpus, "gpus": job.gpus,
+        "job_id": job.id,
+        "kind": job.kind,
+        "name": job.name,
+        "studies": ",".join(job.studies),
+        "needs": job.needs or "",
+        "state": "pending",
+        "attempts": 0,
+        "error": "",
+        "started": "",
+        "finished": "",
+        "wall_s": float("nan"),
+        "output": job.output,
+        "cpus": job.cpus,
+        "gpus": job.gpus,
         "config": json.dumps(dict(job.config), sort_keys=True),
-    }  # fmt: skip
+    }
 
 
 def _dtype(column: str) -> str:

@@ -1,8 +1,9 @@
 """One job, run in its own process: a training run (resumed if interrupted) or an evaluation of a trained policy.
 
 The same :func:`execute` runs under both executors, a local process or a Ray task: it writes only the job's own
-directory (and its log) in the store, and returns a :class:`~deniednav.suites.jobs.JobResult` instead of raising, with the traceback of
-a failure, so that the process running the suite records it and carries on with the other jobs.
+directory (and its log) in the store, and returns a :class:`~deniednav.suites.jobs.JobResult` instead of
+raising, with the traceback of a failure, so that the process running the suite records it and carries on with
+the other jobs.
 
 Once its output is whole a job writes ``job.json`` (:mod:`deniednav.suites.identity`) into its directory:
 a directory is the job's output only if the id there is the job's (:func:`is_complete`). Anything else is never
@@ -41,8 +42,10 @@ def execute(job: Job, root: str) -> JobResult:
     try:
         with store.job_lock(), _output_to(log):
             gpus = os.environ.get("CUDA_VISIBLE_DEVICES")
-            print(f"--- {job.kind} {job.name} ({job.id}), pid {os.getpid()}, CUDA_VISIBLE_DEVICES={gpus!r}, "
-                  f"{time.strftime('%Y-%m-%d %H:%M:%S')}")  # fmt: skip
+            print(
+                f"--- {job.kind} {job.name} ({job.id}), pid {os.getpid()}, CUDA_VISIBLE_DEVICES={gpus!r}, "
+                f"{time.strftime('%Y-%m-%d %H:%M:%S')}"
+            )
             _limit_threads(job.cpus)
             run_job(job, Path(root))
     except (Exception, SystemExit):  # a library's sys.exit is a failure of the job, not of the suite
@@ -67,9 +70,17 @@ def run_job(job: Job, root: Path) -> Path:
         train(config, resume=resume, force=not resume, progress=False)
     else:
         spec = EvalSpec.from_kwargs(**job.config["spec"])
-        evaluate(root / job.run_output, spec, out, model=job.config["model"], policy_id=job.config["policy_id"],
-                 num_envs=EVAL_NUM_ENVS, device="cuda" if job.gpus else "cpu", force=True,
-                 progress=False)  # fmt: skip
+        evaluate(
+            root / job.run_output,
+            spec,
+            out,
+            model=job.config["model"],
+            policy_id=job.config["policy_id"],
+            num_envs=EVAL_NUM_ENVS,
+            device="cuda" if job.gpus else "cpu",
+            force=True,
+            progress=False,
+        )
     write_identity(out, job.id, job.kind, job.name, job.identity, job.config)
     return out
 

@@ -57,8 +57,9 @@ class TrainConfig:
     def __post_init__(self) -> None:
         params_class(self.algo)
         if not isinstance(self.params, params_class(self.algo)):
-            raise ValueError(f"algo {self.algo!r} needs {params_class(self.algo).__name__}, got "
-                             f"{type(self.params).__name__}")  # fmt: skip
+            raise ValueError(
+                f"algo {self.algo!r} needs {params_class(self.algo).__name__}, got {type(self.params).__name__}"
+            )
         for name in ("steps", "checkpoint_every"):
             check_integer(name, getattr(self, name), 1, MAX_STEPS)
         check_integer("eval_episodes", self.eval_episodes, 1, MAX_EVAL_EPISODES)
@@ -67,8 +68,10 @@ class TrainConfig:
         if self.curriculum_start and not self.curriculum_steps:
             raise ValueError("curriculum_start delays a curriculum: it needs curriculum_steps > 0")
         if self.curriculum_steps and self.env.zones:
-            raise ValueError("curriculum_steps grows the square zones (lidar_zone, camera_zone, goal_zone); it does "
-                             "not scale further zones (env.zones): drop one of them")  # fmt: skip
+            raise ValueError(
+                "curriculum_steps grows the square zones (lidar_zone, camera_zone, goal_zone); it does "
+                "not scale further zones (env.zones): drop one of them"
+            )
         if self.curriculum_steps and self.algo == "dreamerv3":
             raise ValueError("curriculum_steps is for the SB3 algorithms (td3, ppo, recurrent_ppo), not dreamerv3")
         check_integer("seed", self.seed, 0, MAX_SEED)
@@ -152,5 +155,12 @@ def make_train_config(
     param_values = {**overlay.get("params", {}), **(params or {})}
     if "sheeprl" in overlay.get("params", {}) and "sheeprl" in (params or {}):  # Hydra overrides: later ones win
         param_values["sheeprl"] = (*overlay["params"]["sheeprl"], *params["sheeprl"])  # type: ignore[index]
-    return TrainConfig(algo=algo, env=EnvConfig.from_kwargs(**env_values), params=build_params(algo, param_values),
-                       steps=steps, seed=seed, preset=preset, **run)  # fmt: skip
+    return TrainConfig(
+        algo=algo,
+        env=EnvConfig.from_kwargs(**env_values),
+        params=build_params(algo, param_values),
+        steps=steps,
+        seed=seed,
+        preset=preset,
+        **run,
+    )

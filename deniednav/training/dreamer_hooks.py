@@ -7,6 +7,9 @@
   ``checkpoints/step_N/model.ckpt`` and ``state.json``, running the periodic deterministic evaluation (which
   keeps ``best_model.ckpt``) and saving ``final_model.ckpt`` at the end.
 * :class:`QuietFabric` (``fabric._target_``): Lightning's Fabric without sheeprl's line per episode on stdout.
+
+This module stays where it is: its dotted path is written into every DreamerV3 run's ``sheeprl.yaml``
+(:data:`deniednav.training.backends.sheeprl.HOOKS`).
 """
 
 from __future__ import annotations
@@ -31,8 +34,8 @@ from deniednav.agents.dreamer.env import decode_env, make_env
 from deniednav.agents.dreamer.files import load_buffer, load_checkpoint, save_buffer
 from deniednav.agents.dreamer.policy import LAYOUT_KEY, observation_layout, policy_from_state
 from deniednav.envs.task import Outcome
-from deniednav.training.callback import RECENT_EPISODES, evaluation_message, periodic_evaluation
 from deniednav.training.config import TrainConfig
+from deniednav.training.periodic import EVAL_KEYS, RECENT_EPISODES, evaluation_message, periodic_evaluation
 from deniednav.training.run_dir import EPISODE_COLUMNS, RunDir
 
 log = logging.getLogger("deniednav.sheeprl")
@@ -69,8 +72,9 @@ class Monitor:
 class EpisodeLog(gym.Wrapper):
     """Appends each finished episode of environment ``index`` to the run's ``episodes.csv`` as it ends."""
 
-    def __init__(self, env: gym.Env, run: RunDir, index: int, num_envs: int, step_offset: int,
-                 monitor: Monitor) -> None:  # fmt: skip
+    def __init__(
+        self, env: gym.Env, run: RunDir, index: int, num_envs: int, step_offset: int, monitor: Monitor
+    ) -> None:
         super().__init__(env)
         self.run, self.index, self.num_envs, self.step_offset = run, index, num_envs, step_offset
         self.monitor = monitor
@@ -89,8 +93,13 @@ class EpisodeLog(gym.Wrapper):
         step = self.step_offset + self.monitor.steps[self.index] * self.num_envs
         if terminated or truncated:
             outcome = Outcome(info["outcome"])
-            row = {"step": step, "env": self.index, "return": round(self._return, 6), "length": self._length,
-                   "outcome": outcome.name}  # fmt: skip
+            row = {
+                "step": step,
+                "env": self.index,
+                "return": round(self._return, 6),
+                "length": self._length,
+                "outcome": outcome.name,
+            }
             self.run.append_rows(self.run.episodes, EPISODE_COLUMNS, [row])
             self.monitor.recent.append(outcome == Outcome.SUCCESS)
         if self.index == 0:
@@ -100,14 +109,16 @@ class EpisodeLog(gym.Wrapper):
         return obs, reward, terminated, truncated, info
 
 
-def make_train_env(env: str, seed: int, rank: int, run_dir: str, num_envs: int, step_offset: int,
-                   total_steps: int, progress: bool) -> gym.Env:  # fmt: skip
+def make_train_env(
+    env: str, seed: int, rank: int, run_dir: str, num_envs: int, step_offset: int, total_steps: int, progress: bool
+) -> gym.Env:
     """Environment ``rank`` of a run (sheeprl passes ``seed`` and ``rank``; sheeprl seeds it at its reset); ``env``
     is the run's :class:`EnvConfig` as :func:`~deniednav.agents.dreamer.env.encode_env` wrote it."""
     del seed
     config = decode_env(env)
-    monitor = Monitor.of(run_dir, total=total_steps, initial=step_offset, desc=f"dreamerv3 {config.modality}",
-                         enabled=progress)  # fmt: skip
+    monitor = Monitor.of(
+        run_dir, total=total_steps, initial=step_offset, desc=f"dreamerv3 {config.modality}", enabled=progress
+    )
     return EpisodeLog(make_env(config), RunDir(run_dir, "dreamerv3"), rank, num_envs, step_offset, monitor)
 
 
@@ -159,8 +170,9 @@ class RunCheckpoint(CheckpointCallback):
         every = self.config.eval_every
         self._next_eval = (step_offset // every + 1) * every if every else None
 
-    def on_checkpoint_coupled(self, fabric: Fabric, ckpt_path: str, state: dict[str, Any],
-                              replay_buffer: Any = None) -> None:  # fmt: skip
+    def on_checkpoint_coupled(
+        self, fabric: Fabric, ckpt_path: str, state: dict[str, Any], replay_buffer: Any = None
+    ) -> None:
         del ckpt_path  # sheeprl's own path; the run directory has its layout
         step = int(state["iter_num"]) * self.config.params.n_envs
         state[LAYOUT_KEY] = observation_layout(self.config.env)
@@ -210,12 +222,15 @@ class RunCheckpoint(CheckpointCallback):
 
         with torch.random.fork_rng(devices=[fabric.device] if fabric.device.type == "cuda" else []):
             policy = policy_from_state(state, self.sheeprl_config, self.config.env, device=str(fabric.device))
-            self.state, row = periodic_evaluation(policy, self.config, self.run, self.state, step, self._wall_s(),
-                                                  lambda path: self.run.save_file(
-                                                      lambda tmp: _save_weights(state, tmp), path))  # fmt: skip
+
+            def save(path: Path) -> None:
+                self.run.save_file(lambda tmp: _save_weights(state, tmp), path)
+
+            self.state, row = periodic_evaluation(
+                policy, self.config, self.run, self.state, step=step, wall_s=self._wall_s(), save_best=save
+            )
         if fabric.loggers:
-            fabric.log_dict({f"eval/{k}": float(row[k]) for k in ("success", "collision", "timeout", "mean_return")},
-                            step)  # fmt: skip
+            fabric.log_dict({f"eval/{k}": float(row[k]) for k in EVAL_KEYS}, step)
         Monitor.of(str(self.run.path), total=self.total, initial=step, desc="", enabled=False).write(
             evaluation_message(row, self.state)
         )

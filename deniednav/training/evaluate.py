@@ -6,12 +6,12 @@ import time
 from pathlib import Path
 from typing import Any
 
-from deniednav.agents.builders import load_model
 from deniednav.envs.config import MAX_NUM_ENVS, EnvConfig
 from deniednav.evaluation.protocol import PolicyInfo, evaluate_policy
 from deniednav.evaluation.results_dir import check_out, write_results
 from deniednav.evaluation.rollout import Policy
 from deniednav.evaluation.spec import EvalSpec
+from deniednav.training.backends import backend_for
 from deniednav.training.config import TrainConfig
 from deniednav.training.prepare import check_device
 from deniednav.training.run_dir import RunDir
@@ -22,9 +22,13 @@ MODELS = ("final", "best")
 
 
 def load_run_policy(
-    run_dir: Path | str, model: str = "final", modality: str | None = None, device: str = "auto",
-    policy_id: str | None = None, trusted: bool = False,
-) -> tuple[Any, PolicyInfo, Path]:  # fmt: skip
+    run_dir: Path | str,
+    model: str = "final",
+    modality: str | None = None,
+    device: str = "auto",
+    policy_id: str | None = None,
+    trusted: bool = False,
+) -> tuple[Any, PolicyInfo, Path]:
     """The trained model of a run directory, what the records say about it, and the model file.
 
     ``model`` is ``final``, ``best`` or the path of a ``model.zip`` (a ``.ckpt`` for DreamerV3). ``modality``, when
@@ -45,12 +49,7 @@ def load_run_policy(
             f"{modality!r} (drop --modality or pick a {modality} run)"
         )
     path = _model_path(run, model)
-    if config.algo == "dreamerv3":
-        from deniednav.agents.dreamer.policy import load_policy
-
-        policy: Any = load_policy(path, config.env, run.sheeprl_config, device=device, trusted=trusted)
-    else:
-        policy = load_model(config, path, device=device, trusted=trusted)
+    policy = backend_for(config.algo).load_policy(config, run, path, device, trusted)
     info = PolicyInfo(policy_id or run.path.resolve().name, config.env, config.to_dict())
     return policy, info, path
 
@@ -66,17 +65,31 @@ def _model_path(run: RunDir, model: str) -> Path:
         return path
     there = sorted(p.name for p in (run.final_model, run.best_model) if p.is_file())
     checkpoints = sorted(str(p.relative_to(run.path)) for p in run.checkpoints.glob(f"step_*/model{run.model_suffix}"))
-    hint = (f"it has {there}; pass --model best" if there else
-            f"it has checkpoints {checkpoints[-3:]}; pass --model PATH or finish training with --resume"
-            if checkpoints else "it holds no model at all: train it first")  # fmt: skip
+    hint = (
+        f"it has {there}; pass --model best"
+        if there
+        else f"it has checkpoints {checkpoints[-3:]}; pass --model PATH or finish training with --resume"
+        if checkpoints
+        else "it holds no model at all: train it first"
+    )
     raise FileNotFoundError(f"{run.path} has no {path.name} ({hint})")
 
 
 def evaluate(
-    source: Path | str | Policy, spec: EvalSpec | None = None, out: Path | str | None = None, *,
-    env: EnvConfig | None = None, model: str = "final", modality: str | None = None, policy_id: str | None = None,
-    num_envs: int = 100, device: str = "auto", force: bool = False, progress: bool = True, trusted: bool = False,
-) -> Path:  # fmt: skip
+    source: Path | str | Policy,
+    spec: EvalSpec | None = None,
+    out: Path | str | None = None,
+    *,
+    env: EnvConfig | None = None,
+    model: str = "final",
+    modality: str | None = None,
+    policy_id: str | None = None,
+    num_envs: int = 100,
+    device: str = "auto",
+    force: bool = False,
+    progress: bool = True,
+    trusted: bool = False,
+) -> Path:
     """Evaluate a policy on every condition of ``spec`` and write the results directory ``out``.
 
     ``source`` is a run directory (its ``model``, ``final`` by default, is loaded) or any policy object with
@@ -110,11 +123,15 @@ def evaluate(
     start = time.perf_counter()
     records = evaluate_policy(policy, info, spec, num_envs=num_envs, progress=progress)
     meta = {
-        "policy_id": info.policy_id, "run_dir": None if run is None else str(run.path),
-        "model": None if model_path is None else str(model_path), "train_config": info.train_config,
-        "spec": spec.to_dict(), "num_envs": num_envs, "wall_s": round(time.perf_counter() - start, 2),
+        "policy_id": info.policy_id,
+        "run_dir": None if run is None else str(run.path),
+        "model": None if model_path is None else str(model_path),
+        "train_config": info.train_config,
+        "spec": spec.to_dict(),
+        "num_envs": num_envs,
+        "wall_s": round(time.perf_counter() - start, 2),
         "version": _version(),
-    }  # fmt: skip
+    }
     return write_results(out_path, records.episodes, records.steps, meta, None if run is None else run.episodes)
 
 
@@ -133,10 +150,17 @@ def _version() -> str:
 
 
 def record(
-    run_dir: Path | str, out: Path | str = "episodes.gif", *, episodes: int = 3, zone: float = 3.0,
-    spec: EvalSpec | None = None, model: str = "final", device: str = "auto", progress: bool = True,
+    run_dir: Path | str,
+    out: Path | str = "episodes.gif",
+    *,
+    episodes: int = 3,
+    zone: float = 3.0,
+    spec: EvalSpec | None = None,
+    model: str = "final",
+    device: str = "auto",
+    progress: bool = True,
     trusted: bool = False,
-) -> tuple[Path, int]:  # fmt: skip
+) -> tuple[Path, int]:
     """Write a GIF of the first ``episodes`` evaluation episodes of the run's model at zone size ``zone``."""
     from deniednav.evaluation.recording import record_episodes
 

@@ -76,8 +76,9 @@ def read_manifest(root: Path, own_files: tuple[str, ...]) -> RunManifest | None:
         if foreign:
             raise ValueError(f"it lists {foreign}, which a run never writes (its files are {list(own_files)})")
     except (OSError, ValueError, KeyError, TypeError) as exc:
-        raise ValueError(f"{path} is not a run manifest deniednav wrote ({exc}); move it away to decide by hand what "
-                         "to delete") from exc  # fmt: skip
+        raise ValueError(
+            f"{path} is not a run manifest deniednav wrote ({exc}); move it away to decide by hand what to delete"
+        ) from exc
     return RunManifest(tuple(files), tuple(folders))
 
 

@@ -70,8 +70,10 @@ class RunSession:
         path.mkdir(parents=True, exist_ok=True)
         self.created = missing[::-1]
         self._lock_existed = self.run.lock_file.exists()
-        busy = (f"another deniednav process ({{holder}}) is training the run in {path}; wait for it to finish or stop "
-                "it, then run again")  # fmt: skip
+        busy = (
+            f"another deniednav process ({{holder}}) is training the run in {path}; wait for it to finish or stop "
+            "it, then run again"
+        )
         try:
             self._stack.enter_context(exclusive_lock(self.run.lock_file, busy))
         except BaseException:
@@ -97,14 +99,18 @@ class RunSession:
         run = self.run
         for folder in (run.tensorboard, run.checkpoints):  # a run writes and deletes inside these: never via a link
             if folder.is_symlink():
-                raise ValueError(f"{folder} is a symbolic link (to {os.readlink(folder)}); a run writes and deletes "
-                                 "inside it, and deniednav does not follow links it did not make: remove the link, or "
-                                 "choose another output directory")  # fmt: skip
+                raise ValueError(
+                    f"{folder} is a symbolic link (to {os.readlink(folder)}); a run writes and deletes "
+                    "inside it, and deniednav does not follow links it did not make: remove the link, or "
+                    "choose another output directory"
+                )
         if run.is_run() and not force:
             saved = TrainConfig.load(run.config)
             if not saved.same_run(config):
-                raise ValueError(f"{run.path} holds a different run ({_differences(saved, config)}); choose another "
-                                 f"output directory{_force_hint(run)}")  # fmt: skip
+                raise ValueError(
+                    f"{run.path} holds a different run ({_differences(saved, config)}); choose another "
+                    f"output directory{_force_hint(run)}"
+                )
             if not resume:
                 raise ValueError(f"{run.path} already holds this run; pass --resume to continue it{_force_hint(run)}")
             state = run.read_state()
@@ -115,18 +121,28 @@ class RunSession:
             raise FileNotFoundError(f"there is no run to resume in {run.path} (no config.yaml)")
         foreign = [p.name for p in run.path.iterdir() if p.name != LOCK_FILE] if run.path.is_dir() else []
         if foreign and not force and not run.is_run():
-            what = ("holds the start of a run that wrote no config.yaml yet" if run.manifest.is_file() else
-                    "is not empty and is not a deniednav run")  # fmt: skip
-            raise ValueError(f"{run.path} {what}; choose another output directory, or pass --force to start the run "
-                             f"there{_force_hint(run, start=True)}")  # fmt: skip
+            what = (
+                "holds the start of a run that wrote no config.yaml yet"
+                if run.manifest.is_file()
+                else "is not empty and is not a deniednav run"
+            )
+            raise ValueError(
+                f"{run.path} {what}; choose another output directory, or pass --force to start the run "
+                f"there{_force_hint(run, start=True)}"
+            )
         manifest = read_manifest(run.path, run_files())
         left = leftovers(run.path, run.own_files(), manifest)
         if left:
-            why = ("has no manifest.json, so deniednav cannot tell whether it wrote them" if manifest is None else
-                   f"its {MANIFEST_FILE} does not list them")  # fmt: skip
-            raise ValueError(f"{run.path} holds {', '.join(_entries(run, left))}, which a new run would write over; "
-                             f"--force deletes only what a run's manifest lists and {run.path} {why}. Move them away "
-                             "yourself, or choose another output directory")  # fmt: skip
+            why = (
+                "has no manifest.json, so deniednav cannot tell whether it wrote them"
+                if manifest is None
+                else f"its {MANIFEST_FILE} does not list them"
+            )
+            raise ValueError(
+                f"{run.path} holds {', '.join(_entries(run, left))}, which a new run would write over; "
+                f"--force deletes only what a run's manifest lists and {run.path} {why}. Move them away "
+                "yourself, or choose another output directory"
+            )
         return Start(RunState(), new=True, replaces=manifest)
 
     def begin(self, config: TrainConfig, start: Start) -> RunState:
@@ -178,10 +194,11 @@ def _force_hint(run: RunDir, start: bool = False) -> str:
             return " beside those files (it deletes none of them)"
         return f" after deleting what its {MANIFEST_FILE} lists ({', '.join(_entries(run, manifest.listed()))})"
     if manifest is None:
-        return (f" (--force cannot replace it: it has no {MANIFEST_FILE}, so deniednav cannot tell what in it it "
-                "wrote)")  # fmt: skip
-    return (f", or pass --force to delete that run ({', '.join(_entries(run, manifest.listed()))}, the files its "
-            f"{MANIFEST_FILE} lists; nothing else) and start over")  # fmt: skip
+        return f" (--force cannot replace it: it has no {MANIFEST_FILE}, so deniednav cannot tell what in it it wrote)"
+    return (
+        f", or pass --force to delete that run ({', '.join(_entries(run, manifest.listed()))}, the files its "
+        f"{MANIFEST_FILE} lists; nothing else) and start over"
+    )
 
 
 def _entries(run: RunDir, names: list[str] | tuple[str, ...]) -> list[str]:
@@ -196,8 +213,11 @@ def _differences(a: TrainConfig, b: TrainConfig) -> str:
         if key == "out":
             continue
         if isinstance(da[key], dict):
-            diffs += [f"{key}.{k}: {da[key][k]!r} there, {db[key].get(k)!r} asked" for k in da[key]
-                      if da[key][k] != db[key].get(k)]  # fmt: skip
+            diffs += [
+                f"{key}.{k}: {da[key][k]!r} there, {db[key].get(k)!r} asked"
+                for k in da[key]
+                if da[key][k] != db[key].get(k)
+            ]
         elif da[key] != db[key]:
             diffs.append(f"{key}: {da[key]!r} there, {db[key]!r} asked")
     return "; ".join(diffs[:4]) or "different"

@@ -34,59 +34,148 @@ _CPU_IMAGE_ENV = {"image_size": 64}
 _SMOKE_IMAGE_ENV = {"image_size": 32}
 _DREAMER_IMAGE_ENV = {"image_size": 64, "goal": "random"}  # the paper's DreamerV3 drove to random goals by camera
 _DREAMER_CPU = {"size": "XS", "replay_ratio": 0.1, "batch_size": 8, "sequence_length": 32, "buffer_size": 300_000}
-_DREAMER_SMOKE = {"size": "XS", "n_envs": 2, "replay_ratio": 0.25, "batch_size": 2, "sequence_length": 8,
-                  "learning_starts": 32, "buffer_size": 2000, "horizon": 4, "sheeprl": (
-                      "algo.dense_units=16", "algo.mlp_layers=1", "algo.world_model.encoder.cnn_channels_multiplier=2",
-                      "algo.world_model.recurrent_model.recurrent_state_size=16",
-                      "algo.world_model.transition_model.hidden_size=16",
-                      "algo.world_model.representation_model.hidden_size=16", "algo.world_model.discrete_size=4",
-                      "algo.world_model.stochastic_size=4", "algo.world_model.reward_model.bins=15",
-                      "algo.critic.bins=15")}
+_DREAMER_SMOKE = {
+    "size": "XS",
+    "n_envs": 2,
+    "replay_ratio": 0.25,
+    "batch_size": 2,
+    "sequence_length": 8,
+    "learning_starts": 32,
+    "buffer_size": 2000,
+    "horizon": 4,
+    "sheeprl": (
+        "algo.dense_units=16",
+        "algo.mlp_layers=1",
+        "algo.world_model.encoder.cnn_channels_multiplier=2",
+        "algo.world_model.recurrent_model.recurrent_state_size=16",
+        "algo.world_model.transition_model.hidden_size=16",
+        "algo.world_model.representation_model.hidden_size=16",
+        "algo.world_model.discrete_size=4",
+        "algo.world_model.stochastic_size=4",
+        "algo.world_model.reward_model.bins=15",
+        "algo.critic.bins=15",
+    ),
+}
 _SMOKE_PPO = {"n_envs": 4, "n_steps": 32, "batch_size": 64, "n_epochs": 2, "net_arch": (16, 16)}
 
 PRESETS: dict[str, dict[tuple[str, str], Overlay]] = {
     "paper": {
-        ("td3", "vector"): {"params": {
-            "learning_rate": 3e-4, "batch_size": 16384, "buffer_size": 1_000_000, "learning_starts": 5000,
-            "tau": 0.005, "gamma": 0.99, "action_noise_sigma": 0.3, "net_arch": (400, 300)}},
-        ("td3", "image"): {"env": _PAPER_IMAGE_ENV, "params": {
-            "learning_rate": 3e-4, "batch_size": 256, "buffer_size": 1000, "learning_starts": 2500,
-            "action_noise_sigma": 0.3, "net_arch": (400, 300)}},
+        ("td3", "vector"): {
+            "params": {
+                "learning_rate": 3e-4,
+                "batch_size": 16384,
+                "buffer_size": 1_000_000,
+                "learning_starts": 5000,
+                "tau": 0.005,
+                "gamma": 0.99,
+                "action_noise_sigma": 0.3,
+                "net_arch": (400, 300),
+            }
+        },
+        ("td3", "image"): {
+            "env": _PAPER_IMAGE_ENV,
+            "params": {
+                "learning_rate": 3e-4,
+                "batch_size": 256,
+                "buffer_size": 1000,
+                "learning_starts": 2500,
+                "action_noise_sigma": 0.3,
+                "net_arch": (400, 300),
+            },
+        },
         ("ppo", "vector"): {"params": _PPO_PAPER_LIDAR},
         ("ppo", "image"): {"env": _PAPER_IMAGE_ENV, "params": _PPO_PAPER_IMAGE},
         ("recurrent_ppo", "vector"): {"params": {**_PPO_PAPER_LIDAR, "lstm_hidden_size": 256, "n_lstm_layers": 1}},
-        ("recurrent_ppo", "image"): {"env": _PAPER_IMAGE_ENV, "params": {
-            **_PPO_PAPER_IMAGE, "lstm_hidden_size": 256, "n_lstm_layers": 1}},
+        ("recurrent_ppo", "image"): {
+            "env": _PAPER_IMAGE_ENV,
+            "params": {**_PPO_PAPER_IMAGE, "lstm_hidden_size": 256, "n_lstm_layers": 1},
+        },
         ("dreamerv3", "vector"): {"params": {}},
         ("dreamerv3", "image"): {"env": _DREAMER_IMAGE_ENV, "params": {}},
     },
     "cpu": {
-        ("td3", "vector"): {"params": {
-            "learning_rate": 1e-3, "n_envs": 4, "batch_size": 256, "buffer_size": 300_000, "learning_starts": 5000,
-            "train_freq": 1, "gradient_steps": 1, "action_noise_sigma": 0.2, "net_arch": (256, 256)}},
-        ("td3", "image"): {"env": _CPU_IMAGE_ENV, "params": {  # at lr 3e-4 the actor's tanh saturates by 20k steps
-            "learning_rate": 1e-4, "n_envs": 4, "batch_size": 64, "buffer_size": 50_000, "learning_starts": 2500,
-            "train_freq": 1, "gradient_steps": 1, "action_noise_sigma": 0.3, "net_arch": (256, 256)}},
-        ("ppo", "vector"): {"params": {
-            "learning_rate": 1e-3, "n_envs": 16, "n_steps": 128, "batch_size": 512, "n_epochs": 10,
-            "net_arch": (64, 64)}},
-        ("ppo", "image"): {"env": _CPU_IMAGE_ENV, "params": {
-            "learning_rate": 3e-4, "n_envs": 16, "n_steps": 128, "batch_size": 256, "n_epochs": 4,
-            "net_arch": (64, 64)}},
-        ("recurrent_ppo", "vector"): {"params": {
-            "learning_rate": 1e-3, "n_envs": 16, "n_steps": 128, "batch_size": 512, "n_epochs": 10,
-            "net_arch": (64, 64), "lstm_hidden_size": 64}},
-        ("recurrent_ppo", "image"): {"env": _CPU_IMAGE_ENV, "params": {
-            "learning_rate": 3e-4, "n_envs": 16, "n_steps": 128, "batch_size": 256, "n_epochs": 4,
-            "net_arch": (64, 64), "lstm_hidden_size": 128}},
+        ("td3", "vector"): {
+            "params": {
+                "learning_rate": 1e-3,
+                "n_envs": 4,
+                "batch_size": 256,
+                "buffer_size": 300_000,
+                "learning_starts": 5000,
+                "train_freq": 1,
+                "gradient_steps": 1,
+                "action_noise_sigma": 0.2,
+                "net_arch": (256, 256),
+            }
+        },
+        ("td3", "image"): {
+            "env": _CPU_IMAGE_ENV,
+            "params": {  # at lr 3e-4 the actor's tanh saturates by 20k steps
+                "learning_rate": 1e-4,
+                "n_envs": 4,
+                "batch_size": 64,
+                "buffer_size": 50_000,
+                "learning_starts": 2500,
+                "train_freq": 1,
+                "gradient_steps": 1,
+                "action_noise_sigma": 0.3,
+                "net_arch": (256, 256),
+            },
+        },
+        ("ppo", "vector"): {
+            "params": {
+                "learning_rate": 1e-3,
+                "n_envs": 16,
+                "n_steps": 128,
+                "batch_size": 512,
+                "n_epochs": 10,
+                "net_arch": (64, 64),
+            }
+        },
+        ("ppo", "image"): {
+            "env": _CPU_IMAGE_ENV,
+            "params": {
+                "learning_rate": 3e-4,
+                "n_envs": 16,
+                "n_steps": 128,
+                "batch_size": 256,
+                "n_epochs": 4,
+                "net_arch": (64, 64),
+            },
+        },
+        ("recurrent_ppo", "vector"): {
+            "params": {
+                "learning_rate": 1e-3,
+                "n_envs": 16,
+                "n_steps": 128,
+                "batch_size": 512,
+                "n_epochs": 10,
+                "net_arch": (64, 64),
+                "lstm_hidden_size": 64,
+            }
+        },
+        ("recurrent_ppo", "image"): {
+            "env": _CPU_IMAGE_ENV,
+            "params": {
+                "learning_rate": 3e-4,
+                "n_envs": 16,
+                "n_steps": 128,
+                "batch_size": 256,
+                "n_epochs": 4,
+                "net_arch": (64, 64),
+                "lstm_hidden_size": 128,
+            },
+        },
         ("dreamerv3", "vector"): {"params": _DREAMER_CPU},
         ("dreamerv3", "image"): {"env": _DREAMER_IMAGE_ENV, "params": _DREAMER_CPU},
     },
     "smoke": {
-        ("td3", "vector"): {"params": {"n_envs": 4, "batch_size": 32, "buffer_size": 2000, "learning_starts": 64,
-                                       "net_arch": (16, 16)}},
-        ("td3", "image"): {"env": _SMOKE_IMAGE_ENV, "params": {
-            "n_envs": 4, "batch_size": 32, "buffer_size": 2000, "learning_starts": 64, "net_arch": (16, 16)}},
+        ("td3", "vector"): {
+            "params": {"n_envs": 4, "batch_size": 32, "buffer_size": 2000, "learning_starts": 64, "net_arch": (16, 16)}
+        },
+        ("td3", "image"): {
+            "env": _SMOKE_IMAGE_ENV,
+            "params": {"n_envs": 4, "batch_size": 32, "buffer_size": 2000, "learning_starts": 64, "net_arch": (16, 16)},
+        },
         ("ppo", "vector"): {"params": _SMOKE_PPO},
         ("ppo", "image"): {"env": _SMOKE_IMAGE_ENV, "params": _SMOKE_PPO},
         ("recurrent_ppo", "vector"): {"params": {**_SMOKE_PPO, "lstm_hidden_size": 16}},
@@ -94,7 +183,7 @@ PRESETS: dict[str, dict[tuple[str, str], Overlay]] = {
         ("dreamerv3", "vector"): {"params": _DREAMER_SMOKE},
         ("dreamerv3", "image"): {"env": {**_DREAMER_IMAGE_ENV, **_SMOKE_IMAGE_ENV}, "params": _DREAMER_SMOKE},
     },
-}  # fmt: skip
+}
 
 PRESET_NOTES = {
     "paper": "the reference's hyper-parameters (SPEC 5, PPO's Lidar rollout as the paper's runs), one environment, "

@@ -172,8 +172,11 @@ class RunDir:
             with path.open(newline="") as f:
                 reader = csv.DictReader(f)
                 columns = reader.fieldnames or []
-                kept = [row for row in reader if None not in row.values() and "" not in row.values()
-                        and int(row["step"]) <= steps]  # fmt: skip
+                kept = [
+                    row
+                    for row in reader
+                    if None not in row.values() and "" not in row.values() and int(row["step"]) <= steps
+                ]
             with _atomic_open(path) as f:
                 writer = csv.DictWriter(f, fieldnames=columns)
                 writer.writeheader()

@@ -54,18 +54,27 @@ def test_paper_preset_is_sheeprls_default_recipe():
 
 
 def test_extra_sheeprl_options_are_composed_after_the_presets():
-    config = make_train_config("dreamerv3", "lidar", steps=100, preset="smoke",
-                               params={"sheeprl": ("algo.world_model.kl_free_nats=0.5",)})  # fmt: skip
+    config = make_train_config(
+        "dreamerv3", "lidar", steps=100, preset="smoke", params={"sheeprl": ("algo.world_model.kl_free_nats=0.5",)}
+    )
     assert config.params.sheeprl[-1] == "algo.world_model.kl_free_nats=0.5" and len(config.params.sheeprl) > 1
     cfg = compose_run(config.params, config.env, steps=100, seed=0, checkpoint_every=50)
     assert cfg.algo.world_model.kl_free_nats == 0.5 and cfg.algo.dense_units == 16
 
 
 def test_sheeprl_option_off_the_allowlist_is_named():
-    with pytest.raises(ValueError, match=r"'algo.world_model.kl_free_nat' is not on deniednav's allowlist of sheeprl "
-                                         r"keys \(did you mean 'algo.world_model.kl_free_nats'\?\)"):  # fmt: skip
-        make_train_config("dreamerv3", "lidar", steps=100, preset="smoke",
-                          params={"sheeprl": ("algo.world_model.kl_free_nat=0.5", "algo.horizon_x=3")})  # fmt: skip
+    with pytest.raises(
+        ValueError,
+        match=r"'algo.world_model.kl_free_nat' is not on deniednav's allowlist of sheeprl "
+        r"keys \(did you mean 'algo.world_model.kl_free_nats'\?\)",
+    ):
+        make_train_config(
+            "dreamerv3",
+            "lidar",
+            steps=100,
+            preset="smoke",
+            params={"sheeprl": ("algo.world_model.kl_free_nat=0.5", "algo.horizon_x=3")},
+        )
 
 
 def test_every_allowed_key_is_a_plain_value_of_the_composed_config():
@@ -99,7 +108,7 @@ INJECTIONS = {
     "algo.dense_units=choice(16,32)": "a sweep",
     "hydra.job.chdir=true": "'hydra.job.chdir' is not on deniednav's allowlist",
     "buffer.memmap_dir=/tmp/x": "'buffer.memmap_dir' is not on deniednav's allowlist",
-}  # fmt: skip
+}
 """Options that name code for sheeprl to run (or change the configuration's shape), with the refusal's reason."""
 
 
@@ -118,27 +127,39 @@ def test_options_that_could_run_code_are_refused_where_they_enter(option):
 
 
 def test_allowed_options_compose():
-    options = ("algo.world_model.optimizer.betas=[0.8,0.99]", "fabric.precision=bf16-mixed", "metric.log_every=100",
-               "++algo.world_model.kl_free_nats=0.5", "algo.actor.objective_mix=null")  # fmt: skip
+    options = (
+        "algo.world_model.optimizer.betas=[0.8,0.99]",
+        "fabric.precision=bf16-mixed",
+        "metric.log_every=100",
+        "++algo.world_model.kl_free_nats=0.5",
+        "algo.actor.objective_mix=null",
+    )
     config = make_train_config("dreamerv3", "lidar", steps=100, preset="smoke", params={"sheeprl": options})
     cfg = compose_run(config.params, config.env, steps=100, seed=0, checkpoint_every=50)
     assert list(cfg.algo.world_model.optimizer.betas) == [0.8, 0.99] and cfg.fabric.precision == "bf16-mixed"
     assert cfg.algo.world_model.kl_free_nats == 0.5 and cfg.algo.actor.objective_mix is None
 
 
-@pytest.mark.parametrize(("option", "hint"), [
-    ("algo.per_rank_batch_size=4", "--hp batch_size=VALUE"), ("seed=3", "--seed"),
-    ("env.num_envs=2", "the environment flags"), ("fabric.callbacks=[]", "deniednav fixes it"),
-    ("algo.normalize_actions=False", "deniednav fixes it"), ("buffer.memmap=True", "deniednav fixes it"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("option", "hint"),
+    [
+        ("algo.per_rank_batch_size=4", "--hp batch_size=VALUE"),
+        ("seed=3", "--seed"),
+        ("env.num_envs=2", "the environment flags"),
+        ("fabric.callbacks=[]", "deniednav fixes it"),
+        ("algo.normalize_actions=False", "deniednav fixes it"),
+        ("buffer.memmap=True", "deniednav fixes it"),
+    ],
+)
 def test_options_deniednav_sets_are_refused(option, hint):
     with pytest.raises(ValueError, match=f"deniednav sets .*{hint}"):
         make_train_config("dreamerv3", "lidar", steps=100, preset="smoke", params={"sheeprl": (option,)})
 
 
 def test_values_sheeprl_refuses_are_errors_before_anything_runs():
-    config = make_train_config("dreamerv3", "lidar", steps=100, preset="smoke",
-                               params={"sheeprl": ("float32_matmul_precision=low",)})  # fmt: skip
+    config = make_train_config(
+        "dreamerv3", "lidar", steps=100, preset="smoke", params={"sheeprl": ("float32_matmul_precision=low",)}
+    )
     with pytest.raises(ValueError, match="Invalid value 'low'"):
         resolve(compose_run(config.params, config.env, steps=100, seed=0, checkpoint_every=50))
 
@@ -180,16 +201,34 @@ def test_missing_sheeprl_says_what_to_install(monkeypatch):
 
 def _payload(marker):
     """An option whose node Hydra instantiates when sheeprl builds its Fabric: it writes ``marker``."""
-    return (f"++fabric.plugins={{_target_: pathlib.Path.write_text, data: pwned, "
-            f"self: {{_target_: pathlib.Path, _args_: ['{marker}']}}}}")  # fmt: skip
+    return (
+        f"++fabric.plugins={{_target_: pathlib.Path.write_text, data: pwned, "
+        f"self: {{_target_: pathlib.Path, _args_: ['{marker}']}}}}"
+    )
 
 
 def test_train_with_an_option_that_runs_code_is_refused_before_anything_is_written(tmp_path, capsys):
     from deniednav.cli import main
 
     marker, out = tmp_path / "marker", tmp_path / "run"
-    args = ["train", "--algo", "dreamerv3", "--modality", "lidar", "--preset", "smoke", "--steps", "100",
-            "--out", str(out), "--no-progress", "--eval-every", "0", "--threads", "1"]  # fmt: skip
+    args = [
+        "train",
+        "--algo",
+        "dreamerv3",
+        "--modality",
+        "lidar",
+        "--preset",
+        "smoke",
+        "--steps",
+        "100",
+        "--out",
+        str(out),
+        "--no-progress",
+        "--eval-every",
+        "0",
+        "--threads",
+        "1",
+    ]
     assert main([*args, "--sheeprl", _payload(marker)]) == 2
     assert "its value is a node with '_target_', which makes sheeprl run code" in capsys.readouterr().err
     assert not marker.exists() and not out.exists()
@@ -202,8 +241,21 @@ def test_resume_of_a_config_yaml_with_an_option_that_runs_code_is_refused(tmp_pa
     from deniednav.training.run_dir import RunDir
     from deniednav.training.train import train
 
-    run = RunDir(train(make_train_config("dreamerv3", "lidar", steps=200, preset="smoke", out=str(tmp_path / "r"),
-                                         checkpoint_every=100, eval_every=0), progress=False), "dreamerv3")  # fmt: skip
+    run = RunDir(
+        train(
+            make_train_config(
+                "dreamerv3",
+                "lidar",
+                steps=200,
+                preset="smoke",
+                out=str(tmp_path / "r"),
+                checkpoint_every=100,
+                eval_every=0,
+            ),
+            progress=False,
+        ),
+        "dreamerv3",
+    )
     state = run.read_state()
     run.write_state(replace(state, status="running", steps=100))
     marker = tmp_path / "marker"

@@ -36,8 +36,15 @@ def test_sizes_and_counts_have_upper_bounds_named_in_the_error(cls, values, mess
 
 
 def test_numpy_numbers_are_accepted_and_stored_as_python_numbers():
-    params = build_params("td3", {"buffer_size": np.int64(5000), "batch_size": np.int32(64),
-                                  "learning_rate": np.float32(0.5), "net_arch": [np.int64(32), 16]})  # fmt: skip
+    params = build_params(
+        "td3",
+        {
+            "buffer_size": np.int64(5000),
+            "batch_size": np.int32(64),
+            "learning_rate": np.float32(0.5),
+            "net_arch": [np.int64(32), 16],
+        },
+    )
     assert (params.buffer_size, params.batch_size, params.net_arch) == (5000, 64, (32, 16))
     assert type(params.buffer_size) is int and type(params.net_arch[0]) is int and type(params.learning_rate) is float
     yaml.safe_dump(vars(params))  # plain data

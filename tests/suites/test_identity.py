@@ -87,19 +87,32 @@ def test_ids_hash_only_what_differs_from_the_defaults(monkeypatch):
         return {**original(cls), **extra.get(cls.__name__, {})}
 
     monkeypatch.setattr(identity, "field_defaults", with_new_fields)
-    newer = {**config, "env": {**config["env"], "new_env_field": 1.5, "zones": [{**config["env"]["zones"][0],
-             "new": None}]}, "params": {**config["params"], "new_param": (1, 2)}}  # fmt: skip
+    newer = {
+        **config,
+        "env": {**config["env"], "new_env_field": 1.5, "zones": [{**config["env"]["zones"][0], "new": None}]},
+        "params": {**config["params"], "new_param": (1, 2)},
+    }
     assert job_id("train", train_identity(newer)) == first
     changed = [("seed", 1), ("steps", 301), ("preset", "paper")]
-    changed += [("env", {**newer["env"], k: v}) for k, v in (("new_env_field", 2.0), ("dt", 0.3), ("map", "empty"),
-                ("image_size", 160), ("zones", [{**newer["env"]["zones"][0], "width": 2.5}]))]  # fmt: skip
+    changed += [
+        ("env", {**newer["env"], k: v})
+        for k, v in (
+            ("new_env_field", 2.0),
+            ("dt", 0.3),
+            ("map", "empty"),
+            ("image_size", 160),
+            ("zones", [{**newer["env"]["zones"][0], "width": 2.5}]),
+        )
+    ]
     changed += [("params", {**newer["params"], k: v}) for k, v in (("new_param", [1]), ("gamma", 0.9))]
     ids = {job_id("train", train_identity({**newer, key: value})) for key, value in changed}
     assert len(ids) == len(changed) and first not in ids
     spec = {"zones": [0.0, 3.0, 5.0, 7.0], "episodes": 100, "repeats": 5, "seed": 0, "map": None}
     assert eval_identity("t", "p", spec, "final")["spec"] == {}  # every value its default
-    other = [eval_identity("t", "p", {**spec, **c}, "final") for c in ({"zones": [0.0]}, {"episodes": 4},
-             {"repeats": 2}, {"seed": 1}, {"map": "empty"})]  # fmt: skip
+    other = [
+        eval_identity("t", "p", {**spec, **c}, "final")
+        for c in ({"zones": [0.0]}, {"episodes": 4}, {"repeats": 2}, {"seed": 1}, {"map": "empty"})
+    ]
     assert len({job_id("evaluate", o) for o in other}) == 5
 
 
@@ -119,8 +132,11 @@ def test_an_edited_evaluation_or_budget_runs_again_and_the_report_shows_its_reco
     report = (store / "report.md").read_text()
     assert "| trained clean | 5x5 |" in report and "| trained clean | 3x3 |" not in report
     assert len(store_records(store)) == 2  # the earlier definition's records are kept, out of the report
-    with pytest.raises(ValueError, match=r"both hold the condition \(.*eval_zone=0\.0.*`deniednav report .*store` "
-                                         r"reports only the suite's current ones"):  # fmt: skip
+    with pytest.raises(
+        ValueError,
+        match=r"both hold the condition \(.*eval_zone=0\.0.*`deniednav report .*store` "
+        r"reports only the suite's current ones",
+    ):
         write_report(store / "results", tmp_path / "elsewhere.html")  # the folder holds both definitions' records
     for old, new in (("\nepisodes = 4", "\nepisodes = 3"), ("repeats = 2", "repeats = 1")):  # the budget's
         suite.write_text(OLD_SUITE.replace("zones = [0, 3]", "zones = [0, 5]").replace(old, new))
@@ -172,7 +188,8 @@ def test_a_map_file_is_found_from_the_suite_file_and_known_by_its_content(tmp_pa
     moved = tmp_path / "moved"
     shutil.copytree(folder, moved)  # the same map elsewhere: the same ids
     assert [j.id for j in expand(load_suite_file(moved / "tiny.toml"), "tiny")] == [
-        j.id for j in expand(load_suite_file(folder / "tiny.toml"), "tiny")]  # fmt: skip
+        j.id for j in expand(load_suite_file(folder / "tiny.toml"), "tiny")
+    ]
     assert all(is_complete(j, store) for j in expand(load_suite_file(moved / "tiny.toml"), "tiny"))  # map path aside
     assert all(is_complete(j, store) for j in expand(load_suite_file(folder / "tiny.toml"), "tiny"))
     (folder / "maps" / "room.toml").write_text(ROOM.replace("[1.0, 1.0]", "[-1.0, 1.0]"))
@@ -185,8 +202,11 @@ def test_dry_run_builds_every_environment_and_names_the_study_of_an_impossible_m
         'name = "small"\nspawn_bounds = [-1.0, 1.0, -1.0, 1.0]\nkeepout = []\nclearance = 0.0\n'
     )  # it loads: its free space is all of it
     suite = tmp_path / "tiny.toml"  # no spawn and goal 4 m apart fit in a 2 m square
-    suite.write_text(OLD_SUITE.replace('name = "one"', 'name = "cramped"').replace("[0, 3]", "[0]").replace(
-        "steps = 300", f'steps = 300\nenv = {{ map = "{tmp_path / "small.toml"}" }}'))  # fmt: skip
+    suite.write_text(
+        OLD_SUITE.replace('name = "one"', 'name = "cramped"')
+        .replace("[0, 3]", "[0]")
+        .replace("steps = 300", f'steps = 300\nenv = {{ map = "{tmp_path / "small.toml"}" }}')
+    )
     assert main(["run", str(suite), "--budget", "tiny", "--dry-run"]) == 2
     err = capsys.readouterr().err
     assert "(studies ['cramped'])" in err and "spawn" in err and "Traceback" not in err

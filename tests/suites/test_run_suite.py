@@ -40,8 +40,12 @@ def write_suite(tmp_path, text=TINY, name="tiny.toml"):
 
 
 def run_cli(*args):
-    return subprocess.run([sys.executable, "-m", "deniednav.cli", "run", *map(str, args), "--no-progress"],
-                          capture_output=True, text=True, timeout=300)  # fmt: skip
+    return subprocess.run(
+        [sys.executable, "-m", "deniednav.cli", "run", *map(str, args), "--no-progress"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
 
 
 def index(store):
@@ -103,8 +107,20 @@ def test_running_again_skips_what_is_done_and_redoes_what_is_gone(reference, tmp
 
 def test_sigkill_in_the_middle_then_the_same_command_gives_the_uninterrupted_records(reference, tmp_path):
     suite, store = write_suite(tmp_path), tmp_path / "store"
-    args = [sys.executable, "-m", "deniednav.cli", "run", str(suite), "--budget", "tiny", "--store", str(store),
-            "--workers", "2", "--no-progress"]  # fmt: skip
+    args = [
+        sys.executable,
+        "-m",
+        "deniednav.cli",
+        "run",
+        str(suite),
+        "--budget",
+        "tiny",
+        "--store",
+        str(store),
+        "--workers",
+        "2",
+        "--no-progress",
+    ]
     proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     deadline = time.monotonic() + 240
     while time.monotonic() < deadline and proc.poll() is None:
@@ -172,8 +188,23 @@ def test_bad_input_is_refused_before_any_job(tmp_path, capsys, reference):
     with socket.socket() as s:  # a port nobody listens on
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
-    assert main(["run", str(suite), "--budget", "tiny", "--store", str(fresh), "--executor", "ray",
-                 "--address", f"127.0.0.1:{port}"]) == 2  # fmt: skip
+    assert (
+        main(
+            [
+                "run",
+                str(suite),
+                "--budget",
+                "tiny",
+                "--store",
+                str(fresh),
+                "--executor",
+                "ray",
+                "--address",
+                f"127.0.0.1:{port}",
+            ]
+        )
+        == 2
+    )
     assert f"no Ray cluster answers at 127.0.0.1:{port}" in capsys.readouterr().err
     assert not fresh.exists()
     bad = write_suite(tmp_path, TINY.replace('"ppo", "td3"', '"ppo", "sac"'), "bad.toml")
@@ -195,19 +226,54 @@ def test_ray_cluster_gives_the_same_records_as_the_local_executor(tmp_path, refe
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
-    head = ["ray", "start", "--head", "--node-ip-address=127.0.0.1", f"--port={port}", "--num-cpus=1",
-            "--num-gpus=0", "--include-dashboard=false", "--disable-usage-stats"]  # fmt: skip
-    worker = ["ray", "start", f"--address=127.0.0.1:{port}", "--node-ip-address=127.0.0.1", "--num-cpus=1",
-              "--num-gpus=0", "--disable-usage-stats"]  # fmt: skip
+    head = [
+        "ray",
+        "start",
+        "--head",
+        "--node-ip-address=127.0.0.1",
+        f"--port={port}",
+        "--num-cpus=1",
+        "--num-gpus=0",
+        "--include-dashboard=false",
+        "--disable-usage-stats",
+    ]
+    worker = [
+        "ray",
+        "start",
+        f"--address=127.0.0.1:{port}",
+        "--node-ip-address=127.0.0.1",
+        "--num-cpus=1",
+        "--num-gpus=0",
+        "--disable-usage-stats",
+    ]
     try:
         subprocess.run(head, env=env, check=True, capture_output=True, timeout=120)
         subprocess.run(worker, env=env, check=True, capture_output=True, timeout=120)
         store = tmp_path / "store"
-        args = [sys.executable, "-m", "deniednav.cli", "run", str(reference[0]), "--budget", "tiny", "--store",
-                str(store), "--executor", "ray", "--address", f"127.0.0.1:{port}", "--no-progress"]  # fmt: skip
+        args = [
+            sys.executable,
+            "-m",
+            "deniednav.cli",
+            "run",
+            str(reference[0]),
+            "--budget",
+            "tiny",
+            "--store",
+            str(store),
+            "--executor",
+            "ray",
+            "--address",
+            f"127.0.0.1:{port}",
+            "--no-progress",
+        ]
         done = subprocess.run(args, env=env, capture_output=True, text=True, timeout=300)
-        gpu = subprocess.run([*args[:4], "paper", "--budget", "paper", "--store", str(tmp_path / "gpu"),
-                              *args[9:]], env=env, capture_output=True, text=True, timeout=120)  # fmt: skip
+        gpu = subprocess.run(
+            [*args[:4], "paper", "--budget", "paper", "--store", str(tmp_path / "gpu"), *args[9:]],
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=120,
+        )
     finally:
         subprocess.run(["ray", "stop", "--force"], env=env, capture_output=True, timeout=120)
     assert done.returncode == 0, done.stderr

@@ -61,8 +61,9 @@ def test_paper_expands_to_every_study_at_every_budget(paper, budget):
 def test_paper_budget_puts_camera_dreamer_and_td3_jobs_on_a_gpu(paper):
     jobs = [j for j in expand(paper, "paper") if j.kind == "train"]
     on_gpu = {j.name for j in jobs if j.gpus}
-    heavy = {j.name for j in jobs
-             if j.config["env"]["modality"] == "camera" or j.config["algo"] in ("dreamerv3", "td3")}  # fmt: skip
+    heavy = {
+        j.name for j in jobs if j.config["env"]["modality"] == "camera" or j.config["algo"] in ("dreamerv3", "td3")
+    }
     assert on_gpu == heavy and len(on_gpu) == 23
     assert all(j.config["params"]["device"] == ("cuda" if j.gpus else "cpu") for j in jobs)
     assert not any(j.gpus for j in expand(paper, "cpu"))
@@ -74,17 +75,28 @@ def test_paper_budget_has_the_published_settings(paper):
     assert td3["params"]["batch_size"] == 16384 and td3["params"]["net_arch"] == [400, 300]
     assert jobs["ppo-camera-static-z0-500k"].config["env"]["image_size"] == 160
     assert {j.config["params"]["learning_rate"] for n, j in jobs.items() if n.startswith("ppo-lidar-random-z0-lr")} == {
-        3e-2, 3e-3, 3e-4, 3e-5}  # fmt: skip
+        3e-2,
+        3e-3,
+        3e-4,
+        3e-5,
+    }
 
 
 def test_job_ids_are_content_hashes_stable_across_processes(paper):
     assert job_id("train", {"b": 1, "a": [1, 2]}) == job_id("train", {"a": [1, 2], "b": 1})
     assert job_id("train", {"a": 1}) != job_id("evaluate", {"a": 1}) != job_id("train", {"a": 2})
     assert job_id("train", {"a": 1}) == "56156198aa67a0c8"  # sha256(b'{"config":{"a":1},"kind":"train"}')
-    code = "from deniednav.suites.jobs import expand; from deniednav.suites.spec import load_suite; " \
-           "print(' '.join(j.id for j in expand(load_suite('paper'), 'smoke')))"  # fmt: skip
-    other = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
-                           env={"PYTHONHASHSEED": "123", "PATH": ""}).stdout.split()  # fmt: skip
+    code = (
+        "from deniednav.suites.jobs import expand; from deniednav.suites.spec import load_suite; "
+        "print(' '.join(j.id for j in expand(load_suite('paper'), 'smoke')))"
+    )
+    other = subprocess.run(
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        check=True,
+        env={"PYTHONHASHSEED": "123", "PATH": ""},
+    ).stdout.split()
     assert other == [j.id for j in expand(paper, "smoke")]
 
 
@@ -92,8 +104,9 @@ def test_a_changed_setting_adds_a_run_and_renames_nothing(paper):
     base = {j.name: j.id for j in expand(paper, "smoke")}
     studies = list(paper.studies)  # the modality study's Lidar run now has 3 epochs; lidar_noise and paths keep 2
     grid = studies[0].train[0]
-    studies[0] = dataclasses.replace(studies[0], train=(dataclasses.replace(grid, params={"n_epochs": 3}),
-                                                         *studies[0].train[1:]))  # fmt: skip
+    studies[0] = dataclasses.replace(
+        studies[0], train=(dataclasses.replace(grid, params={"n_epochs": 3}), *studies[0].train[1:])
+    )
     changed = {j.name: j for j in expand(dataclasses.replace(paper, studies=tuple(studies)), "smoke")}
     new = sorted(set(changed) - set(base))
     assert len(new) == 2 and new[0].startswith("ppo-lidar-random-z0-1k-o") and new[1] == f"{new[0]}/main"
@@ -105,8 +118,10 @@ def test_a_changed_setting_adds_a_run_and_renames_nothing(paper):
 
 def test_two_evaluations_of_one_condition_are_refused(tmp_path):
     path = tmp_path / "suite.yaml"
-    path.write_text("name: twice\nevaluations: [{name: a, zones: [0, 3]}, {name: b, zones: [3, 5]}]\n"
-                    "studies: [{name: s, train: [{algos: [ppo]}]}]\n")  # fmt: skip
+    path.write_text(
+        "name: twice\nevaluations: [{name: a, zones: [0, 3]}, {name: b, zones: [3, 5]}]\n"
+        "studies: [{name: s, train: [{algos: [ppo]}]}]\n"
+    )
     with pytest.raises(ValueError, match="evaluations 'a' and 'b' both run ppo-lidar-random-z0-1k on zone 3"):
         expand(load_suite_file(path), "smoke")
 
@@ -140,12 +155,12 @@ def test_suite_file_errors_name_the_problem(tmp_path, old, new, message):
 
 def test_expansion_errors_name_the_study(tmp_path):
     path = tmp_path / "suite.yaml"
-    path.write_text("name: big\nevaluations: []\nstudies:\n- name: huge\n  train:\n  - algos: [ppo]\n"
-                    "    zones: [12]\n")  # fmt: skip
+    path.write_text("name: big\nevaluations: []\nstudies:\n- name: huge\n  train:\n  - algos: [ppo]\n    zones: [12]\n")
     with pytest.raises(ValueError, match=r"ppo-lidar-random-z12-1k \(studies \['huge'\]\): lidar_zone=12.0 m is not"):
         expand(load_suite_file(path), "smoke")
-    path.write_text("name: big\nevaluations: [{name: far, map: nowhere.toml}]\nstudies:\n- name: fine\n  train:\n"
-                    "  - algos: [ppo]\n")  # fmt: skip
+    path.write_text(
+        "name: big\nevaluations: [{name: far, map: nowhere.toml}]\nstudies:\n- name: fine\n  train:\n  - algos: [ppo]\n"
+    )
     where = r"evaluation 'far' of ppo-lidar-random-z0-500k \(studies \['fine'\]\): .*nowhere"
     with pytest.raises(ValueError, match=where):
         expand(load_suite_file(path), "paper")
@@ -166,8 +181,10 @@ def test_unknown_suite_budget_and_file_kind(tmp_path, paper):
 
 def test_a_suite_file_can_add_a_budget(tmp_path):
     path = tmp_path / "suite.toml"
-    path.write_text(TINY + "[budgets.mini]\npreset = 'smoke'\nstep_scale = 0.5\nmin_steps = 64\nepisodes = 3\n"
-                    "repeats = 1\ncheckpoints = 1\nevaluations = 0\neval_episodes = 2\n")  # fmt: skip
+    path.write_text(
+        TINY + "[budgets.mini]\npreset = 'smoke'\nstep_scale = 0.5\nmin_steps = 64\nepisodes = 3\n"
+        "repeats = 1\ncheckpoints = 1\nevaluations = 0\neval_episodes = 2\n"
+    )
     jobs = expand(load_suite_file(path), "mini")
     assert [j.config.get("steps") for j in jobs] == [150] * 4 + [None] * 4
     assert {j.config["spec"]["episodes"] for j in jobs[4:]} == {3}
@@ -189,11 +206,14 @@ def test_the_denial_suite_compares_clean_and_curriculum_runs_under_three_new_eff
     assert effects == ["dropout", "dropout", "freeze", "freeze", "spoof", "spoof"]
 
 
-@pytest.mark.parametrize("share, start, message", [
-    (0.5, 0.6, r"curriculum_start \+ curriculum must be at most 1"),
-    (0.0, 0.3, "curriculum_start delays a curriculum: it needs curriculum > 0"),
-    (0.5, -0.1, r"curriculum_start must be a share of the steps in \[0, 1\], got -0.1"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "share, start, message",
+    [
+        (0.5, 0.6, r"curriculum_start \+ curriculum must be at most 1"),
+        (0.0, 0.3, "curriculum_start delays a curriculum: it needs curriculum > 0"),
+        (0.5, -0.1, r"curriculum_start must be a share of the steps in \[0, 1\], got -0.1"),
+    ],
+)
 def test_a_delayed_curriculum_is_checked(share, start, message):
     with pytest.raises(ValueError, match=message):
         TrainGrid(algos=("ppo",), zones=(3.0,), curriculum=share, curriculum_start=start)
@@ -226,8 +246,9 @@ def test_a_suite_evaluation_can_deny_the_goal_vector(tmp_path):
     path.write_text(GNSS_SUITE.replace("goal_noise(distance_std=2, angle_std=1)", "fog"))
     with pytest.raises(ValueError, match=re.escape("evaluations[0]: goal_effect='fog' is not allowed")):
         load_suite_file(path)
-    camera = GNSS_SUITE.replace('modalities = ["lidar"]\n', "").replace('algos = ["ppo"]', 'algos = ["ppo"]\n'
-                                                                          'modalities = ["camera"]')  # fmt: skip
+    camera = GNSS_SUITE.replace('modalities = ["lidar"]\n', "").replace(
+        'algos = ["ppo"]', 'algos = ["ppo"]\nmodalities = ["camera"]'
+    )
     path.write_text(camera)  # every modality gets the evaluation: a camera policy has no goal vector to deny
     with pytest.raises(ValueError, match=r"evaluation 'gnss' of ppo-camera.*camera modality's observations"):
         expand(load_suite_file(path), "smoke")
@@ -243,21 +264,27 @@ def test_the_main_suite_trains_ppo_clean_and_on_3_m_zones_on_three_seeds():
     assert {j.config["steps"] for j in trains} == {500_000} and {j.config["preset"] for j in trains} == {"cpu"}
     assert {j.config["env"]["dt"] for j in trains} == {0.4}  # the reference profile
     evaluations = [j for j in jobs if j.kind == "evaluate"]
-    assert {(tuple(j.config["spec"]["zones"]), j.config["spec"]["episodes"], j.config["spec"]["repeats"])
-            for j in evaluations} == {((0.0, 3.0, 5.0, 7.0), 100, 5)}  # fmt: skip
+    assert {
+        (tuple(j.config["spec"]["zones"]), j.config["spec"]["episodes"], j.config["spec"]["repeats"])
+        for j in evaluations
+    } == {((0.0, 3.0, 5.0, 7.0), 100, 5)}
 
 
 def test_a_budget_can_give_lidar_runs_their_own_steps(tmp_path):
     path = tmp_path / "suite.toml"
-    path.write_text(TINY + "[budgets.mini]\npreset = 'smoke'\nstep_scale = 0.5\nmin_steps = 64\nepisodes = 3\n"
-                    "repeats = 1\ncheckpoints = 1\nevaluations = 0\neval_episodes = 2\n"
-                    "lidar_steps = {ppo = 320}\n")  # fmt: skip
+    path.write_text(
+        TINY + "[budgets.mini]\npreset = 'smoke'\nstep_scale = 0.5\nmin_steps = 64\nepisodes = 3\n"
+        "repeats = 1\ncheckpoints = 1\nevaluations = 0\neval_episodes = 2\n"
+        "lidar_steps = {ppo = 320}\n"
+    )
     jobs = expand(load_suite_file(path), "mini")
     assert [(j.config.get("algo"), j.config.get("steps")) for j in jobs] == [("ppo", 320)] * 2 + [("td3", 150)] * 2 + [
         (None, None)
     ] * 4
-    path.write_text(TINY + "[budgets.mini]\npreset = 'smoke'\nstep_scale = 0.5\nmin_steps = 64\nepisodes = 3\n"
-                    "repeats = 1\ncheckpoints = 1\nevaluations = 0\neval_episodes = 2\n"
-                    "lidar_steps = {sac = 320}\n")  # fmt: skip
+    path.write_text(
+        TINY + "[budgets.mini]\npreset = 'smoke'\nstep_scale = 0.5\nmin_steps = 64\nepisodes = 3\n"
+        "repeats = 1\ncheckpoints = 1\nevaluations = 0\neval_episodes = 2\n"
+        "lidar_steps = {sac = 320}\n"
+    )
     with pytest.raises(ValueError, match=r"budgets.mini: unknown lidar_steps \['sac'\]; allowed:"):
         load_suite_file(path)

@@ -14,8 +14,9 @@ def store_records(root: Path) -> dict[str, tuple[pd.DataFrame, pd.DataFrame]]:
         if any(part.startswith(".") for part in episodes_file.relative_to(root).parts):
             continue
         episodes = pd.read_parquet(episodes_file)
-        episodes["train_config"] = episodes["train_config"].str.replace(r'"out": "[^"]*/runs/', '"out": "STORE/runs/',
-                                                                        regex=True)  # fmt: skip
+        episodes["train_config"] = episodes["train_config"].str.replace(
+            r'"out": "[^"]*/runs/', '"out": "STORE/runs/', regex=True
+        )
         steps = pd.read_parquet(episodes_file.parent / "steps.parquet")
         found[str(episodes_file.parent.relative_to(root))] = (episodes, steps)
     return found

@@ -4,10 +4,16 @@ from deniednav.training.config import make_train_config
 
 TINY_PARAMS = {
     "ppo": {"n_envs": 4, "n_steps": 32, "batch_size": 64, "n_epochs": 2, "net_arch": (16, 16)},
-    "recurrent_ppo": {"n_envs": 4, "n_steps": 32, "batch_size": 64, "n_epochs": 2, "net_arch": (16, 16),
-                      "lstm_hidden_size": 16},
+    "recurrent_ppo": {
+        "n_envs": 4,
+        "n_steps": 32,
+        "batch_size": 64,
+        "n_epochs": 2,
+        "net_arch": (16, 16),
+        "lstm_hidden_size": 16,
+    },
     "td3": {"n_envs": 4, "batch_size": 32, "buffer_size": 2000, "learning_starts": 64, "net_arch": (16, 16)},
-}  # fmt: skip
+}
 TINY_ENV = {"image_size": 32}
 
 
@@ -15,8 +21,16 @@ def tiny_config(algo="ppo", modality="lidar", steps=256, out="", env=None, **run
     run.setdefault("checkpoint_every", 128)
     run.setdefault("eval_every", 0)
     run.setdefault("eval_episodes", 4)
-    return make_train_config(algo, modality, steps=steps, preset="cpu", env={**TINY_ENV, **(env or {})},
-                             params=TINY_PARAMS[algo], out=str(out), **run)  # fmt: skip
+    return make_train_config(
+        algo,
+        modality,
+        steps=steps,
+        preset="cpu",
+        env={**TINY_ENV, **(env or {})},
+        params=TINY_PARAMS[algo],
+        out=str(out),
+        **run,
+    )
 
 
 TINY_SUITE = """

@@ -10,9 +10,17 @@ from deniednav.training.presets import PRESETS
 def test_paper_preset_is_spec_5():
     td3 = make_train_config("td3", "lidar", steps=10, preset="paper").params
     assert isinstance(td3, TD3Params)
-    assert (td3.learning_rate, td3.batch_size, td3.buffer_size, td3.learning_starts, td3.tau, td3.gamma,
-            td3.action_noise_sigma, td3.net_arch, td3.n_envs) == (3e-4, 16384, 1_000_000, 5000, 0.005, 0.99, 0.3,
-                                                                   (400, 300), 1)  # fmt: skip
+    assert (
+        td3.learning_rate,
+        td3.batch_size,
+        td3.buffer_size,
+        td3.learning_starts,
+        td3.tau,
+        td3.gamma,
+        td3.action_noise_sigma,
+        td3.net_arch,
+        td3.n_envs,
+    ) == (3e-4, 16384, 1_000_000, 5000, 0.005, 0.99, 0.3, (400, 300), 1)
     td3c = make_train_config("td3", "camera", steps=10, preset="paper")
     assert (td3c.params.batch_size, td3c.params.buffer_size, td3c.params.learning_starts) == (256, 1000, 2500)
     ppo = make_train_config("ppo", "lidar", steps=10, preset="paper").params
@@ -41,8 +49,9 @@ def test_every_preset_covers_every_algorithm_and_sensor_kind():
 
 
 def test_dreamer_config_round_trips_with_its_sheeprl_options(tmp_path):
-    config = make_train_config("dreamerv3", "fusion", steps=100, preset="smoke",
-                               params={"sheeprl": ("algo.world_model.kl_free_nats=0.5",)})  # fmt: skip
+    config = make_train_config(
+        "dreamerv3", "fusion", steps=100, preset="smoke", params={"sheeprl": ("algo.world_model.kl_free_nats=0.5",)}
+    )
     config.save(tmp_path / "config.yaml")
     assert TrainConfig.load(tmp_path / "config.yaml") == config
 
@@ -59,8 +68,14 @@ def test_paper_goal_mode_per_modality_and_override():
 
 
 def test_overrides_win_over_the_preset():
-    config = make_train_config("ppo", "lidar", steps=1, preset="paper", params={"learning_rate": 3e-5, "n_envs": 4},
-                               env={"lidar_zone": 3.0, "image_size": 48})  # fmt: skip
+    config = make_train_config(
+        "ppo",
+        "lidar",
+        steps=1,
+        preset="paper",
+        params={"learning_rate": 3e-5, "n_envs": 4},
+        env={"lidar_zone": 3.0, "image_size": 48},
+    )
     assert config.params.learning_rate == 3e-5 and config.params.n_envs == 4 and config.params.n_steps == 2048
     assert config.env.lidar_zone == 3.0 and config.env.image_size == 48
 
@@ -88,8 +103,15 @@ def test_bad_input_names_what_is_wrong(kwargs, message):
 
 
 def test_yaml_round_trip(tmp_path):
-    config = make_train_config("recurrent_ppo", "fusion", steps=1000, seed=3, params={"net_arch": [32, 32]},
-                               env={"camera_zone": 3.0}, out=str(tmp_path / "r"))  # fmt: skip
+    config = make_train_config(
+        "recurrent_ppo",
+        "fusion",
+        steps=1000,
+        seed=3,
+        params={"net_arch": [32, 32]},
+        env={"camera_zone": 3.0},
+        out=str(tmp_path / "r"),
+    )
     config.save(tmp_path / "c.yaml")
     again = TrainConfig.load(tmp_path / "c.yaml")
     assert again == config and again.params.net_arch == (32, 32)

@@ -41,8 +41,9 @@ def test_training_grows_the_zones_to_full_size(tmp_path, monkeypatch):
         original(self, scale)
 
     monkeypatch.setattr(DeniedNavVectorEnv, "set_zone_scale", spy)
-    config = tiny_config("ppo", steps=512, out=tmp_path / "run", checkpoint_every=512, curriculum_steps=256,
-                         env={"lidar_zone": 4.0})  # fmt: skip
+    config = tiny_config(
+        "ppo", steps=512, out=tmp_path / "run", checkpoint_every=512, curriculum_steps=256, env={"lidar_zone": 4.0}
+    )
     train(config, progress=False)
     assert scales[0] == 0.0 and scales[-1] == 1.0
     assert np.all(np.diff(scales) > 0) and len(scales) > 3
@@ -57,8 +58,15 @@ def test_curriculum_is_refused_for_dreamerv3():
 
 def test_a_delayed_curriculum_trains_as_the_clean_run_until_it_starts(tmp_path):
     clean = train(tiny_config("ppo", steps=512, out=tmp_path / "clean", checkpoint_every=512), progress=False)
-    late = tiny_config("ppo", steps=512, out=tmp_path / "late", checkpoint_every=512, curriculum_steps=128,
-                       curriculum_start=512, env={"lidar_zone": 6.0, "lidar_effect": "dropout(probability=1)"})
+    late = tiny_config(
+        "ppo",
+        steps=512,
+        out=tmp_path / "late",
+        checkpoint_every=512,
+        curriculum_steps=128,
+        curriculum_start=512,
+        env={"lidar_zone": 6.0, "lidar_effect": "dropout(probability=1)"},
+    )
     assert [late.zone_scale(s) for s in (0, 512, 544, 640, 900)] == [0.0, 0.0, 0.25, 1.0, 1.0]
     delayed = train(late, progress=False)
     episodes = [(path / "episodes.csv").read_text() for path in (clean, delayed)]

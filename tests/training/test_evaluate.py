@@ -17,8 +17,15 @@ from deniednav.training.train import train
 from ..support.tiny import tiny_config
 
 SPEC = EvalSpec(zones=(0.0, 3.0), episodes=4, repeats=2)
-FILES = {"episodes.parquet", "steps.parquet", "repeats.csv", "summary.csv", "robustness.csv", "evaluation.yaml",
-         "training_episodes.csv"}  # fmt: skip
+FILES = {
+    "episodes.parquet",
+    "steps.parquet",
+    "repeats.csv",
+    "summary.csv",
+    "robustness.csv",
+    "evaluation.yaml",
+    "training_episodes.csv",
+}
 
 
 @pytest.fixture(scope="module")
@@ -93,8 +100,20 @@ def test_recording_has_one_frame_per_step_and_one_at_each_spawn(run, tmp_path):
 
 def test_cli_evaluates_and_reports_errors(run, tmp_path, capsys):
     out = tmp_path / "cli"
-    args = ["evaluate", str(run), "--zones", "0", "5", "--episodes", "3", "--repeats", "1", "--out", str(out),
-            "--no-progress"]  # fmt: skip
+    args = [
+        "evaluate",
+        str(run),
+        "--zones",
+        "0",
+        "5",
+        "--episodes",
+        "3",
+        "--repeats",
+        "1",
+        "--out",
+        str(out),
+        "--no-progress",
+    ]
     assert main(args) == 0
     assert "success_mean" in capsys.readouterr().out and (out / "episodes.parquet").exists()
     assert main(args) == 2

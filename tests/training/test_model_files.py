@@ -9,9 +9,10 @@ import zipfile
 import numpy as np
 import pytest
 
-from deniednav.agents.builders import algorithm_class, load_model
+from deniednav.agents.builders import algorithm_class
 from deniednav.agents.vec_env import DeniedNavSB3VecEnv
 from deniednav.cli import main
+from deniednav.training.backends.sb3_models import load_model
 from deniednav.training.config import TrainConfig
 from deniednav.training.evaluate import load_run_policy
 from deniednav.training.run_dir import RunDir
@@ -52,16 +53,18 @@ def rewrite_data(path, change):
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory):
     root = tmp_path_factory.mktemp("runs")
-    return {algo: RunDir(train(tiny_config(algo, steps=256, out=root / algo), progress=False))
-            for algo in ("ppo", "td3")}  # fmt: skip
+    return {
+        algo: RunDir(train(tiny_config(algo, steps=256, out=root / algo), progress=False)) for algo in ("ppo", "td3")
+    }
 
 
 def copy_run(run, tmp_path):
     return RunDir(shutil.copytree(run.path, tmp_path / run.path.name))
 
 
-@pytest.mark.parametrize(("algo", "modality"), [("td3", "lidar"), ("ppo", "lidar"), ("recurrent_ppo", "lidar"),
-                                                ("ppo", "camera")])  # fmt: skip
+@pytest.mark.parametrize(
+    ("algo", "modality"), [("td3", "lidar"), ("ppo", "lidar"), ("recurrent_ppo", "lidar"), ("ppo", "camera")]
+)
 def test_safe_load_acts_as_sb3_load(tmp_path, algo, modality):
     config = tiny_config(algo, modality, steps=256, out=tmp_path / "run")
     run = RunDir(train(config, progress=False))
@@ -69,8 +72,11 @@ def test_safe_load_acts_as_sb3_load(tmp_path, algo, modality):
     safe = load_model(config, run.final_model, device="cpu")
     for key, value in plain.policy.state_dict().items():
         assert (safe.policy.state_dict()[key] == value).all(), key
-    assert (safe.num_timesteps, safe.learning_rate, safe.gamma) == (plain.num_timesteps, plain.learning_rate,
-                                                                    plain.gamma)  # fmt: skip
+    assert (safe.num_timesteps, safe.learning_rate, safe.gamma) == (
+        plain.num_timesteps,
+        plain.learning_rate,
+        plain.gamma,
+    )
     env = DeniedNavSB3VecEnv(config.env, num_envs=3)
     obs = env.reset()
     states = {"plain": None, "safe": None}
@@ -87,8 +93,10 @@ def test_safe_load_acts_as_sb3_load(tmp_path, algo, modality):
 def test_a_rebuildable_pickle_is_replaced_not_run(runs, tmp_path):
     run = copy_run(runs["ppo"], tmp_path)
     marker = tmp_path / "marker"
-    rewrite_data(run.final_model, lambda data: data.update(lr_schedule=serialized(Payload(marker)),
-                                                           policy_class=serialized(Payload(marker))))  # fmt: skip
+    rewrite_data(
+        run.final_model,
+        lambda data: data.update(lr_schedule=serialized(Payload(marker)), policy_class=serialized(Payload(marker))),
+    )
     assert main(["evaluate", str(run.path), "--out", str(tmp_path / "results"), *EVALUATE]) == 0
     assert not marker.exists()
     assert (tmp_path / "results" / "summary.csv").is_file()
@@ -143,8 +151,10 @@ def test_a_model_of_another_algorithm_names_both(runs, tmp_path, capsys):
     ppo_model = runs["ppo"].final_model
     with pytest.raises(ValueError, match=r"holds a ppo model, but the run is td3"):
         load_run_policy(runs["td3"].path, model=str(ppo_model), device="cpu")
-    assert main(["evaluate", str(runs["td3"].path), "--model", str(ppo_model), "--out", str(tmp_path / "r"),
-                 *EVALUATE]) == 2  # fmt: skip
+    assert (
+        main(["evaluate", str(runs["td3"].path), "--model", str(ppo_model), "--out", str(tmp_path / "r"), *EVALUATE])
+        == 2
+    )
     err = capsys.readouterr().err
     assert "holds a ppo model, but the run is td3" in err and str(ppo_model) in err
     with pytest.raises(ValueError, match=r"holds a td3 model, but the run is ppo"):

@@ -7,10 +7,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from deniednav.agents.builders import load_model
 from deniednav.agents.replay_files import load_replay_buffer
 from deniednav.agents.vec_env import DeniedNavSB3VecEnv
 from deniednav.cli import main
+from deniednav.training.backends.sb3_models import load_model
 from deniednav.training.run_dir import RunDir
 from deniednav.training.train import train
 from deniednav.trust import TRUST_FLAG, UntrustedFileError

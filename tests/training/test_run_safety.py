@@ -8,7 +8,7 @@ import shutil
 import pytest
 
 from deniednav.cli import main
-from deniednav.training import callback as callback_module
+from deniednav.training.backends import sb3_callback as callback_module
 from deniednav.training.run_dir import RunDir
 from deniednav.training.train import train
 
@@ -33,8 +33,11 @@ def test_force_refuses_a_hand_made_directory_and_deletes_nothing(tmp_path):
     config.save(run.config)  # a hand-made directory that merely has a config.yaml
     foreign = ["checkpoints/mine.txt", "tb/mine/events.txt", "notes.txt"]
     write_foreign(run.path, foreign)
-    with pytest.raises(ValueError, match=r"holds config\.yaml, tb/, checkpoints/, which a new run would write over; "
-                                         r"--force deletes only what a run's manifest lists"):  # fmt: skip
+    with pytest.raises(
+        ValueError,
+        match=r"holds config\.yaml, tb/, checkpoints/, which a new run would write over; "
+        r"--force deletes only what a run's manifest lists",
+    ):
         train(config, force=True, progress=False)
     assert_foreign(run.path, foreign)
     assert run.config.is_file() and not (run.path / "manifest.json").exists() and not (run.path / ".lock").exists()
@@ -45,8 +48,14 @@ def test_force_refuses_a_hand_made_directory_and_deletes_nothing(tmp_path):
 def test_force_deletes_only_what_the_manifest_lists(tmp_path):
     run = RunDir(train(tiny_config("ppo", steps=128, out=tmp_path / "r"), progress=False))
     manifest = json.loads((run.path / "manifest.json").read_text())
-    assert manifest["files"] == ["config.yaml", "state.json", "episodes.csv", "evaluations.csv", "best_model.zip",
-                                 "final_model.zip"] and manifest["folders"] == ["tb", "checkpoints"]  # fmt: skip
+    assert manifest["files"] == [
+        "config.yaml",
+        "state.json",
+        "episodes.csv",
+        "evaluations.csv",
+        "best_model.zip",
+        "final_model.zip",
+    ] and manifest["folders"] == ["tb", "checkpoints"]
     foreign = ["notes.txt", "tb/mine.txt", "checkpoints/mine.txt", "plots/a.png"]
     write_foreign(run.path, foreign)
     with pytest.raises(
@@ -54,7 +63,7 @@ def test_force_deletes_only_what_the_manifest_lists(tmp_path):
         match=r"pass --force to delete that run \(config\.yaml, state\.json, "
         r"episodes\.csv, final_model\.zip, tb/, checkpoints/, manifest\.json",
     ):
-        train(tiny_config("ppo", steps=256, out=run.path), progress=False)  # fmt: skip
+        train(tiny_config("ppo", steps=256, out=run.path), progress=False)
     train(tiny_config("ppo", steps=256, out=run.path), force=True, progress=False)
     assert_foreign(run.path, foreign)
     assert run.read_state().steps == 256 and (run.path / "manifest.json").is_file()
@@ -163,8 +172,9 @@ def test_force_over_a_dreamer_run_deletes_only_what_its_manifest_lists(tmp_path)
     from deniednav.training.config import make_train_config
 
     out = tmp_path / "r"
-    dreamer = make_train_config("dreamerv3", "lidar", steps=100, preset="smoke", out=str(out), checkpoint_every=100,
-                                eval_every=0)  # fmt: skip
+    dreamer = make_train_config(
+        "dreamerv3", "lidar", steps=100, preset="smoke", out=str(out), checkpoint_every=100, eval_every=0
+    )
     train(dreamer, progress=False)
     manifest = json.loads((out / "manifest.json").read_text())
     assert {"sheeprl.yaml", "final_model.ckpt", "best_model.ckpt"} <= set(manifest["files"])

@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 import yaml
 
-from deniednav.agents.builders import load_model
 from deniednav.agents.features import FusionExtractor, PaperCNN
 from deniednav.agents.vec_env import DeniedNavSB3VecEnv
+from deniednav.training.backends.sb3_models import load_model
 from deniednav.training.run_dir import RunDir
 from deniednav.training.train import train
 

@@ -38,8 +38,15 @@ def camera_run(tmp_path_factory):
 
 def test_smoke_training_writes_the_run_directory(camera_run):
     run = camera_run
-    for path in (run.config, run.state_file, run.episodes, run.evaluations, run.final_model, run.best_model,
-                 run.sheeprl_config):  # fmt: skip
+    for path in (
+        run.config,
+        run.state_file,
+        run.episodes,
+        run.evaluations,
+        run.final_model,
+        run.best_model,
+        run.sheeprl_config,
+    ):
         assert path.is_file(), path
     state = run.read_state()
     assert (state.status, state.steps, state.checkpoint) == ("done", 400, "checkpoints/step_000000200")
@@ -65,8 +72,13 @@ def test_checkpoint_loads_and_evaluates_with_the_protocol(camera_run, tmp_path):
     again = evaluate(camera_run.path, spec, tmp_path / "again", num_envs=4, progress=False)
     assert pd.read_parquet(again / "episodes.parquet")["return"].equals(episodes["return"])  # deterministic
     checkpoint = camera_run.path / camera_run.read_state().checkpoint / "model.ckpt"
-    out = evaluate(camera_run.path, EvalSpec(zones=(0.0,), episodes=3, repeats=1), tmp_path / "ckpt",
-                   model=str(checkpoint), progress=False)  # fmt: skip
+    out = evaluate(
+        camera_run.path,
+        EvalSpec(zones=(0.0,), episodes=3, repeats=1),
+        tmp_path / "ckpt",
+        model=str(checkpoint),
+        progress=False,
+    )
     assert len(pd.read_parquet(out / "episodes.parquet")) == 3
 
 
@@ -90,15 +102,24 @@ def test_policy_carries_and_resets_the_world_model_state(camera_run):
 
 
 def test_checkpoint_of_another_observation_layout_is_refused(camera_run, tmp_path):
-    lidar = RunDir(train(smoke_config("lidar", steps=200, out=tmp_path / "lidar", eval_every=0), progress=False),
-                   "dreamerv3")  # fmt: skip
+    lidar = RunDir(
+        train(smoke_config("lidar", steps=200, out=tmp_path / "lidar", eval_every=0), progress=False), "dreamerv3"
+    )
     config = make_train_config("dreamerv3", "camera", steps=400, preset="smoke")
-    with pytest.raises(ValueError, match=r"trained on 'lidar' observations; it cannot act on 'camera' observations "
-                                         r"with 32x32 images"):  # fmt: skip
+    with pytest.raises(
+        ValueError,
+        match=r"trained on 'lidar' observations; it cannot act on 'camera' observations "
+        r"with 32x32 images",
+    ):
         load_policy(lidar.final_model, config.env, camera_run.sheeprl_config)
     with pytest.raises(ValueError, match="trained on 'lidar'"):
-        evaluate(camera_run.path, EvalSpec(zones=(0.0,), episodes=2, repeats=1), tmp_path / "x",
-                 model=str(lidar.final_model), progress=False)  # fmt: skip
+        evaluate(
+            camera_run.path,
+            EvalSpec(zones=(0.0,), episodes=2, repeats=1),
+            tmp_path / "x",
+            model=str(lidar.final_model),
+            progress=False,
+        )
     assert not (tmp_path / "x").exists()
     broken = tmp_path / "broken.ckpt"
     broken.write_bytes(b"not a checkpoint")
@@ -119,8 +140,14 @@ def test_corrupt_checkpoint_on_resume_is_a_clear_error(camera_run, tmp_path):
 
 def test_refuses_sheeprl_option_off_the_allowlist_before_writing(tmp_path):
     with pytest.raises(ValueError, match=r"'algo.not_an_option' is not on deniednav's allowlist"):
-        config = make_train_config("dreamerv3", "lidar", steps=100, preset="smoke", out=str(tmp_path / "r"),
-                                   params={"sheeprl": ("algo.not_an_option=1",)})  # fmt: skip
+        config = make_train_config(
+            "dreamerv3",
+            "lidar",
+            steps=100,
+            preset="smoke",
+            out=str(tmp_path / "r"),
+            params={"sheeprl": ("algo.not_an_option=1",)},
+        )
         train(config, progress=False)
     assert not (tmp_path / "r").exists()
 
@@ -148,8 +175,23 @@ def test_crafted_checkpoint_runs_no_code(camera_run, tmp_path, capsys):
         load_policy(crafted, config.env, camera_run.sheeprl_config)
     assert not marker.exists()
     out = tmp_path / "res"
-    code = main(["evaluate", str(camera_run.path), "--model", str(crafted), "--out", str(out), "--zones", "0",
-                 "--episodes", "1", "--repeats", "1", "--no-progress"])  # fmt: skip
+    code = main(
+        [
+            "evaluate",
+            str(camera_run.path),
+            "--model",
+            str(crafted),
+            "--out",
+            str(out),
+            "--zones",
+            "0",
+            "--episodes",
+            "1",
+            "--repeats",
+            "1",
+            "--no-progress",
+        ]
+    )
     assert code == 2 and "holds pickled Python objects" in capsys.readouterr().err
     assert not marker.exists() and not out.exists()
     load_policy(crafted, config.env, camera_run.sheeprl_config, trusted=True)  # the user says it is trusted
@@ -187,8 +229,7 @@ def test_a_map_path_holding_an_interpolation_runs_no_code(tmp_path, monkeypatch)
     monkeypatch.chdir(tmp_path)
     name = "${oc.create:{_target_:pathlib.Path.touch,_args_:[{_target_:pathlib.Path,_args_:[marker]}]}}"
     shutil.copyfile(pathlib.Path(__file__).parents[2] / "deniednav/sim/maps/empty.toml", tmp_path / name)
-    config = smoke_config("lidar", steps=64, out=tmp_path / "run", checkpoint_every=64, eval_every=0,
-                          env={"map": name})  # fmt: skip
+    config = smoke_config("lidar", steps=64, out=tmp_path / "run", checkpoint_every=64, eval_every=0, env={"map": name})
     with pytest.raises(ValueError, match=r"is neither a built-in map .* nor a \.toml/\.yaml/\.yml file path"):
         train(config, progress=False)  # the name reaches the map loader as it is, which refuses it
     assert not (tmp_path / "marker").exists() and not (tmp_path / "run").exists()
@@ -223,15 +264,39 @@ def test_resume_loads_checkpoint_and_buffer_as_data(camera_run, tmp_path):
 
 def test_resume_after_sigkill(tmp_path):
     out = tmp_path / "killed"
-    args = [sys.executable, "-m", "deniednav.cli", "train", "--algo", "dreamerv3", "--modality", "lidar", "--preset",
-            "smoke", "--steps", "1200", "--out", str(out), "--no-progress", "--eval-every", "0",
-            "--checkpoint-every", "200", "--threads", "1"]  # fmt: skip
+    args = [
+        sys.executable,
+        "-m",
+        "deniednav.cli",
+        "train",
+        "--algo",
+        "dreamerv3",
+        "--modality",
+        "lidar",
+        "--preset",
+        "smoke",
+        "--steps",
+        "1200",
+        "--out",
+        str(out),
+        "--no-progress",
+        "--eval-every",
+        "0",
+        "--checkpoint-every",
+        "200",
+        "--threads",
+        "1",
+    ]
     run = RunDir(out, "dreamerv3")
     kill_after_checkpoint(args, run, 200, timeout=180)
     checkpoint = run.read_state().steps
     assert checkpoint < 1200 and not run.final_model.exists()
-    done = subprocess.run([*args[:4], "--resume", str(out), "--no-progress", "--threads", "1"],
-                          capture_output=True, text=True, timeout=300)  # fmt: skip
+    done = subprocess.run(
+        [*args[:4], "--resume", str(out), "--no-progress", "--threads", "1"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert done.returncode == 0, done.stderr
     state = run.read_state()
     assert (state.status, state.steps) == ("done", 1200) and run.final_model.is_file()

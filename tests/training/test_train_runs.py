@@ -11,7 +11,7 @@ import torch
 from deniednav.agents.builders import build_model
 from deniednav.agents.vec_env import DeniedNavSB3VecEnv
 from deniednav.cli import main
-from deniednav.training import callback as callback_module
+from deniednav.training.backends import sb3_callback as callback_module
 from deniednav.training.run_dir import RunDir
 from deniednav.training.train import train
 
@@ -144,8 +144,26 @@ def test_corrupt_checkpoint_is_a_clear_error(tmp_path, monkeypatch):
 
 def test_cli_trains_resumes_and_reports_errors(tmp_path, capsys):
     out = tmp_path / "cli"
-    args = ["train", "--algo", "ppo", "--steps", "128", "--out", str(out), "--no-progress", "--eval-every", "0",
-            "--lidar-zone", "3", "--lidar-effect", "range_gaussian", "--lr", "3e-4", "--map", "empty"]  # fmt: skip
+    args = [
+        "train",
+        "--algo",
+        "ppo",
+        "--steps",
+        "128",
+        "--out",
+        str(out),
+        "--no-progress",
+        "--eval-every",
+        "0",
+        "--lidar-zone",
+        "3",
+        "--lidar-effect",
+        "range_gaussian",
+        "--lr",
+        "3e-4",
+        "--map",
+        "empty",
+    ]
     for key, value in TINY_PARAMS["ppo"].items():
         args += ["--hp", f"{key}={list(value) if isinstance(value, tuple) else value}"]
     assert main(args) == 0
@@ -164,8 +182,25 @@ def test_cli_trains_resumes_and_reports_errors(tmp_path, capsys):
 
 def test_resume_after_sigkill_of_the_cli(tmp_path):
     out = tmp_path / "killed"
-    args = [sys.executable, "-m", "deniednav.cli", "train", "--algo", "ppo", "--steps", "8192", "--out", str(out),
-            "--no-progress", "--eval-every", "0", "--checkpoint-every", "128", "--threads", "1"]  # fmt: skip
+    args = [
+        sys.executable,
+        "-m",
+        "deniednav.cli",
+        "train",
+        "--algo",
+        "ppo",
+        "--steps",
+        "8192",
+        "--out",
+        str(out),
+        "--no-progress",
+        "--eval-every",
+        "0",
+        "--checkpoint-every",
+        "128",
+        "--threads",
+        "1",
+    ]
     for key, value in TINY_PARAMS["ppo"].items():
         args += ["--hp", f"{key}={list(value) if isinstance(value, tuple) else value}"]
     run = RunDir(out)

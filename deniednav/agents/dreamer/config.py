@@ -41,26 +41,50 @@ def overrides(params: DreamerV3Params, env: EnvConfig, *, steps: int, seed: int,
     cnn, mlp = observation_keys(env.modality)
     height, width = env.image_shape
     if env.modality != "lidar" and (height != width or height < 8 or height & (height - 1)):
-        raise ValueError(f"DreamerV3 needs square images with a power-of-two side >= 8 (64 in the paper), got "
-                         f"image_size={env.image_size!r}")  # fmt: skip
+        raise ValueError(
+            f"DreamerV3 needs square images with a power-of-two side >= 8 (64 in the paper), got "
+            f"image_size={env.image_size!r}"
+        )
     accelerator = "cuda" if params.device.startswith("cuda") else params.device
     devices = f"[{params.device.split(':')[1]}]" if ":" in params.device else "1"
     return [
-        f"exp={SHEEPRL_EXP}", f"algo={SHEEPRL_ALGO}_{params.size}", "env=dummy", f"seed={seed}",
-        f"algo.total_steps={steps}", f"algo.per_rank_batch_size={params.batch_size}",
-        f"algo.per_rank_sequence_length={params.sequence_length}", f"algo.replay_ratio={params.replay_ratio}",
-        f"algo.learning_starts={params.learning_starts}", f"algo.gamma={params.gamma}",
-        f"algo.horizon={params.horizon}", f"algo.world_model.optimizer.lr={params.learning_rate}",
-        f"algo.actor.optimizer.lr={params.actor_lr}", f"algo.critic.optimizer.lr={params.critic_lr}",
-        f"algo.cnn_keys.encoder=[{','.join(cnn)}]", f"algo.cnn_keys.decoder=[{','.join(cnn)}]",
-        f"algo.mlp_keys.encoder=[{','.join(mlp)}]", f"algo.mlp_keys.decoder=[{','.join(mlp)}]",
-        "algo.run_test=False", f"env.id=deniednav_{env.modality}", f"env.num_envs={params.n_envs}",
-        f"env.screen_size={height if env.modality != 'lidar' else 64}", "env.sync_env=True",
-        "env.capture_video=False", "env.max_episode_steps=null", "env.frame_stack=1", "env.action_repeat=1",
-        f"buffer.size={params.buffer_size}", "buffer.memmap=False", "buffer.checkpoint=True",
-        f"checkpoint.every={checkpoint_every}", "checkpoint.save_last=True", "checkpoint.keep_last=null",
-        f"fabric.accelerator={accelerator}", f"fabric.devices={devices}", "model_manager.disabled=True",
-    ]  # fmt: skip
+        f"exp={SHEEPRL_EXP}",
+        f"algo={SHEEPRL_ALGO}_{params.size}",
+        "env=dummy",
+        f"seed={seed}",
+        f"algo.total_steps={steps}",
+        f"algo.per_rank_batch_size={params.batch_size}",
+        f"algo.per_rank_sequence_length={params.sequence_length}",
+        f"algo.replay_ratio={params.replay_ratio}",
+        f"algo.learning_starts={params.learning_starts}",
+        f"algo.gamma={params.gamma}",
+        f"algo.horizon={params.horizon}",
+        f"algo.world_model.optimizer.lr={params.learning_rate}",
+        f"algo.actor.optimizer.lr={params.actor_lr}",
+        f"algo.critic.optimizer.lr={params.critic_lr}",
+        f"algo.cnn_keys.encoder=[{','.join(cnn)}]",
+        f"algo.cnn_keys.decoder=[{','.join(cnn)}]",
+        f"algo.mlp_keys.encoder=[{','.join(mlp)}]",
+        f"algo.mlp_keys.decoder=[{','.join(mlp)}]",
+        "algo.run_test=False",
+        f"env.id=deniednav_{env.modality}",
+        f"env.num_envs={params.n_envs}",
+        f"env.screen_size={height if env.modality != 'lidar' else 64}",
+        "env.sync_env=True",
+        "env.capture_video=False",
+        "env.max_episode_steps=null",
+        "env.frame_stack=1",
+        "env.action_repeat=1",
+        f"buffer.size={params.buffer_size}",
+        "buffer.memmap=False",
+        "buffer.checkpoint=True",
+        f"checkpoint.every={checkpoint_every}",
+        "checkpoint.save_last=True",
+        "checkpoint.keep_last=null",
+        f"fabric.accelerator={accelerator}",
+        f"fabric.devices={devices}",
+        "model_manager.disabled=True",
+    ]
 
 
 def compose(options: Sequence[str], extra: Sequence[str] = ()) -> Any:

@@ -10,9 +10,9 @@ from typing import Any
 import gymnasium as gym
 from gymnasium import spaces
 
-from deniednav.envs.layout import channels_first
 from deniednav.envs.config import EnvConfig
 from deniednav.envs.env import DeniedNavEnv
+from deniednav.envs.layout import channels_first
 from deniednav.envs.observations import IMAGE_KEY, VECTOR_KEY, observation_space
 
 

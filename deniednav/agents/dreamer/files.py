@@ -103,8 +103,10 @@ def save_buffer(replay_buffer: Any, path: Path) -> None:
     if type(replay_buffer) is not EnvIndependentReplayBuffer or any(
         type(b) is not SequentialReplayBuffer or b.is_memmap for b in replay_buffer.buffer
     ):
-        raise TypeError(f"cannot save a {type(replay_buffer).__name__} as data: deniednav saves the in-memory "
-                        "EnvIndependentReplayBuffer of SequentialReplayBuffer of sheeprl's DreamerV3")  # fmt: skip
+        raise TypeError(
+            f"cannot save a {type(replay_buffer).__name__} as data: deniednav saves the in-memory "
+            "EnvIndependentReplayBuffer of SequentialReplayBuffer of sheeprl's DreamerV3"
+        )
     outer = {k: v for k, v in vars(replay_buffer).items() if k != "_buf"}
     data = {"format": BUFFER_FORMAT, "state": _encode(outer), "buffers": [_encode(vars(b)) for b in replay_buffer._buf]}
     torch.save(data, path)
@@ -147,8 +149,10 @@ def _check_in_memory(path: Path, state: Any) -> None:
     """deniednav's runs keep their buffers in memory (``buffer.memmap=False``): a state that asks for a memory map
     would open files at paths the buffer file names, so it is refused."""
     if not isinstance(state, dict) or state.get("_memmap"):
-        raise ValueError(f"{path} is not a DreamerV3 replay buffer saved by deniednav: it asks for a memory-mapped "
-                         "buffer (deniednav's runs keep theirs in memory)")  # fmt: skip
+        raise ValueError(
+            f"{path} is not a DreamerV3 replay buffer saved by deniednav: it asks for a memory-mapped "
+            "buffer (deniednav's runs keep theirs in memory)"
+        )
 
 
 def _encode(value: Any) -> Any:

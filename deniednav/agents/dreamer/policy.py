@@ -24,16 +24,21 @@ from deniednav.agents.dreamer.config import observation_keys
 from deniednav.agents.dreamer.env import DictObservation, make_env, sheeprl_observation_space
 from deniednav.agents.dreamer.files import load_checkpoint
 from deniednav.agents.dreamer.requirement import sheeprl_version
-from deniednav.envs.layout import channels_first
 from deniednav.envs.config import EnvConfig
+from deniednav.envs.layout import channels_first
 from deniednav.envs.observations import observation_space
 from deniednav.envs.vector_env import ACTION_LOW
 from deniednav.trust import UntrustedFileError
 
-CODE_REFERENCES = frozenset({
-    "torch.nn.SiLU", "torch.optim.Adam", "sheeprl.models.models.LayerNorm",
-    "sheeprl.models.models.LayerNormChannelLast", "sheeprl.algos.dreamer_v3.agent.Actor",
-})  # fmt: skip
+CODE_REFERENCES = frozenset(
+    {
+        "torch.nn.SiLU",
+        "torch.optim.Adam",
+        "sheeprl.models.models.LayerNorm",
+        "sheeprl.models.models.LayerNormChannelLast",
+        "sheeprl.algos.dreamer_v3.agent.Actor",
+    }
+)
 """The classes a run's ``sheeprl.yaml`` may name for its networks: those of sheeprl's DreamerV3 recipe, which
 :data:`~deniednav.agents.dreamer.options.ALLOWED` does not let an option change."""
 LAYOUT_KEY = "deniednav"
@@ -88,8 +93,9 @@ class DreamerV3Policy:
 
         player, rssm = self.player, self.player.rssm
         embedded = player.encoder(obs)
-        player.recurrent_state = rssm.recurrent_model(torch.cat((player.stochastic_state, player.actions), -1),
-                                                      player.recurrent_state)  # fmt: skip
+        player.recurrent_state = rssm.recurrent_model(
+            torch.cat((player.stochastic_state, player.actions), -1), player.recurrent_state
+        )
         features = embedded if player.decoupled_rssm else torch.cat((player.recurrent_state, embedded), -1)
         logits = rssm._uniform_mix(rssm.representation_model(features))
         stochastic = compute_stochastic_state(logits, discrete=rssm.discrete, sample=False)
@@ -111,8 +117,9 @@ class DreamerV3Policy:
         return {key: np.asarray(observation)}
 
 
-def policy_from_state(state: dict[str, Any], sheeprl_config: dict[str, Any], config: EnvConfig,
-                      device: str = "auto") -> DreamerV3Policy:  # fmt: skip
+def policy_from_state(
+    state: dict[str, Any], sheeprl_config: dict[str, Any], config: EnvConfig, device: str = "auto"
+) -> DreamerV3Policy:
     """The policy of a checkpoint's state (``world_model`` and ``actor``), built as the run built it."""
     sheeprl_version()
     from lightning import Fabric
@@ -123,19 +130,26 @@ def policy_from_state(state: dict[str, Any], sheeprl_config: dict[str, Any], con
     cfg.env.num_envs = 1
     cfg.algo.compile.enabled = False
     accelerator = "cuda" if device.startswith("cuda") else device
-    fabric = Fabric(accelerator=accelerator, devices=[int(device.split(":")[1])] if ":" in device else 1,
-                    precision=cfg.fabric.precision)  # fmt: skip
+    fabric = Fabric(
+        accelerator=accelerator,
+        devices=[int(device.split(":")[1])] if ":" in device else 1,
+        precision=cfg.fabric.precision,
+    )
     try:
-        _, _, _, _, player = build_agent(fabric, ACTION_LOW.shape, True, cfg, sheeprl_observation_space(config),
-                                         state["world_model"], state["actor"])  # fmt: skip
+        _, _, _, _, player = build_agent(
+            fabric, ACTION_LOW.shape, True, cfg, sheeprl_observation_space(config), state["world_model"], state["actor"]
+        )
     except (KeyError, RuntimeError) as exc:
-        raise ValueError(f"the checkpoint does not fit a DreamerV3 on {_describe(observation_layout(config))}: "
-                         f"{str(exc).splitlines()[0]}") from exc  # fmt: skip
+        raise ValueError(
+            f"the checkpoint does not fit a DreamerV3 on {_describe(observation_layout(config))}: "
+            f"{str(exc).splitlines()[0]}"
+        ) from exc
     return DreamerV3Policy(player, fabric, config)
 
 
-def load_policy(path: Path | str, config: EnvConfig, sheeprl_config: Path | str, device: str = "auto", *,
-                trusted: bool = False) -> DreamerV3Policy:  # fmt: skip
+def load_policy(
+    path: Path | str, config: EnvConfig, sheeprl_config: Path | str, device: str = "auto", *, trusted: bool = False
+) -> DreamerV3Policy:
     """Load a DreamerV3 checkpoint (``model.ckpt``, ``best_model.ckpt`` or ``final_model.ckpt``) trained on
     ``config``'s observations, with the run's composed sheeprl configuration (``sheeprl.yaml``). Neither runs code
     from its file unless ``trusted`` (:func:`read_checkpoint`, :func:`check_code_references`)."""
@@ -165,8 +179,11 @@ def check_code_references(cfg: Any, path: Path | str) -> None:
                 stack.append((name, value))
             elif isinstance(value, str) and "${" in value:  # deniednav writes it resolved: OmegaConf would run it
                 raise UntrustedFileError(path, f"{name}: {value!r}, an interpolation (OmegaConf resolvers run code)")
-            elif name.startswith("algo.") and (key in ("cls", "_target_") or str(key).endswith("_act")) and \
-                    value not in CODE_REFERENCES:  # fmt: skip
+            elif (
+                name.startswith("algo.")
+                and (key in ("cls", "_target_") or str(key).endswith("_act"))
+                and value not in CODE_REFERENCES
+            ):
                 raise UntrustedFileError(path, f"{name}: {value!r}, a class to build that deniednav does not name")
 
 

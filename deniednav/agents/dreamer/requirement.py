@@ -22,8 +22,10 @@ def sheeprl_version() -> str:
     try:
         version = metadata.version("sheeprl")
     except metadata.PackageNotFoundError:
-        raise SheeprlMissing(f"DreamerV3 needs sheeprl {SHEEPRL_VERSION}, which is not installed: {INSTALL} "
-                             "(or install deniednav with its [dreamer] extra)") from None  # fmt: skip
+        raise SheeprlMissing(
+            f"DreamerV3 needs sheeprl {SHEEPRL_VERSION}, which is not installed: {INSTALL} "
+            "(or install deniednav with its [dreamer] extra)"
+        ) from None
     check_version(version)
     try:
         importlib.import_module("sheeprl")
@@ -41,6 +43,7 @@ def check_version(version: str) -> str:
     oldest = tuple(int(part) for part in SHEEPRL_VERSION.split("."))
     if release[:2] != SHEEPRL_SERIES or release < oldest:
         wanted = ".".join(map(str, SHEEPRL_SERIES))
-        raise SheeprlMissing(f"DreamerV3 needs sheeprl {wanted}.x from {SHEEPRL_VERSION} on, but {version} is "
-                             f"installed: {INSTALL}")  # fmt: skip
+        raise SheeprlMissing(
+            f"DreamerV3 needs sheeprl {wanted}.x from {SHEEPRL_VERSION} on, but {version} is installed: {INSTALL}"
+        )
     return version

@@ -4,9 +4,7 @@ from __future__ import annotations
 
 import time
 from collections import deque
-from collections.abc import Callable
 from dataclasses import replace
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -14,16 +12,12 @@ from stable_baselines3.common.callbacks import BaseCallback
 from tqdm.auto import tqdm
 
 from deniednav.envs.task import Outcome
-from deniednav.evaluation.rollout import Policy, run_episodes
 from deniednav.training.config import TrainConfig
-from deniednav.training.run_dir import EPISODE_COLUMNS, EVALUATION_COLUMNS, RunDir, RunState
+from deniednav.training.periodic import EVAL_KEYS, RECENT_EPISODES, evaluation_message, periodic_evaluation
+from deniednav.training.run_dir import EPISODE_COLUMNS, RunDir, RunState
 
-EVAL_SEED = 10_000
-"""Seed offset of the periodic evaluation's episode set (fixed for the run, distinct from training)."""
 FLUSH_EVERY_S = 5.0
 """The episode log is written to disk at least this often [s]."""
-RECENT_EPISODES = 100
-"""The progress bar's success rate is over this many recent training episodes."""
 
 
 class RunCallback(BaseCallback):
@@ -49,8 +43,14 @@ class RunCallback(BaseCallback):
 
     def _on_training_start(self) -> None:
         self._zone_scale = self.config.zone_scale(self.num_timesteps)  # train() sized the zones before learn()
-        self._bar = tqdm(total=self.config.steps, initial=self.num_timesteps, unit="step", disable=not self.progress,
-                         dynamic_ncols=True, desc=f"{self.config.algo} {self.config.env.modality}")  # fmt: skip
+        self._bar = tqdm(
+            total=self.config.steps,
+            initial=self.num_timesteps,
+            unit="step",
+            disable=not self.progress,
+            dynamic_ncols=True,
+            desc=f"{self.config.algo} {self.config.env.modality}",
+        )
 
     def _on_step(self) -> bool:
         if self.config.curriculum_steps:
@@ -60,8 +60,8 @@ class RunCallback(BaseCallback):
             if episode is None:
                 continue
             outcome = Outcome(info["outcome"])
-            self._rows.append({"step": self.num_timesteps, "env": i, "return": round(episode["r"], 6),
-                               "length": episode["l"], "outcome": outcome.name})  # fmt: skip
+            row = {"step": self.num_timesteps, "env": i, "return": round(episode["r"], 6), "length": episode["l"]}
+            self._rows.append({**row, "outcome": outcome.name})
             self._recent.append(outcome == Outcome.SUCCESS)
         if self._bar is not None:
             self._bar.update(self.num_timesteps - self._bar.n)
@@ -112,37 +112,17 @@ class RunCallback(BaseCallback):
 
     def evaluate(self) -> None:
         """A deterministic evaluation on the run's fixed episode set; a better one becomes ``best_model.zip``."""
-        self.state, row = periodic_evaluation(self.model, self.config, self.run, self.state, self.num_timesteps,
-                                              self.wall_s(), lambda path: self.run.save_model(self.model, path))
+        self.state, row = periodic_evaluation(
+            self.model,
+            self.config,
+            self.run,
+            self.state,
+            step=self.num_timesteps,
+            wall_s=self.wall_s(),
+            save_best=lambda path: self.run.save_model(self.model, path),
+        )
         self.last_eval_step = self.num_timesteps
-        for key in ("success", "collision", "timeout", "mean_return"):
+        for key in EVAL_KEYS:
             self.logger.record(f"eval/{key}", row[key])
         if self._bar is not None:
             self._bar.write(evaluation_message(row, self.state))
-
-
-def periodic_evaluation(
-    policy: Policy, config: TrainConfig, run: RunDir, state: RunState, step: int, wall_s: float,
-    save_best: Callable[[Path], None],
-) -> tuple[RunState, dict[str, Any]]:  # fmt: skip
-    """Run ``policy`` on the run's fixed evaluation episodes, append the row to ``evaluations.csv`` and, when it
-    beats the best so far (success rate, then mean return), ``save_best(run.best_model)``. Returns the new state."""
-    results = run_episodes(policy, config.env, config.eval_episodes, seed=EVAL_SEED + config.seed,
-                           num_envs=min(16, config.eval_episodes))  # fmt: skip
-    success, mean_return = results.rate(Outcome.SUCCESS), float(np.mean(results.returns))
-    row = {"step": step, "wall_s": round(wall_s, 2), "episodes": config.eval_episodes,
-           "success": success, "collision": results.rate(Outcome.COLLISION),
-           "timeout": results.rate(Outcome.TIMEOUT), "mean_return": round(mean_return, 6),
-           "mean_length": float(np.mean(results.lengths))}  # fmt: skip
-    run.append_rows(run.evaluations, EVALUATION_COLUMNS, [row])
-    if (success, mean_return) > (state.best_success, state.best_return):
-        save_best(run.best_model)
-        state = replace(state, best_success=success, best_return=mean_return)
-        run.write_state(state)
-    return state, row
-
-
-def evaluation_message(row: dict[str, Any], state: RunState) -> str:
-    """One line on a periodic evaluation, for the progress bar."""
-    return (f"step {row['step']}: deterministic evaluation, {row['success']:.0%} success over {row['episodes']} "
-            f"episodes (best {state.best_success:.0%})")  # fmt: skip
