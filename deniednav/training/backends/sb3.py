@@ -14,9 +14,9 @@ from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from deniednav.agents.builders import build_model
 from deniednav.agents.replay_files import load_buffer_file
 from deniednav.agents.vec_env import DeniedNavSB3VecEnv
+from deniednav.training.backends import Backend
 from deniednav.training.backends.sb3_callback import RunCallback
 from deniednav.training.backends.sb3_models import load_model
-from deniednav.training.backends import Backend
 from deniednav.training.config import TrainConfig
 from deniednav.training.run_dir import RunDir, RunState
 
