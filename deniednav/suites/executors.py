@@ -1,7 +1,7 @@
 """Where a suite's jobs run: ``local`` (worker processes on this machine) or ``ray`` (tasks on a Ray cluster).
 
 Both run :func:`deniednav.suites.worker.execute` with each job in a process of its own and hand back its
-:class:`~deniednav.suites.worker.Outcome`; the suite's process decides what runs when and keeps the index.
+:class:`~deniednav.suites.jobs.JobResult`; the suite's process decides what runs when and keeps the index.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from multiprocessing.connection import wait as wait_for
 from multiprocessing.process import BaseProcess
 from typing import Any, Protocol
 
-from deniednav.suites.jobs import Job, Outcome
+from deniednav.suites.jobs import Job, JobResult
 
 EXECUTORS = ("local", "ray")
 EXIT_S = 10.0
@@ -36,7 +36,7 @@ class Executor(Protocol):
 
     def start(self, job: Job) -> None: ...
 
-    def wait(self, timeout: float) -> list[Outcome]:
+    def wait(self, timeout: float) -> list[JobResult]:
         """The jobs that ended within ``timeout`` seconds (maybe none)."""
         ...
 
@@ -53,8 +53,9 @@ def available_cores() -> int:
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
 
 
-def make_executor(name: str, root: str, jobs: list[Job], workers: int | None = None,
-                  address: str | None = None) -> Executor:  # fmt: skip
+def make_executor(
+    name: str, root: str, jobs: list[Job], workers: int | None = None, address: str | None = None
+) -> Executor:
     """The executor ``name``, checked against what ``jobs`` need (GPUs, for one) before any job starts."""
     if name not in EXECUTORS:
         raise ValueError(f"unknown executor {name!r}; choose one of {list(EXECUTORS)}")
@@ -78,9 +79,11 @@ def _local_gpus(jobs: list[Job]) -> list[str]:
 
     count = torch.cuda.device_count()
     if count == 0:
-        raise ValueError(f"{needing} jobs run on a CUDA GPU (see the budget's gpu_jobs), but PyTorch "
-                         "sees none here: run them on a GPU machine or a Ray cluster with GPUs, or use --budget "
-                         "cpu")  # fmt: skip
+        raise ValueError(
+            f"{needing} jobs run on a CUDA GPU (see the budget's gpu_jobs), but PyTorch "
+            "sees none here: run them on a GPU machine or a Ray cluster with GPUs, or use --budget "
+            "cpu"
+        )
     visible = [d.strip() for d in os.environ.get("CUDA_VISIBLE_DEVICES", "").split(",") if d.strip()]
     return visible[:count] if visible else [str(i) for i in range(count)]
 
@@ -122,7 +125,7 @@ class LocalExecutor:
             send.close()
         self.jobs[job.id] = (job, process, receive, gpu)
 
-    def wait(self, timeout: float) -> list[Outcome]:
+    def wait(self, timeout: float) -> list[JobResult]:
         if not self.jobs:
             time.sleep(timeout)
             return []
@@ -131,12 +134,12 @@ class LocalExecutor:
         ended = [i for i, (_, p, r, _) in self.jobs.items() if p.sentinel in ready or r in ready]
         return [self._collect(job_id) for job_id in ended]
 
-    def _collect(self, job_id: str) -> Outcome:
+    def _collect(self, job_id: str) -> JobResult:
         job, process, receive, gpu = self.jobs.pop(job_id)
         try:
-            outcome = receive.recv() if receive.poll() else None
+            result = receive.recv() if receive.poll() else None
         except (EOFError, OSError):
-            outcome = None
+            result = None
         receive.close()
         process.join(EXIT_S)
         if process.is_alive():  # it reported but does not exit (a stuck thread): it is done with the store
@@ -146,10 +149,15 @@ class LocalExecutor:
         process.close()
         if gpu is not None:
             self.free_gpus.append(gpu)
-        if isinstance(outcome, Outcome):
-            return outcome
-        return Outcome(job.id, "failed", 0.0, f"the job's process ended with exit code {code} before reporting "
-                       "(killed, out of memory, or crashed); see its log")  # fmt: skip
+        if isinstance(result, JobResult):
+            return result
+        return JobResult(
+            job.id,
+            "failed",
+            0.0,
+            f"the job's process ended with exit code {code} before reporting "
+            "(killed, out of memory, or crashed); see its log",
+        )
 
     def close(self) -> None:
         for _, process, receive, _ in self.jobs.values():
@@ -161,12 +169,13 @@ class LocalExecutor:
 
 
 def _child(job: Job, root: str, send: Connection, suite_pid: int, gpu: str | None) -> None:
-    """A job's process: run it, send the outcome; exit at once if the suite's process dies."""
+    """A job's process: run it, send the result; exit at once if the suite's process dies."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the suite's to handle: it stops its jobs
     threading.Thread(target=_exit_with, args=(suite_pid,), daemon=True).start()
     # before anything initialises CUDA: a GPU job sees its GPU as cuda:0, a CPU job sees none
     os.environ["CUDA_VISIBLE_DEVICES"] = gpu if gpu is not None else ""
     from deniednav.suites.worker import execute  # preloaded by the fork server
+
     send.send(execute(job, root))
     send.close()
 
@@ -211,13 +220,17 @@ class RayExecutor:
         self.cpus, self.gpus = int(resources.get("CPU", 0)), int(resources.get("GPU", 0))
         if self.cpus < max((j.cpus for j in jobs), default=1):
             ray.shutdown()
-            raise ValueError(f"the Ray cluster at {address} offers {self.cpus} CPUs; its jobs need at least one "
-                             "each: start its nodes with --num-cpus")  # fmt: skip
+            raise ValueError(
+                f"the Ray cluster at {address} offers {self.cpus} CPUs; its jobs need at least one "
+                "each: start its nodes with --num-cpus"
+            )
         needing = sum(1 for j in jobs if j.gpus)
         if needing and not self.gpus:
             ray.shutdown()
-            raise ValueError(f"{needing} jobs need a GPU (see the budget's gpu_jobs), but the Ray "
-                             f"cluster at {address} has none: add GPU nodes, or use --budget cpu")  # fmt: skip
+            raise ValueError(
+                f"{needing} jobs need a GPU (see the budget's gpu_jobs), but the Ray "
+                f"cluster at {address} has none: add GPU nodes, or use --budget cpu"
+            )
         self.slots = min(workers or self.cpus, self.cpus)
         self.root = root
         from deniednav.suites.worker import execute
@@ -238,19 +251,19 @@ class RayExecutor:
         ref = self.task.options(num_cpus=job.cpus, num_gpus=job.gpus, name=job.name).remote(job, self.root)
         self.refs[ref] = job
 
-    def wait(self, timeout: float) -> list[Outcome]:
+    def wait(self, timeout: float) -> list[JobResult]:
         if not self.refs:
             time.sleep(timeout)
             return []
         ready, _ = self.ray.wait(list(self.refs), num_returns=len(self.refs), timeout=timeout)
-        outcomes = []
+        results = []
         for ref in ready:
             job = self.refs.pop(ref)
             try:
-                outcomes.append(self.ray.get(ref))
+                results.append(self.ray.get(ref))
             except self.ray.exceptions.RayError as exc:  # the task's worker or node died
-                outcomes.append(Outcome(job.id, "failed", 0.0, f"the Ray task failed: {exc}"))
-        return outcomes
+                results.append(JobResult(job.id, "failed", 0.0, f"the Ray task failed: {exc}"))
+        return results
 
     def close(self) -> None:
         for ref in self.refs:
@@ -266,10 +279,13 @@ def _check_reachable(address: str) -> None:
         return
     host, sep, port = address.rpartition(":")
     if not sep or not port.isdigit():
-        raise ValueError(f"--address must be HOST:PORT (the head's GCS port, 6379 by default), 'auto' or "
-                         f"ray://HOST:PORT, got {address!r}")  # fmt: skip
+        raise ValueError(
+            f"--address must be HOST:PORT (the head's GCS port, 6379 by default), 'auto' or "
+            f"ray://HOST:PORT, got {address!r}"
+        )
     try:
         socket.create_connection((host, int(port)), timeout=5).close()
     except OSError as exc:
-        raise ValueError(f"no Ray cluster answers at {address} ({exc}); start one with 'ray start --head' "
-                         "or check --address") from exc  # fmt: skip
+        raise ValueError(
+            f"no Ray cluster answers at {address} ({exc}); start one with 'ray start --head' or check --address"
+        ) from exc
