@@ -5,8 +5,7 @@ from typing import Any
 from deniednav.envs import DeniedNavEnv, DeniedNavVectorEnv, EnvConfig, Outcome
 from deniednav.envs.registration import ENV_IDS, register_envs
 from deniednav.sim.maps import load_map
-
-__version__ = "0.1.0"
+from deniednav.version import __version__
 
 register_envs()
 

@@ -39,3 +39,13 @@ def test_the_command_runs_as_a_module_and_from_its_entry_point():
     for package in ("deniednav", "deniednav.cli"):
         run = subprocess.run([sys.executable, "-m", package, "--help"], capture_output=True, text=True)
         assert run.returncode == 0 and run.stdout.startswith("usage: deniednav "), run.stderr
+
+
+def test_version_matches_pyproject():
+    import tomllib
+    from pathlib import Path
+
+    from deniednav.version import __version__
+
+    pyproject = tomllib.loads((Path(__file__).parents[1] / "pyproject.toml").read_text())
+    assert deniednav.__version__ == __version__ == pyproject["project"]["version"]

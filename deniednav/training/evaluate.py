@@ -16,6 +16,7 @@ from deniednav.training.config import TrainConfig
 from deniednav.training.prepare import check_device
 from deniednav.training.run_dir import RunDir
 from deniednav.validation import check_integer, check_writable
+from deniednav.version import __version__
 
 MODELS = ("final", "best")
 """Which model of a run directory to evaluate, besides a path to a checkpoint's ``model.zip`` (``model.ckpt``)."""
@@ -130,7 +131,7 @@ def evaluate(
         "spec": spec.to_dict(),
         "num_envs": num_envs,
         "wall_s": round(time.perf_counter() - start, 2),
-        "version": _version(),
+        "version": __version__,
     }
     return write_results(out_path, records.episodes, records.steps, meta, None if run is None else run.episodes)
 
@@ -141,12 +142,6 @@ def _check_device(device: str) -> None:
     if not isinstance(device, str) or (device not in ("auto", "cpu", "cuda") and not device.startswith("cuda:")):
         raise ValueError(f"device={device!r} is not allowed; choose 'auto', 'cpu', 'cuda' or 'cuda:N'")
     check_device(device)
-
-
-def _version() -> str:
-    from deniednav import __version__
-
-    return __version__
 
 
 def record(
