@@ -21,10 +21,6 @@ from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
 from deniednav.trust import UntrustedFileError
 
-BUFFER_FILE = "replay_buffer.npz"
-"""The replay buffer file of a checkpoint."""
-LEGACY_BUFFER_FILE = "replay_buffer.pkl"
-"""The pickled replay buffer of checkpoints written before deniednav saved ``.npz`` files."""
 ARRAYS = ("observations", "next_observations", "actions", "rewards", "dones", "timeouts")
 """The arrays of an SB3 replay buffer (``next_observations`` is None with ``optimize_memory_usage``)."""
 STATE = ("pos", "full", "buffer_size", "n_envs", "optimize_memory_usage", "handle_timeout_termination")

@@ -25,19 +25,20 @@ import csv
 import json
 import os
 import shutil
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
 
-from stable_baselines3.common.base_class import BaseAlgorithm
-from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
-
-from deniednav.agents.replay_files import BUFFER_FILE, LEGACY_BUFFER_FILE, save_replay_buffer
 from deniednav.io import write_text_atomic
 from deniednav.training.manifest import LOCK_FILE, MANIFEST_FILE
 
 MODEL_SUFFIX = {"dreamerv3": ".ckpt"}
 """The model file suffix of the algorithms that do not save SB3 ``.zip`` files."""
+BUFFER_FILE = "replay_buffer.npz"
+"""The replay buffer file of an off-policy (TD3) checkpoint."""
+LEGACY_BUFFER_FILE = "replay_buffer.pkl"
+"""The pickled replay buffer of checkpoints written before deniednav saved ``.npz`` files."""
 EPISODE_COLUMNS = ("step", "env", "return", "length", "outcome")
 EVALUATION_COLUMNS = ("step", "wall_s", "episodes", "success", "collision", "timeout", "mean_return", "mean_length")
 
@@ -106,27 +107,20 @@ class RunDir:
 
     # ----------------------------------------------------------- checkpoints
 
-    def save_model(self, model: BaseAlgorithm, path: Path) -> None:
-        """Save a model so that a kill mid-write leaves the previous file whole."""
-        self.save_file(model.save, path)
-
     def save_file(self, save: Any, path: Path) -> None:
         """``save(tmp)`` into a sibling temporary file, then moved over ``path``: a kill leaves the old file whole."""
         tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
         save(tmp)
         os.replace(tmp, path)
 
-    def save_checkpoint(self, model: BaseAlgorithm, steps: int, state: RunState) -> RunState:
-        """Write ``checkpoints/step_N`` (model, and the replay buffer for off-policy algorithms) and point
-        ``state.json`` at it. Only then are older replay buffers deleted."""
+    def save_checkpoint(self, steps: int, state: RunState, write: Callable[[Path], None]) -> RunState:
+        """Write ``checkpoints/step_N`` (``write(folder)`` puts the model there, and the replay buffer for
+        off-policy algorithms) and point ``state.json`` at it. Only then are older replay buffers deleted."""
         name = f"step_{steps:09d}"
         tmp = self.checkpoints / f".{name}.tmp"
         shutil.rmtree(tmp, ignore_errors=True)
         tmp.mkdir(parents=True)
-        model.save(tmp / "model.zip")
-        if isinstance(model, OffPolicyAlgorithm):
-            assert model.replay_buffer is not None
-            save_replay_buffer(model.replay_buffer, tmp / BUFFER_FILE)
+        write(tmp)
         final = self.checkpoints / name
         shutil.rmtree(final, ignore_errors=True)
         os.replace(tmp, final)

@@ -45,7 +45,7 @@ class SB3Learner:
             raise
         if config.eval_every and callback.last_eval_step != model.num_timesteps:
             callback.evaluate()
-        run.save_model(model, run.final_model)
+        run.save_file(model.save, run.final_model)
         done = replace(callback.state, status="done", steps=model.num_timesteps, wall_s=callback.wall_s())
         run.write_state(done)
 

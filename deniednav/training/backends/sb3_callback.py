@@ -12,6 +12,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from tqdm.auto import tqdm
 
 from deniednav.envs.task import Outcome
+from deniednav.training.backends.sb3_models import write_checkpoint
 from deniednav.training.config import TrainConfig
 from deniednav.training.periodic import EVAL_KEYS, RECENT_EPISODES, evaluation_message, periodic_evaluation
 from deniednav.training.run_dir import EPISODE_COLUMNS, RunDir, RunState
@@ -108,7 +109,10 @@ class RunCallback(BaseCallback):
 
     def checkpoint(self) -> None:
         self.flush()
-        self.state = self.run.save_checkpoint(self.model, self.num_timesteps, replace(self.state, wall_s=self.wall_s()))
+        state = replace(self.state, wall_s=self.wall_s())
+        self.state = self.run.save_checkpoint(
+            self.num_timesteps, state, lambda folder: write_checkpoint(self.model, folder)
+        )
 
     def evaluate(self) -> None:
         """A deterministic evaluation on the run's fixed episode set; a better one becomes ``best_model.zip``."""
@@ -119,7 +123,7 @@ class RunCallback(BaseCallback):
             self.state,
             step=self.num_timesteps,
             wall_s=self.wall_s(),
-            save_best=lambda path: self.run.save_model(self.model, path),
+            save_best=lambda path: self.run.save_file(self.model.save, path),
         )
         self.last_eval_step = self.num_timesteps
         for key in EVAL_KEYS:

@@ -9,13 +9,16 @@ from dataclasses import replace
 from pathlib import Path
 
 from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.vec_env import VecEnv
 
 from deniednav.agents.builders import algorithm_class, build_model
 from deniednav.agents.model_files import check_algorithm, custom_objects, read_model_data
 from deniednav.agents.params import TD3Params
+from deniednav.agents.replay_files import save_replay_buffer
 from deniednav.agents.vec_env import DeniedNavSB3VecEnv
 from deniednav.training.config import TrainConfig
+from deniednav.training.run_dir import BUFFER_FILE
 
 
 def template_model(config: TrainConfig, env: VecEnv | None = None) -> BaseAlgorithm:
@@ -53,3 +56,11 @@ def load_model(
         return algorithm_class(config.algo).load(path, env=env, device=device, custom_objects=objects)
     except (zipfile.BadZipFile, KeyError, EOFError, RuntimeError, ValueError, AssertionError) as exc:
         raise ValueError(f"could not load the {config.algo} model {path}: {exc}") from exc
+
+
+def write_checkpoint(model: BaseAlgorithm, folder: Path) -> None:
+    """An SB3 checkpoint's files: ``model.zip``, and for off-policy algorithms (TD3) the replay buffer as data."""
+    model.save(folder / "model.zip")
+    if isinstance(model, OffPolicyAlgorithm):
+        assert model.replay_buffer is not None
+        save_replay_buffer(model.replay_buffer, folder / BUFFER_FILE)
