@@ -14,10 +14,11 @@ import numpy as np
 
 from deniednav.denial.effect_params import Dropout, Spoof
 from deniednav.denial.history import History, remembered
-from deniednav.denial.pointcloud import VELODYNE, perturb_lidar_gaussian
+from deniednav.denial.pointcloud import perturb_lidar_gaussian
 from deniednav.denial.zones import full_severity
 from deniednav.jit import kernel
 from deniednav.sensors.lidar import add_range_noise
+from deniednav.sensors.velodyne import VELODYNE
 from deniednav.sim.geometry import Geometry
 from deniednav.sim.rng import uniform
 

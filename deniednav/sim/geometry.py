@@ -7,7 +7,7 @@ Layouts (all float64, C-contiguous):
 * ``circles`` (C, 5): ``cx, cy, r, z0, z1``.
 * ``boxes`` (B, 8): ``cx, cy, cos(yaw), sin(yaw), half_length, half_thickness, z0, z1`` for 3-D slab tests.
 
-Materials are integer codes into :data:`deniednav.sim.maps.MATERIALS`.
+Materials are integer codes into :data:`deniednav.sim.map_data.MATERIALS`.
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from deniednav.sim.maps import MATERIALS, Map
+from deniednav.sim.map_data import MATERIALS, Map
 
 
 @dataclass(frozen=True, eq=False)

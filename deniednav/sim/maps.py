@@ -1,4 +1,4 @@
-"""Maps as data: obstacles as extruded 2-D shapes, keep-out regions and spawn bounds.
+"""The map loader: map files (TOML or YAML) to validated :class:`~deniednav.sim.map_data.Map` values.
 
 A map is a TOML or YAML file (SPEC 1.3). Both built-in maps (``td3`` and ``empty``) ship as TOML files in
 ``deniednav/sim/maps/``. :func:`load_map` accepts a built-in name or a path and validates everything at
@@ -10,97 +10,29 @@ from __future__ import annotations
 import math
 import numbers
 import tomllib
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from deniednav.sim.geometry import free_points
+from deniednav.sim.map_data import MATERIALS, Box, Circle, Map, Rect
+
+__all__ = [
+    "MAPS_DIR",
+    "MATERIALS",
+    "Box",
+    "Circle",
+    "Map",
+    "MapError",
+    "Rect",
+    "builtin_maps",
+    "load_map",
+    "parse_map",
+    "resolve_map",
+]
+
 MAPS_DIR = Path(__file__).parent / "maps"
-
-#: Surface materials known to the camera, in the order of their integer codes.
-MATERIALS: tuple[str, ...] = ("wood", "tiles", "bricks", "red", "grey")
-
-
-@dataclass(frozen=True)
-class Box:
-    """A rotated rectangle extruded over a height range."""
-
-    name: str
-    center: tuple[float, float]
-    """Centre of the footprint [m]."""
-    yaw: float
-    """Rotation of the footprint's length axis from the x axis [rad]."""
-    length: float
-    """Extent along the rotated x axis [m]."""
-    thickness: float
-    """Extent along the rotated y axis [m]."""
-    z0: float
-    """Bottom of the height range [m]."""
-    z1: float
-    """Top of the height range [m]."""
-    material: str
-
-    def corners(self) -> np.ndarray:
-        """The four footprint corners, counter-clockwise, shape (4, 2) [m]."""
-        c, s = math.cos(self.yaw), math.sin(self.yaw)
-        hl, ht = self.length / 2, self.thickness / 2
-        local = np.array([[hl, -ht], [hl, ht], [-hl, ht], [-hl, -ht]])
-        rot = np.array([[c, -s], [s, c]])
-        return local @ rot.T + np.array(self.center)
-
-
-@dataclass(frozen=True)
-class Circle:
-    """A disk extruded over a height range."""
-
-    name: str
-    center: tuple[float, float]
-    """Centre [m]."""
-    radius: float
-    """Radius [m]."""
-    z0: float
-    """Bottom of the height range [m]."""
-    z1: float
-    """Top of the height range [m]."""
-    material: str
-
-
-@dataclass(frozen=True)
-class Rect:
-    """An axis-aligned rectangle ``x0 < x < x1, y0 < y < y1`` (bounds may be infinite)."""
-
-    x0: float
-    x1: float
-    y0: float
-    y1: float
-
-    def contains_strictly(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-        return (x > self.x0) & (x < self.x1) & (y > self.y0) & (y < self.y1)
-
-
-@dataclass(frozen=True)
-class Map:
-    """A world: obstacles, where the robot and the goal may be placed, and where zones may be drawn."""
-
-    name: str
-    description: str
-    boxes: tuple[Box, ...]
-    circles: tuple[Circle, ...]
-    spawn_bounds: Rect
-    """Where spawn, goal and zone centres are drawn from [m]."""
-    keep_in: Rect
-    """A sampled point outside this rectangle is rejected [m]."""
-    keepout: tuple[Rect, ...] | None
-    """Rejection rectangles; ``None`` means: keep ``clearance`` from every obstacle instead."""
-    clearance: float
-    """Distance kept from every obstacle when there is no keep-out list [m]."""
-
-    @property
-    def size(self) -> float:
-        """The smaller side of the spawn bounds [m]: no denial zone may be larger."""
-        b = self.spawn_bounds
-        return min(b.x1 - b.x0, b.y1 - b.y0)
 
 
 class MapError(ValueError):
@@ -275,8 +207,6 @@ def _parse_keepout(entry: Any, index: int, source: str) -> Rect:
 
 def _check_free_space(m: Map, source: str) -> None:
     """Reject a map where no spawn point can ever be found (fully blocked spawn region)."""
-    from deniednav.sim.geometry import free_points  # geometry depends on Map; import here avoids a cycle
-
     b = m.spawn_bounds
     xs, ys = np.meshgrid(np.linspace(b.x0, b.x1, 101), np.linspace(b.y0, b.y1, 101))
     free = free_points(m, xs.ravel(), ys.ravel())

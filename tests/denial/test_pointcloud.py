@@ -13,12 +13,8 @@ from typing import Any
 import numpy as np
 import pytest
 
-from deniednav.denial.pointcloud import (
-    VelodyneConfig,
-    perturb_lidar_gaussian,
-    sectors_from_points,
-    velodyne_points,
-)
+from deniednav.denial.pointcloud import perturb_lidar_gaussian
+from deniednav.sensors.velodyne import VelodyneConfig, sectors_from_points, velodyne_points
 from deniednav.sim.geometry import compile_map
 from deniednav.sim.maps import load_map, parse_map
 from deniednav.sim.rng import fill_normal, seed_streams
