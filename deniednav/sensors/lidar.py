@@ -63,9 +63,16 @@ def cast_lidar(geometry: Geometry, poses: np.ndarray, config: LidarConfig, out: 
         out = np.empty((len(poses), config.n_sectors), dtype=np.float64)
     ray_c, ray_s = _ray_directions(config)
     _cast(
-        geometry.segments, geometry.circles, np.ascontiguousarray(poses, dtype=np.float64), ray_c, ray_s,
-        config.fov, config.max_range, config.mount_offset, out,
-    )  # fmt: skip
+        geometry.segments,
+        geometry.circles,
+        np.ascontiguousarray(poses, dtype=np.float64),
+        ray_c,
+        ray_s,
+        config.fov,
+        config.max_range,
+        config.mount_offset,
+        out,
+    )
     return out
 
 
@@ -99,9 +106,16 @@ def fast_atan2(y: float, x: float) -> float:
 
 @kernel(fastmath=True)
 def _cast(
-    segs: np.ndarray, circles: np.ndarray, poses: np.ndarray, ray_c: np.ndarray, ray_s: np.ndarray, fov: float,
-    max_range: float, mount: float, out: np.ndarray,
-) -> None:  # fmt: skip
+    segs: np.ndarray,
+    circles: np.ndarray,
+    poses: np.ndarray,
+    ray_c: np.ndarray,
+    ray_s: np.ndarray,
+    fov: float,
+    max_range: float,
+    mount: float,
+    out: np.ndarray,
+) -> None:
     # Rays keep the inverse of their nearest hit (largest 1/t): one division per segment, not per ray.
     # Endpoint angles come from fast_atan2; a ray within 2e-6 rad of a segment's end may be counted in or
     # out, which moves a reading by less than 0.1 mm at these ranges.

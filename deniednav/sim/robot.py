@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -44,6 +45,30 @@ class RobotParams:
             raise ValueError(f"body_offset and body_height must be >= 0, got {self.body_offset}, {self.body_height}")
 
 
+class _Drive(NamedTuple):
+    """One control step's drive, as the kernel reads it."""
+
+    dt: float
+    """Step length [s]."""
+    separation: float
+    """Wheel separation [m]."""
+    max_accel: float
+    """Largest change of one wheel's speed [m/s^2] (inf: no ramp)."""
+
+
+class _Body(NamedTuple):
+    """The collision disk and the obstacles it can meet."""
+
+    radius: float
+    """Radius of the disk [m]."""
+    offset: float
+    """Disk centre behind the reference point [m]."""
+    segments: np.ndarray
+    """Obstacle edges at body height (S, 8), :mod:`deniednav.sim.geometry` layout."""
+    circles: np.ndarray
+    """Obstacle cylinders at body height (C, 5)."""
+
+
 RAMP_SUBSTEPS = 4
 MIN_CHORDS = 2
 CHORD_ANGLE = 0.05
@@ -51,9 +76,14 @@ CHORD_ANGLE = 0.05
 
 
 def advance_robots(
-    poses: np.ndarray, wheels: np.ndarray, actions: np.ndarray, dt: float, params: RobotParams, body: Geometry,
+    poses: np.ndarray,
+    wheels: np.ndarray,
+    actions: np.ndarray,
+    dt: float,
+    params: RobotParams,
+    body: Geometry,
     active: np.ndarray | None = None,
-) -> np.ndarray:  # fmt: skip
+) -> np.ndarray:
     """Move robots by one step in place.
 
     ``poses`` (N, 3) ``x, y, yaw`` [m, rad]; ``wheels`` (N, 2) left and right wheel speeds [m/s];
@@ -64,12 +94,10 @@ def advance_robots(
     collided = np.zeros(len(poses), dtype=np.bool_)
     if active is None:
         active = np.ones(len(poses), dtype=np.bool_)
-    _advance(
-        active,
-        poses, wheels, np.ascontiguousarray(actions, dtype=np.float64), dt, params.wheel_separation,
-        params.max_wheel_accel if params.wheel_ramp else np.inf, params.body_radius, params.body_offset,
-        body.segments, body.circles, collided,
-    )  # fmt: skip
+    accel = params.max_wheel_accel if params.wheel_ramp else np.inf
+    drive = _Drive(float(dt), float(params.wheel_separation), float(accel))
+    disk = _Body(float(params.body_radius), float(params.body_offset), body.segments, body.circles)
+    _advance(active, poses, wheels, np.ascontiguousarray(actions, dtype=np.float64), drive, disk, collided)
     return collided
 
 
@@ -114,14 +142,19 @@ def _arc(x: float, y: float, th: float, vl: float, vr: float, t: float, sep: flo
 
 @kernel()
 def _chord_hits(
-    p0x: float, p0y: float, p1x: float, p1y: float, radius: float, segs: np.ndarray, near: np.ndarray,
-    circles: np.ndarray, near_c: np.ndarray,
-) -> bool:  # fmt: skip
+    p0x: float,
+    p0y: float,
+    p1x: float,
+    p1y: float,
+    radius: float,
+    segs: np.ndarray,
+    near: np.ndarray,
+    circles: np.ndarray,
+    near_c: np.ndarray,
+) -> bool:
     r2 = radius * radius
     for k in range(segs.shape[0]):
-        if near[k] and _segment_segment_dist2(
-            p0x, p0y, p1x, p1y, segs[k, 0], segs[k, 1], segs[k, 2], segs[k, 3]
-        ) <= r2:  # fmt: skip
+        if near[k] and _segment_segment_dist2(p0x, p0y, p1x, p1y, segs[k, 0], segs[k, 1], segs[k, 2], segs[k, 3]) <= r2:
             return True
     for k in range(circles.shape[0]):
         if near_c[k]:
@@ -133,9 +166,16 @@ def _chord_hits(
 
 @kernel()
 def _advance(
-    active: np.ndarray, poses: np.ndarray, wheels: np.ndarray, actions: np.ndarray, dt: float, sep: float, accel: float,
-    radius: float, offset: float, segs: np.ndarray, circles: np.ndarray, collided: np.ndarray,
-) -> None:  # fmt: skip
+    active: np.ndarray,
+    poses: np.ndarray,
+    wheels: np.ndarray,
+    actions: np.ndarray,
+    drive: _Drive,
+    body: _Body,
+    collided: np.ndarray,
+) -> None:
+    dt, sep, accel = drive.dt, drive.separation, drive.max_accel
+    radius, offset, segs, circles = body.radius, body.offset, body.segments, body.circles
     n_seg, n_circ = segs.shape[0], circles.shape[0]
     near = np.zeros(n_seg, dtype=np.bool_)
     near_c = np.zeros(n_circ, dtype=np.bool_)

@@ -53,8 +53,15 @@ class SamplingRegion:
 
 
 @kernel()
-def is_free(x: float, y: float, keep_in: np.ndarray, keepout: np.ndarray, clearance: float, boxes: np.ndarray,
-            circles: np.ndarray) -> bool:  # fmt: skip
+def is_free(
+    x: float,
+    y: float,
+    keep_in: np.ndarray,
+    keepout: np.ndarray,
+    clearance: float,
+    boxes: np.ndarray,
+    circles: np.ndarray,
+) -> bool:
     if x < keep_in[0] or x > keep_in[1] or y < keep_in[2] or y > keep_in[3]:
         return False
     for k in range(keepout.shape[0]):
@@ -76,9 +83,18 @@ def is_free(x: float, y: float, keep_in: np.ndarray, keepout: np.ndarray, cleara
 
 @kernel()
 def sample_free_point(
-    stream: np.ndarray, i: int, bounds: np.ndarray, keep_in: np.ndarray, keepout: np.ndarray, clearance: float,
-    boxes: np.ndarray, circles: np.ndarray, away_x: float, away_y: float, min_dist: float,
-) -> tuple[float, float]:  # fmt: skip
+    stream: np.ndarray,
+    i: int,
+    bounds: np.ndarray,
+    keep_in: np.ndarray,
+    keepout: np.ndarray,
+    clearance: float,
+    boxes: np.ndarray,
+    circles: np.ndarray,
+    away_x: float,
+    away_y: float,
+    min_dist: float,
+) -> tuple[float, float]:
     """A free point at least ``min_dist`` from ``(away_x, away_y)``, drawn from stream ``i``.
 
     Returns NaNs if none is found in ``MAX_TRIES`` draws (the caller raises).
@@ -86,7 +102,8 @@ def sample_free_point(
     for _ in range(MAX_TRIES):
         x = uniform(stream, i, bounds[0], bounds[1])
         y = uniform(stream, i, bounds[2], bounds[3])
-        if math.hypot(x - away_x, y - away_y) >= min_dist and is_free(x, y, keep_in, keepout, clearance, boxes,
-                                                                       circles):  # fmt: skip
+        if math.hypot(x - away_x, y - away_y) >= min_dist and is_free(
+            x, y, keep_in, keepout, clearance, boxes, circles
+        ):
             return x, y
     return math.nan, math.nan

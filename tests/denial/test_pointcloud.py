@@ -110,8 +110,14 @@ def custom_map(boxes: list[dict], circles: list[dict] | None = None):
 
 
 def wall(name: str, cx: float, cy: float, length_x: float, width_y: float, z: tuple[float, float]) -> dict:
-    return {"name": name, "center": [cx, cy], "yaw_deg": 0.0, "size": [length_x, width_y], "z": list(z),
-            "material": "wood"}  # fmt: skip
+    return {
+        "name": name,
+        "center": [cx, cy],
+        "yaw_deg": 0.0,
+        "size": [length_x, width_y],
+        "z": list(z),
+        "material": "wood",
+    }
 
 
 # ---- configuration ------------------------------------------------------------------------------------------------
@@ -119,9 +125,17 @@ def wall(name: str, cx: float, cy: float, length_x: float, width_y: float, z: tu
 
 @pytest.mark.parametrize(
     ("field", "value"),
-    [("n_beams", 0), ("n_azimuth", 2.5), ("max_range", 0.1), ("mount_height", -0.1), ("min_elevation", -2.0),
-     ("sector_max", float("nan")), ("gap_margin", -0.01), ("n_sectors", True)],
-)  # fmt: skip
+    [
+        ("n_beams", 0),
+        ("n_azimuth", 2.5),
+        ("max_range", 0.1),
+        ("mount_height", -0.1),
+        ("min_elevation", -2.0),
+        ("sector_max", float("nan")),
+        ("gap_margin", -0.01),
+        ("n_sectors", True),
+    ],
+)
 def test_invalid_config_is_rejected_naming_the_field(field: str, value: Any) -> None:
     with pytest.raises(ValueError, match=field):
         VelodyneConfig(**{field: value})
@@ -221,8 +235,14 @@ def test_table_top_is_seen_only_by_upper_beams_from_beyond_2_6m() -> None:
     counts = []
     for pose, points in zip((far, near), clouds, strict=True):
         w = to_world(points, pose)
-        on_top = ((w[:, 0] >= table_x[0]) & (w[:, 0] <= table_x[1]) & (w[:, 1] >= table_y[0])
-                  & (w[:, 1] <= table_y[1]) & (w[:, 2] >= 0.985 - 1e-9) & (w[:, 2] <= 1.015 + 1e-9))  # fmt: skip
+        on_top = (
+            (w[:, 0] >= table_x[0])
+            & (w[:, 0] <= table_x[1])
+            & (w[:, 1] >= table_y[0])
+            & (w[:, 1] <= table_y[1])
+            & (w[:, 2] >= 0.985 - 1e-9)
+            & (w[:, 2] <= 1.015 + 1e-9)
+        )
         reach = (0.985 - 0.288) / math.tan(math.radians(15))  # where the highest beam rises to the underside
         assert np.all(np.hypot(points[on_top, 0], points[on_top, 1]) >= reach - 1e-9)
         counts.append(int(on_top.sum()))
@@ -259,9 +279,15 @@ def _denied_draws(n_draws: int, seed: int) -> np.ndarray:
     out = []
     for start in range(0, n_draws, 250):  # chunks keep the (rows, 5760, 3) cloud small
         rows = min(250, n_draws - start)
-        out.append(perturb_lidar_gaussian(np.full((rows, 20), 10.0), np.tile(ZONE_POSE, (rows, 1)),
-                                          np.ones(rows, dtype=bool), streams(*range(seed * n_draws + start,
-                                          seed * n_draws + start + rows)), EMPTY))  # fmt: skip
+        out.append(
+            perturb_lidar_gaussian(
+                np.full((rows, 20), 10.0),
+                np.tile(ZONE_POSE, (rows, 1)),
+                np.ones(rows, dtype=bool),
+                streams(*range(seed * n_draws + start, seed * n_draws + start + rows)),
+                EMPTY,
+            )
+        )
     return np.concatenate(out)
 
 
@@ -269,8 +295,9 @@ def _reference_draws(n_draws: int, seed: int) -> np.ndarray:
     clean = empty_map_cloud(ZONE_POSE)
     clean = clean[~np.isnan(clean[:, 0])]  # the reference cloud holds only returned points
     rng = np.random.default_rng(seed)
-    return np.concatenate([reference_sectors(clean + rng.normal(0.0, 3.0, (250, *clean.shape)))
-                           for _ in range(n_draws // 250)])  # fmt: skip
+    return np.concatenate(
+        [reference_sectors(clean + rng.normal(0.0, 3.0, (250, *clean.shape))) for _ in range(n_draws // 250)]
+    )
 
 
 def test_denied_sector_statistics_match_a_numpy_monte_carlo_of_the_reference() -> None:

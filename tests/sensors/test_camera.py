@@ -163,8 +163,9 @@ def test_no_material_looks_like_the_goal():
 
 
 def test_nearer_low_wall_in_front_of_a_taller_far_wall():
-    geometry = custom(boxes=[((3.0, 0.0), 90.0, (2.0, 0.1), (0.0, 1.0), "red"),
-                             ((5.0, 0.0), 90.0, (4.0, 0.1), (0.0, 2.0), "grey")])  # fmt: skip
+    geometry = custom(
+        boxes=[((3.0, 0.0), 90.0, (2.0, 0.1), (0.0, 1.0), "red"), ((5.0, 0.0), 90.0, (4.0, 0.1), (0.0, 2.0), "grey")]
+    )
     column = render(geometry, [0.0, 0.0, 0.0])[:, 80]
     red, grey, plain = is_red(column), is_grey_material(column), is_plain_grey(column)
     near, far = np.nonzero(red)[0], np.nonzero(grey)[0]
@@ -227,9 +228,11 @@ def reference_classes(boxes, circles, pose, goal, config):
         for (bx, by), yaw, (length, thick), (z0, z1), mat in boxes:
             c, s = math.cos(math.radians(yaw)), math.sin(math.radians(yaw))
             lo, hi = np.full((h, w), -np.inf), np.full((h, w), np.inf)
-            for o, d, half in (((cx - bx) * c + (cy - by) * s, dx * c + dy * s, length / 2),
-                               (-(cx - bx) * s + (cy - by) * c, -dx * s + dy * c, thick / 2),
-                               (cz - (z0 + z1) / 2, dz, (z1 - z0) / 2)):  # fmt: skip
+            for o, d, half in (
+                ((cx - bx) * c + (cy - by) * s, dx * c + dy * s, length / 2),
+                (-(cx - bx) * s + (cy - by) * c, -dx * s + dy * c, thick / 2),
+                (cz - (z0 + z1) / 2, dz, (z1 - z0) / 2),
+            ):
                 t0, t1 = (-half - o) / d, (half - o) / d
                 lo, hi = np.maximum(lo, np.minimum(t0, t1)), np.minimum(hi, np.maximum(t0, t1))
             hit = (lo <= hi) & (lo > 0) & (lo < best)
@@ -259,10 +262,12 @@ def classes(img):
 
 
 def test_matches_a_brute_force_ray_tracer():
-    boxes = [((2.0, 0.5), 20.0, (2.0, 0.15), (0.0, 1.0), "red"),  # a low wall
-             ((4.0, -0.5), 80.0, (3.0, 0.15), (0.0, 2.0), "grey"),  # a taller one behind
-             ((1.5, -1.2), 0.0, (0.8, 0.5), (0.5, 0.55), "grey"),  # a floating slab (a table top)
-             ((1.0, 1.5), 30.0, (0.6, 0.4), (0.0, 0.12), "red")]  # a low box: its top is in view  # fmt: skip
+    boxes = [
+        ((2.0, 0.5), 20.0, (2.0, 0.15), (0.0, 1.0), "red"),  # a low wall
+        ((4.0, -0.5), 80.0, (3.0, 0.15), (0.0, 2.0), "grey"),  # a taller one behind
+        ((1.5, -1.2), 0.0, (0.8, 0.5), (0.5, 0.55), "grey"),  # a floating slab (a table top)
+        ((1.0, 1.5), 30.0, (0.6, 0.4), (0.0, 0.12), "red"),
+    ]  # a low box: its top is in view
     circles = [((3.0, -0.2), 0.2, (0.0, 0.7), "red"), ((1.4, -1.0), 0.03, (0.0, 0.5), "grey")]
     geometry = custom(boxes, circles)
     config = CameraConfig(height=60, width=80)

@@ -96,9 +96,14 @@ def test_load_map_from_files(tmp_path):
 
 
 def test_numpy_numbers_are_numbers_in_a_map():
-    m = parse_map({"spawn_bounds": [np.int64(-2), 2, np.float32(-2.0), 2.0],
-                   "circle": [{"center": [np.int64(1), 0.0], "radius": np.float32(0.25), "z": [0, np.int64(1)],
-                               "material": "grey"}]})  # fmt: skip
+    m = parse_map(
+        {
+            "spawn_bounds": [np.int64(-2), 2, np.float32(-2.0), 2.0],
+            "circle": [
+                {"center": [np.int64(1), 0.0], "radius": np.float32(0.25), "z": [0, np.int64(1)], "material": "grey"}
+            ],
+        }
+    )
     assert m.spawn_bounds.x0 == -2.0 and type(m.spawn_bounds.x0) is float and m.circles[0].radius == 0.25
     with pytest.raises(MapError, match="must be a number"):
         parse_map({"spawn_bounds": [True, 2, -2, 2]})

@@ -29,6 +29,7 @@ def test_sampled_point_keeps_its_distance():
     r = SamplingRegion.from_map(load_map("td3"))
     stream = np.arange(200, dtype=np.uint64)
     for i in range(200):
-        x, y = sample_free_point(stream, i, r.bounds, r.keep_in, r.keepout, r.clearance, r.boxes, r.circles,
-                                 1.0, 1.0, 4.0)  # fmt: skip
+        x, y = sample_free_point(
+            stream, i, r.bounds, r.keep_in, r.keepout, r.clearance, r.boxes, r.circles, 1.0, 1.0, 4.0
+        )
         assert np.hypot(x - 1.0, y - 1.0) >= 4.0 and free_points(load_map("td3"), np.array([x]), np.array([y]))[0]
