@@ -11,6 +11,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from deniednav.jit import kernel
 from deniednav.sensors.camera.config import MAX_HITS
 
 
@@ -158,19 +159,82 @@ class Workspace(NamedTuple):
     rows: Rows
 
 
+class Storage(NamedTuple):
+    """Where the workspace lives: three flat buffers and the sizes that carve them.
+
+    Only these cross from Python into the kernel (numba unboxes every array argument on every call, so a
+    workspace of 25 arrays would cost more than the rendering of a small image); :func:`carve` cuts them into
+    the :class:`Workspace` views inside the kernel."""
+
+    ints: np.ndarray
+    floats: np.ndarray
+    octets: np.ndarray
+    n_segments: int
+    n_circles: int
+    height: int
+    width: int
+
+
 @lru_cache(maxsize=8)
-def workspace(n_segments: int, n_circles: int, hgt: int, wid: int) -> Workspace:
-    """The workspace for a map of that many edges and cylinders and an image of ``hgt`` x ``wid``."""
-    hits = Hits(np.zeros(wid, np.int64), np.empty((wid, MAX_HITS)), np.empty((wid, MAX_HITS), np.int64))
-    frames = Frames(*(np.empty(n_segments) for _ in range(7)), *(np.empty(n_circles) for _ in range(2)))
-    pieces = Pieces(*(np.empty(hgt + 1, np.int64) for _ in range(5)), np.empty(MAX_HITS))
-    events = Events(
-        np.zeros(hgt, np.int64),
-        np.empty((hgt, 2 * wid), np.int64),
-        np.zeros(1, np.int64),
-        np.zeros(wid * hgt, np.int64),
+def storage(n_segments: int, n_circles: int, hgt: int, wid: int) -> Storage:
+    """The workspace's storage for a map of that many edges and cylinders and an image of ``hgt`` x ``wid``;
+    reused between calls (the kernel holds the GIL: no two calls overlap)."""
+    n_ints = wid * (1 + MAX_HITS) + 5 * (hgt + 1) + hgt + 2 * wid * hgt + 1 + wid * hgt + 2 * wid
+    n_floats = wid * MAX_HITS + 7 * n_segments + 2 * n_circles + MAX_HITS
+    return Storage(
+        np.zeros(n_ints, np.int64),
+        np.zeros(n_floats),
+        np.zeros(6 * wid, np.uint8),
+        n_segments,
+        n_circles,
+        hgt,
+        wid,
     )
-    rows = Rows(
-        np.zeros(3 * wid, np.uint8), np.zeros(3 * wid, np.uint8), np.zeros(wid, np.int64), np.zeros(wid, np.int64)
+
+
+@kernel(fastmath=True, nrt=False, inline=True)
+def _nth(buffer: np.ndarray, start: int, n: int, k: int) -> np.ndarray:
+    """The k-th block of ``n`` entries of ``buffer`` from ``start`` on."""
+    return buffer[start + k * n : start + (k + 1) * n]
+
+
+@kernel(fastmath=True, nrt=False, inline=True)
+def carve(store: Storage) -> Workspace:
+    """The :class:`Workspace` as views of ``store``'s buffers."""
+    wid, hgt, n_seg, n_circ = store.width, store.height, store.n_segments, store.n_circles
+    ints, floats = store.ints, store.floats
+    n_hits = wid * MAX_HITS
+    inv_depth = floats[:n_hits].reshape((wid, MAX_HITS))
+    at = n_hits
+    hits = Hits(ints[:wid], inv_depth, ints[wid : wid + n_hits].reshape((wid, MAX_HITS)))
+    frames = Frames(
+        _nth(floats, at, n_seg, 0),
+        _nth(floats, at, n_seg, 1),
+        _nth(floats, at, n_seg, 2),
+        _nth(floats, at, n_seg, 3),
+        _nth(floats, at, n_seg, 4),
+        _nth(floats, at, n_seg, 5),
+        _nth(floats, at, n_seg, 6),
+        _nth(floats, at + 7 * n_seg, n_circ, 0),
+        _nth(floats, at + 7 * n_seg, n_circ, 1),
     )
+    at += 7 * n_seg + 2 * n_circ
+    exit_w = floats[at : at + MAX_HITS]
+    i, run = wid + n_hits, hgt + 1
+    pieces = Pieces(
+        _nth(ints, i, run, 0),
+        _nth(ints, i, run, 1),
+        _nth(ints, i, run, 2),
+        _nth(ints, i, run, 3),
+        _nth(ints, i, run, 4),
+        exit_w,
+    )
+    i += 5 * run
+    counts = ints[i : i + hgt]
+    i += hgt
+    packed = ints[i : i + 2 * wid * hgt].reshape((hgt, 2 * wid))
+    i += 2 * wid * hgt
+    events = Events(counts, packed, ints[i : i + 1], ints[i + 1 : i + 1 + wid * hgt])
+    i += 1 + wid * hgt
+    rows = Rows(store.octets[: 3 * wid], store.octets[3 * wid :], ints[i : i + wid], ints[i + wid : i + 2 * wid])
     return Workspace(hits, frames, pieces, events, rows)

@@ -14,6 +14,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from deniednav.jit import kernel
 from deniednav.sim.map_data import MATERIAL_COLOURS, MATERIAL_PATTERNS
 
 #: Direction the single directional light travels in (world frame, not normalised; downwards).
@@ -101,17 +102,34 @@ class Palette(NamedTuple):
     """1 / period_z (M,), 0 for no courses."""
 
 
-def _palette() -> Palette:
+def _tables() -> tuple[np.ndarray, np.ndarray]:
+    """The materials as two arrays: colours (2, M, 3) (base, line) and patterns (7, M) (:class:`Palette`'s order)."""
     patterns = MATERIAL_PATTERNS
     inverse = np.array([[1 / p if p else 0.0 for p in row[:2]] for row in patterns]).reshape(-1, 2)
-    columns = [MATERIAL_COLOURS[:, :3], MATERIAL_COLOURS[:, 3:], *patterns.T, *inverse.T]
-    arrays = [np.ascontiguousarray(a) for a in columns]
-    for a in arrays:
+    colours = np.ascontiguousarray(np.stack([MATERIAL_COLOURS[:, :3], MATERIAL_COLOURS[:, 3:]]))
+    rows = np.ascontiguousarray(np.concatenate([patterns.T, inverse.T]))
+    for a in (colours, rows):
         a.setflags(write=False)
-    return Palette(*arrays)
+    return colours, rows
 
 
-PALETTE = _palette()
+COLOUR_TABLE, PATTERN_TABLE = _tables()
+
+
+@kernel(fastmath=True, nrt=False, inline=True)
+def palette_of(colours: np.ndarray, patterns: np.ndarray) -> Palette:
+    """The :class:`Palette` as views of the two tables (built inside the kernel: fewer arrays to pass in)."""
+    return Palette(
+        colours[0],
+        colours[1],
+        patterns[0],
+        patterns[1],
+        patterns[2],
+        patterns[3],
+        patterns[4],
+        patterns[5],
+        patterns[6],
+    )
 
 
 class Optics(NamedTuple):
@@ -137,8 +155,10 @@ class Optics(NamedTuple):
     """Per row, the normalised image height (+1 at the top), (H,)."""
     grey: np.ndarray
     """Per row, the floor / background grey (H,), uint8."""
-    palette: Palette
-    """The materials."""
+    colours: np.ndarray
+    """The materials' base and line RGB (2, M, 3), int64: see :func:`palette_of`."""
+    patterns: np.ndarray
+    """The materials' pattern values (7, M), in :class:`Palette`'s order: see :func:`palette_of`."""
 
 
 @lru_cache(maxsize=16)
@@ -169,5 +189,6 @@ def optics_of(config: CameraConfig) -> Optics:
         slopes=kcol,
         row_heights=yrow,
         grey=grey,
-        palette=PALETTE,
+        colours=COLOUR_TABLE,
+        patterns=PATTERN_TABLE,
     )

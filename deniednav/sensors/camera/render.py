@@ -7,9 +7,9 @@ import math
 import numpy as np
 
 from deniednav.jit import kernel
-from deniednav.sensors.camera.bundles import Scene, View, Workspace, workspace
+from deniednav.sensors.camera.bundles import Scene, Storage, View, carve, storage
 from deniednav.sensors.camera.collect import collect_circles, collect_segments
-from deniednav.sensors.camera.config import CameraConfig, Optics, optics_of
+from deniednav.sensors.camera.config import CameraConfig, Optics, optics_of, palette_of
 from deniednav.sensors.camera.shade import shade_columns
 from deniednav.sensors.camera.sweep import draw_lines, sweep
 from deniednav.sim.geometry import Geometry
@@ -38,16 +38,17 @@ def render_camera(
     elif out.shape != shape or out.dtype != np.uint8 or not out.flags.c_contiguous:
         raise ValueError(f"out must be a C-contiguous uint8 array of shape {shape}, got {out.dtype} {out.shape}")
     scene = Scene(geometry.segments, geometry.segment_material, geometry.circles, geometry.circle_material)
-    work = workspace(len(geometry.segments), len(geometry.circles), config.height, config.width)
-    _render(scene, poses, goals, optics_of(config), work, out)
+    store = storage(len(geometry.segments), len(geometry.circles), config.height, config.width)
+    _render(scene, poses, goals, optics_of(config), store, out)
     return out
 
 
 @kernel(fastmath=True, nrt=False)
 def _render(
-    scene: Scene, poses: np.ndarray, goals: np.ndarray, optics: Optics, work: Workspace, out: np.ndarray
+    scene: Scene, poses: np.ndarray, goals: np.ndarray, optics: Optics, store: Storage, out: np.ndarray
 ) -> None:
     """Render ``out[i]`` for each pose: collect hits, turn columns into row events, sweep the rows."""
+    work, palette = carve(store), palette_of(optics.colours, optics.patterns)
     for i in range(out.shape[0]):
         fx, fy = math.cos(poses[i, 2]), math.sin(poses[i, 2])
         view = View(poses[i, 0] + optics.mount_offset * fx, poses[i, 1] + optics.mount_offset * fy, fx, fy)
@@ -56,7 +57,7 @@ def _render(
         collect_circles(scene, view, optics, work.hits, work.frames)
         work.events.counts[:] = 0
         work.events.line_count[0] = 0
-        g0, g1 = shade_columns(scene, view, goals[i, 0], goals[i, 1], optics, work)
+        g0, g1 = shade_columns(scene, view, goals[i, 0], goals[i, 1], optics, palette, work)
         flat = out[i].reshape(-1)
         sweep(flat, work.events, optics.grey, work.rows, g0, g1)
         draw_lines(flat, work.events)

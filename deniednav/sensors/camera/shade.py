@@ -31,7 +31,7 @@ from deniednav.sensors.camera.pieces import row_span, visible_pieces
 
 @kernel(fastmath=True, nrt=False)
 def shade_columns(
-    scene: Scene, view: View, goal_x: float, goal_y: float, optics: Optics, work: Workspace
+    scene: Scene, view: View, goal_x: float, goal_y: float, optics: Optics, palette: Palette, work: Workspace
 ) -> tuple[int, int]:
     """Turn each column's hits and the goal sphere into row events (and mortar line pixels); returns the
     columns the goal may be in."""
@@ -45,7 +45,7 @@ def shade_columns(
             r0, r1, j = pieces.first[p], pieces.last[p], pieces.hit[p]
             t = 1.0 / hits.inv_depth[c, j]
             look = appearance(hits.obj[c, j], t, optics.slopes[c], scene, work.frames, view, optics.column_slope)
-            last = emit_piece(c, r0, r1, t, hits.inv_depth[c, j] * inv_tv, look, optics, events, last)
+            last = emit_piece(c, r0, r1, t, hits.inv_depth[c, j] * inv_tv, look, optics, palette, events, last)
             if r1 + 1 < hgt and (p + 1 == n_pc or pieces.first[p + 1] != r1 + 1):
                 last = emit(events, c, r1 + 1, 0, last)  # back to floor or background
         if g0 <= c <= g1:
@@ -90,28 +90,37 @@ def _on_line(q: float, w: float) -> bool:
 
 @kernel(fastmath=True, nrt=False, inline=True)
 def emit_piece(
-    c: int, r0: int, r1: int, t: float, inv: float, look: Look, optics: Optics, events: Events, last: int
+    c: int,
+    r0: int,
+    r1: int,
+    t: float,
+    inv: float,
+    look: Look,
+    optics: Optics,
+    palette: Palette,
+    events: Events,
+    last: int,
 ) -> int:
     """Emit rows r0..r1 of one hit at depth ``t``: its side face, and the plain shaded top or bottom face beside
     it. ``inv`` = 1 / (t tan(vfov / 2)): image height y per metre of height at that depth."""
     m, mount_h, z0, z1 = look.material, optics.mount_height, look.z0, look.z1
     hgt = optics.row_heights.shape[0]
     rs = 0.5 * hgt * inv  # rows per metre of height
-    inv_step = optics.palette.inv_period_z[m] * t * optics.tan_half_vfov * (2.0 / hgt)  # courses per row
+    inv_step = palette.inv_period_z[m] * t * optics.tan_half_vfov * (2.0 / hgt)  # courses per row
     face = Face(rs, inv_step, 0.5 * hgt - 0.5 + mount_h * rs)
     fade = max(1.0 - FALLOFF * t, MIN_DISTANCE_SHADE)
     shade = look.light * fade
     if z0 <= mount_h <= z1:  # no top or bottom face in view: all rows are the side face
-        return emit_face(c, r0, r1, face, look, shade, optics.palette, events, last)
+        return emit_face(c, r0, r1, face, look, shade, palette, events, last)
     ft, fb = row_span((z0 - mount_h) * inv, (z1 - mount_h) * inv, hgt)
     if r0 >= ft and r1 <= fb:
-        return emit_face(c, r0, r1, face, look, shade, optics.palette, events, last)
-    cap = packed(optics.palette.base, m, (AMBIENT + (DIFFUSE * LIGHT_Z if z1 < mount_h else 0.0)) * fade)
+        return emit_face(c, r0, r1, face, look, shade, palette, events, last)
+    cap = packed(palette.base, m, (AMBIENT + (DIFFUSE * LIGHT_Z if z1 < mount_h else 0.0)) * fade)
     if r0 < ft:
         last = emit(events, c, r0, cap, last)
     ft, fb = max(ft, r0), min(fb, r1)
     if ft <= fb:
-        last = emit_face(c, ft, fb, face, look, shade, optics.palette, events, last)
+        last = emit_face(c, ft, fb, face, look, shade, palette, events, last)
     if r1 > fb:
         last = emit(events, c, max(r0, fb + 1), cap, last)
     return last
