@@ -37,18 +37,29 @@ def render_camera(
         out = np.empty(shape, dtype=np.uint8)
     elif out.shape != shape or out.dtype != np.uint8 or not out.flags.c_contiguous:
         raise ValueError(f"out must be a C-contiguous uint8 array of shape {shape}, got {out.dtype} {out.shape}")
-    scene = Scene(geometry.segments, geometry.segment_material, geometry.circles, geometry.circle_material)
+    scene = (geometry.segments, geometry.segment_material, geometry.circles, geometry.circle_material)
     store = storage(len(geometry.segments), len(geometry.circles), config.height, config.width)
-    _render(scene, poses, goals, optics_of(config), store, out)
+    # Plain tuples cross into the kernel, which names them: numba dispatches a NamedTuple argument about 1 us
+    # slower than a tuple of the same fields.
+    _render(scene, poses, goals, tuple(optics_of(config)), tuple(store), out)
     return out
 
 
 @kernel(fastmath=True, nrt=False)
 def _render(
-    scene: Scene, poses: np.ndarray, goals: np.ndarray, optics: Optics, store: Storage, out: np.ndarray
+    scene_fields: tuple,
+    poses: np.ndarray,
+    goals: np.ndarray,
+    optics_fields: tuple,
+    store_fields: tuple,
+    out: np.ndarray,
 ) -> None:
-    """Render ``out[i]`` for each pose: collect hits, turn columns into row events, sweep the rows."""
-    work, palette = carve(store), palette_of(optics.colours, optics.patterns)
+    """Render ``out[i]`` for each pose: collect hits, turn columns into row events, sweep the rows.
+
+    ``scene_fields``, ``optics_fields`` and ``store_fields`` are the fields of a :class:`Scene`, an
+    :class:`Optics` and a :class:`Storage`."""
+    scene, optics = Scene(*scene_fields), Optics(*optics_fields)
+    work, palette = carve(Storage(*store_fields)), palette_of(optics.colours, optics.patterns)
     for i in range(out.shape[0]):
         fx, fy = math.cos(poses[i, 2]), math.sin(poses[i, 2])
         view = View(poses[i, 0] + optics.mount_offset * fx, poses[i, 1] + optics.mount_offset * fy, fx, fy)
