@@ -124,6 +124,29 @@ class RayTables(NamedTuple):
     cos_elevation: np.ndarray
 
 
+class Scan(NamedTuple):
+    """One scan in progress, as the per-obstacle kernels update it."""
+
+    x: float
+    """Sensor origin, world frame [m]."""
+    y: float
+    yaw: float
+    """Heading [rad]."""
+    height: float
+    """Sensor height above the floor [m]."""
+    azimuth: np.ndarray
+    """Azimuths relative to the heading (A,) [rad]."""
+    dir_x: np.ndarray
+    """World-frame unit direction of each azimuth (A,)."""
+    dir_y: np.ndarray
+    tan_elevation: np.ndarray
+    """tan of the beam elevations (E,)."""
+    s_lo: np.ndarray
+    """Per beam, the nearest horizontal distance a return may have (E,) [m]."""
+    best: np.ndarray
+    """Nearest horizontal distance hit so far per azimuth and beam (A, E) [m]."""
+
+
 class Mount(NamedTuple):
     """Where the sensor sits and the band of ranges it returns [m]."""
 
@@ -225,10 +248,11 @@ def _cast_scans(poses, boxes, circles, rays, mount, out):
             for e in range(n_el):
                 s_floor = height / -tan_el[e] if tan_el[e] < 0.0 else np.inf
                 best[a, e] = s_floor if s_floor > s_lo[e] else np.inf
+        scan = Scan(ox, oy, yaw, height, az, dir_x, dir_y, tan_el, s_lo, best)
         for b in range(boxes.shape[0]):
-            _box_hits(boxes[b], ox, oy, yaw, height, az, dir_x, dir_y, tan_el, s_lo, best)
+            _box_hits(boxes[b], scan)
         for c in range(circles.shape[0]):
-            _circle_hits(circles[c], ox, oy, yaw, height, az, dir_x, dir_y, tan_el, s_lo, best)
+            _circle_hits(circles[c], scan)
         for a in range(n_az):
             for e in range(n_el):
                 p = a * n_el + e
@@ -288,7 +312,9 @@ def _update_beams(s_in, s_out, a, z_lo, z_hi, s_lo, best):
 
 
 @kernel()
-def _box_hits(box, ox, oy, yaw, height, az, dir_x, dir_y, tan_el, s_lo, best):
+def _box_hits(box, scan):
+    ox, oy, yaw, height, az, dir_x, dir_y = scan.x, scan.y, scan.yaw, scan.height, scan.azimuth, scan.dir_x, scan.dir_y
+    tan_el, s_lo, best = scan.tan_elevation, scan.s_lo, scan.best
     cx, cy, c, s, hl, ht, z0, z1 = box[0], box[1], box[2], box[3], box[4], box[5], box[6], box[7]
     z_lo, z_hi = _height_window(z0, z1, height, tan_el)
     lx, ly = (ox - cx) * c + (oy - cy) * s, -(ox - cx) * s + (oy - cy) * c  # origin in the box frame
@@ -323,7 +349,9 @@ def _slab(p0, d, half, s_in, s_out):
 
 
 @kernel()
-def _circle_hits(circle, ox, oy, yaw, height, az, dir_x, dir_y, tan_el, s_lo, best):
+def _circle_hits(circle, scan):
+    ox, oy, yaw, height, az, dir_x, dir_y = scan.x, scan.y, scan.yaw, scan.height, scan.azimuth, scan.dir_x, scan.dir_y
+    tan_el, s_lo, best = scan.tan_elevation, scan.s_lo, scan.best
     cx, cy, r, z0, z1 = circle[0], circle[1], circle[2], circle[3], circle[4]
     z_lo, z_hi = _height_window(z0, z1, height, tan_el)
     qx, qy = ox - cx, oy - cy

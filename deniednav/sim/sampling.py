@@ -13,7 +13,7 @@ import numpy as np
 
 from deniednav.jit import kernel
 from deniednav.sim.geometry import compile_map
-from deniednav.sim.maps import Map
+from deniednav.sim.map_data import Map
 from deniednav.sim.rng import uniform
 
 MAX_TRIES = 100_000

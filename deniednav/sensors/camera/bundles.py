@@ -75,7 +75,7 @@ class Face(NamedTuple):
 class Hits(NamedTuple):
     """Per column, the hits a ray meets, nearest first."""
 
-    count: np.ndarray
+    n: np.ndarray
     """Hits per column (W,)."""
     inv_depth: np.ndarray
     """1 / depth of each hit (W, MAX_HITS)."""

@@ -45,7 +45,7 @@ def circle_columns(f: float, lat: float, r: float, pw: float, wid: int) -> tuple
 def insert(c: int, w: float, o: int, hits: Hits) -> None:
     """Insert a hit (inverse depth, object) into column ``c``'s list, nearest first; a full list drops the
     farthest."""
-    cnt, col_w, col_o = hits.count, hits.inv_depth, hits.obj
+    cnt, col_w, col_o = hits.n, hits.inv_depth, hits.obj
     j = cnt[c]
     if j == MAX_HITS:
         if w <= col_w[c, j - 1]:

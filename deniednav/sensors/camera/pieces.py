@@ -103,7 +103,7 @@ def visible_pieces(c: int, scene: Scene, view: View, optics: Optics, hits: Hits,
     mount_h, inv_tv, k = optics.mount_height, 1.0 / optics.tan_half_vfov, optics.slopes[c]
     hgt, lows, highs, w_out = optics.row_heights.shape[0], pieces.cover_lo, pieces.cover_hi, pieces.exit_w
     n_pc, n_cov, top, bottom = 0, -1, hgt, -1  # n_cov < 0: still one run
-    for j in range(hits.count[c]):  # near to far
+    for j in range(hits.n[c]):  # near to far
         w, o = hits.inv_depth[c, j], hits.obj[c, j]
         z0, z1 = heights(o, scene)
         w_out[j] = w

@@ -63,7 +63,7 @@ def _render(
     for i in range(out.shape[0]):
         fx, fy = math.cos(poses[i, 2]), math.sin(poses[i, 2])
         view = View(poses[i, 0] + optics.mount_offset * fx, poses[i, 1] + optics.mount_offset * fy, fx, fy)
-        work.hits.count[:] = 0
+        work.hits.n[:] = 0
         collect_segments(scene, view, optics, work.hits, work.frames)
         collect_circles(scene, view, optics, work.hits, work.frames)
         work.events.counts[:] = 0
