@@ -18,9 +18,8 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from deniednav.envs.frame import Frame, ZoneView
-from deniednav.sensors.camera import MATERIAL_COLOURS
 from deniednav.sensors.kinds import Sensor
-from deniednav.sim.maps import MATERIALS, Map
+from deniednav.sim.map_data import MATERIAL_COLOURS, MATERIALS, Map
 
 LIDAR_ZONE_COLOUR = "#d62728"  # translucent red
 GOAL_ZONE_COLOUR = "#CC79A7"
