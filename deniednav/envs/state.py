@@ -90,6 +90,11 @@ class BatchState:
     def num_envs(self) -> int:
         return len(self.poses)
 
+    def robots(self) -> tuple[np.ndarray, ...]:
+        """The fields of a :class:`~deniednav.envs.task.Robots` (the arrays the task kernels reset and judge), as
+        the plain tuple those kernels take."""
+        return (self.poses, self.goals, self.wheels, self.prev_actions, self.steps, self.outcome)
+
     def subset(self, rows: np.ndarray) -> BatchState:
         """A copy of the ``rows`` (indices or a bool mask), as a state of their own."""
         arrays = {f.name: getattr(self, f.name)[rows] for f in _ROW_FIELDS}

@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import math
 from enum import IntEnum
+from typing import NamedTuple
 
 import numpy as np
 
 from deniednav.jit import kernel
 from deniednav.sim.rng import uniform
-from deniednav.sim.sampling import sample_free_point
+from deniednav.sim.sampling import Region, sample_free_point
 
 
 class Outcome(IntEnum):
@@ -25,65 +26,98 @@ class Outcome(IntEnum):
     """``max_steps`` passed without either (truncated)."""
 
 
+class GoalRule(NamedTuple):
+    """Where goals go: drawn at random, or the static ``position``."""
+
+    random: bool
+    position: np.ndarray
+    """The static goal ``x, y`` [m]."""
+    min_distance: float
+    """How far a random goal keeps from its anchor [m]."""
+    radius: float
+    """The goal radius [m]: a sampled spawn keeps this far from a static goal."""
+
+
+class Robots(NamedTuple):
+    """The per-environment arrays an episode start resets and a step judges (rows of the batch state)."""
+
+    poses: np.ndarray
+    goals: np.ndarray
+    wheels: np.ndarray
+    prev_actions: np.ndarray
+    steps: np.ndarray
+    outcome: np.ndarray
+
+
+class Rules(NamedTuple):
+    """How a step is judged."""
+
+    goal_radius: float
+    max_steps: int
+    step_penalty: float
+
+
+class Judged(NamedTuple):
+    """What judging a step writes, besides the robots' outcome and step count."""
+
+    dist: np.ndarray
+    angle: np.ndarray
+    reward: np.ndarray
+    terminated: np.ndarray
+    truncated: np.ndarray
+
+
+# The kernels called from Python take plain tuples of these bundles' fields and name them inside: numba
+# dispatches a tuple faster than a NamedTuple of the same fields.
+
+
 @kernel()
 def sample_episodes(
     mask: np.ndarray,
     stream: np.ndarray,
-    bounds: np.ndarray,
-    keep_in: np.ndarray,
-    keepout: np.ndarray,
-    clearance: float,
-    boxes: np.ndarray,
-    circles: np.ndarray,
+    region_fields: tuple,
     spawn_pose: np.ndarray,
-    random_goal: bool,
-    goal_position: np.ndarray,
-    goal_min_distance: float,
-    goal_radius: float,
+    goal_fields: tuple,
     anchors: np.ndarray,
-    poses: np.ndarray,
-    goals: np.ndarray,
-    wheels: np.ndarray,
-    prev_actions: np.ndarray,
-    steps: np.ndarray,
-    outcome: np.ndarray,
+    robot_fields: tuple,
 ) -> bool:
     """Start a new episode in every masked environment, in place: spawn and goal drawn from its episode stream,
-    wheels stopped, previous action, step count and outcome zeroed.
+    wheels stopped, previous action, step count and outcome zeroed. The tuples are the fields of a
+    :class:`~deniednav.sim.sampling.Region`, a :class:`GoalRule` and :class:`Robots`.
 
     ``spawn_pose`` is ``x, y, yaw`` or NaNs to sample. Draw order per environment: spawn point, yaw, goal.
-    A random goal keeps ``goal_min_distance`` from its anchor: ``anchors[i]`` (the previous episode's final
+    A random goal keeps ``goal.min_distance`` from its anchor: ``anchors[i]`` (the previous episode's final
     position, the reference's rule), or the new spawn where that row is NaN. A sampled spawn keeps at least
-    ``goal_radius`` from a static goal, so no static-goal episode starts solved. Returns False if sampling failed.
+    ``goal.radius`` from a static goal, so no static-goal episode starts solved. Returns False if sampling failed.
     """
+    region, goal, robots = Region(*region_fields), GoalRule(*goal_fields), Robots(*robot_fields)
     sampled_spawn = math.isnan(spawn_pose[0])
     for i in range(mask.shape[0]):
         if not mask[i]:
             continue
         if sampled_spawn:
-            if random_goal:
+            if goal.random:
                 ax, ay, dmin = 0.0, 0.0, 0.0
             else:
-                ax, ay, dmin = goal_position[0], goal_position[1], goal_radius
-            x, y = sample_free_point(stream, i, bounds, keep_in, keepout, clearance, boxes, circles, ax, ay, dmin)
+                ax, ay, dmin = goal.position[0], goal.position[1], goal.radius
+            x, y = sample_free_point(stream, i, region, ax, ay, dmin)
             yaw = uniform(stream, i, -math.pi, math.pi)
         else:
             x, y, yaw = spawn_pose[0], spawn_pose[1], spawn_pose[2]
         if math.isnan(x):
             return False
-        poses[i, 0], poses[i, 1], poses[i, 2] = x, y, yaw
-        wheels[i, 0], wheels[i, 1], prev_actions[i, 0], prev_actions[i, 1] = 0.0, 0.0, 0.0, 0.0
-        steps[i], outcome[i] = 0, 0
-        if random_goal:
+        robots.poses[i, 0], robots.poses[i, 1], robots.poses[i, 2] = x, y, yaw
+        robots.wheels[i, 0], robots.wheels[i, 1] = 0.0, 0.0
+        robots.prev_actions[i, 0], robots.prev_actions[i, 1] = 0.0, 0.0
+        robots.steps[i], robots.outcome[i] = 0, 0
+        if goal.random:
             ax, ay = (x, y) if math.isnan(anchors[i, 0]) else (anchors[i, 0], anchors[i, 1])
-            gx, gy = sample_free_point(
-                stream, i, bounds, keep_in, keepout, clearance, boxes, circles, ax, ay, goal_min_distance
-            )
+            gx, gy = sample_free_point(stream, i, region, ax, ay, goal.min_distance)
             if math.isnan(gx):
                 return False
-            goals[i, 0], goals[i, 1] = gx, gy
+            robots.goals[i, 0], robots.goals[i, 1] = gx, gy
         else:
-            goals[i, 0], goals[i, 1] = goal_position[0], goal_position[1]
+            robots.goals[i, 0], robots.goals[i, 1] = goal.position[0], goal.position[1]
     return True
 
 
@@ -98,40 +132,28 @@ def goal_vector(poses: np.ndarray, goals: np.ndarray, dist: np.ndarray, angle: n
 
 @kernel()
 def judge_step(
-    active: np.ndarray,
-    actions: np.ndarray,
-    prev_actions: np.ndarray,
-    poses: np.ndarray,
-    goals: np.ndarray,
-    collided: np.ndarray,
-    steps: np.ndarray,
-    goal_radius: float,
-    max_steps: int,
-    step_penalty: float,
-    dist: np.ndarray,
-    angle: np.ndarray,
-    outcome: np.ndarray,
-    reward: np.ndarray,
-    terminated: np.ndarray,
-    truncated: np.ndarray,
+    active: np.ndarray, actions: np.ndarray, collided: np.ndarray, robot_fields: tuple, rules: tuple, out: tuple
 ) -> None:
-    """Goal vector, outcome and reward of the step just taken by every active environment, in place.
+    """Goal vector, outcome and reward of the step just taken by every active environment, in place. The tuples
+    are the fields of :class:`Robots`, :class:`Rules` and :class:`Judged`.
 
     Goal first, then collision, then timeout. Active environments remember their (clipped) action.
     """
-    goal_vector(poses, goals, dist, angle)
+    robots, rule, judged = Robots(*robot_fields), Rules(*rules), Judged(*out)
+    outcome, reward, terminated, truncated = robots.outcome, judged.reward, judged.terminated, judged.truncated
+    goal_vector(robots.poses, robots.goals, judged.dist, judged.angle)
     for i in range(active.shape[0]):
         if not active[i]:
             outcome[i], reward[i], terminated[i], truncated[i] = 0, 0.0, False, False
             continue
-        prev_actions[i, 0] = min(max(actions[i, 0], 0.0), 1.0)
-        prev_actions[i, 1] = min(max(actions[i, 1], -1.0), 1.0)
-        steps[i] += 1
-        if dist[i] < goal_radius:
+        robots.prev_actions[i, 0] = min(max(actions[i, 0], 0.0), 1.0)
+        robots.prev_actions[i, 1] = min(max(actions[i, 1], -1.0), 1.0)
+        robots.steps[i] += 1
+        if judged.dist[i] < rule.goal_radius:
             outcome[i], reward[i], terminated[i], truncated[i] = 1, 1.0, True, False
         elif collided[i]:
             outcome[i], reward[i], terminated[i], truncated[i] = 2, -1.0, True, False
-        elif steps[i] >= max_steps:
-            outcome[i], reward[i], terminated[i], truncated[i] = 3, step_penalty, False, True
+        elif robots.steps[i] >= rule.max_steps:
+            outcome[i], reward[i], terminated[i], truncated[i] = 3, rule.step_penalty, False, True
         else:
-            outcome[i], reward[i], terminated[i], truncated[i] = 0, step_penalty, False, False
+            outcome[i], reward[i], terminated[i], truncated[i] = 0, rule.step_penalty, False, False

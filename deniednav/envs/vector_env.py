@@ -145,10 +145,8 @@ class DeniedNavVectorEnv(VectorEnv):
         if c.goal_reference == "previous_pose":
             previous = mask & s.has_previous
             anchors[previous] = s.poses[previous, :2]
-        region = (r.bounds, r.keep_in, r.keepout, r.clearance, r.boxes, r.circles)
-        goal = (c.goal == "random", self.world.goal_position, c.goal_min_distance, c.goal_radius, anchors)
-        robots = (s.poses, s.goals, s.wheels, s.prev_actions, s.steps, s.outcome)
-        return bool(sample_episodes(mask, s.episode_stream, *region, self.world.spawn, *goal, *robots))
+        goal = (c.goal == "random", self.world.goal_position, c.goal_min_distance, c.goal_radius)
+        return bool(sample_episodes(mask, s.episode_stream, r.fields(), self.world.spawn, goal, anchors, s.robots()))
 
     def _sampling_failure(self) -> str:
         c = self.config
@@ -182,9 +180,8 @@ class DeniedNavVectorEnv(VectorEnv):
         terminated = np.empty(self.num_envs, dtype=np.bool_)
         truncated = np.empty(self.num_envs, dtype=np.bool_)
         c = self.config
-        task = (c.goal_radius, c.max_steps, c.step_penalty)
-        judged = (s.dist, s.angle, s.outcome, reward, terminated, truncated)
-        judge_step(active, a, s.prev_actions, s.poses, s.goals, collided, s.steps, *task, *judged)
+        rules = (c.goal_radius, c.max_steps, c.step_penalty)
+        judge_step(active, a, collided, s.robots(), rules, (s.dist, s.angle, reward, terminated, truncated))
         done = terminated | truncated
         coverage = cover(w, s, k)
         obs = self._observe(s, coverage, k.index, record=k.all, fresh=fresh)

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -22,6 +23,17 @@ MAX_TRIES = 100_000
 class SamplingError(ValueError):
     """No spawn or goal point that keeps the task's distances was found on a map in ``MAX_TRIES`` draws; the
     message names the map and the requirement."""
+
+
+class Region(NamedTuple):
+    """A :class:`SamplingRegion` as the kernels see it (a struct of its arrays, in the same order)."""
+
+    bounds: np.ndarray
+    keep_in: np.ndarray
+    keepout: np.ndarray
+    clearance: float
+    boxes: np.ndarray
+    circles: np.ndarray
 
 
 @dataclass(frozen=True, eq=False)
@@ -51,59 +63,52 @@ class SamplingRegion:
             circles=g.circles,
         )
 
+    def fields(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, float, np.ndarray, np.ndarray]:
+        """The fields of its :class:`Region`, as a plain tuple: what a kernel called from Python takes (numba
+        dispatches a tuple faster than a NamedTuple) and names again inside."""
+        return (self.bounds, self.keep_in, self.keepout, self.clearance, self.boxes, self.circles)
+
+    def region(self) -> Region:
+        """The kernels' view of it."""
+        return Region(*self.fields())
+
 
 @kernel()
-def is_free(
-    x: float,
-    y: float,
-    keep_in: np.ndarray,
-    keepout: np.ndarray,
-    clearance: float,
-    boxes: np.ndarray,
-    circles: np.ndarray,
-) -> bool:
-    if x < keep_in[0] or x > keep_in[1] or y < keep_in[2] or y > keep_in[3]:
+def is_free(x: float, y: float, region: Region) -> bool:
+    """Whether ``(x, y)`` lies inside the keep-in rectangle, outside every keep-out rectangle and at least the
+    clearance from every obstacle (no obstacle check when the clearance is negative: a keep-out list)."""
+    r = region
+    if x < r.keep_in[0] or x > r.keep_in[1] or y < r.keep_in[2] or y > r.keep_in[3]:
         return False
-    for k in range(keepout.shape[0]):
-        if keepout[k, 0] < x < keepout[k, 1] and keepout[k, 2] < y < keepout[k, 3]:
+    for k in range(r.keepout.shape[0]):
+        if r.keepout[k, 0] < x < r.keepout[k, 1] and r.keepout[k, 2] < y < r.keepout[k, 3]:
             return False
-    if clearance < 0.0:
+    if r.clearance < 0.0:
         return True
-    for k in range(boxes.shape[0]):
-        dx, dy = x - boxes[k, 0], y - boxes[k, 1]
-        lx = abs(dx * boxes[k, 2] + dy * boxes[k, 3]) - boxes[k, 4]
-        ly = abs(-dx * boxes[k, 3] + dy * boxes[k, 2]) - boxes[k, 5]
-        if math.hypot(max(lx, 0.0), max(ly, 0.0)) < clearance:
+    for k in range(r.boxes.shape[0]):
+        dx, dy = x - r.boxes[k, 0], y - r.boxes[k, 1]
+        lx = abs(dx * r.boxes[k, 2] + dy * r.boxes[k, 3]) - r.boxes[k, 4]
+        ly = abs(-dx * r.boxes[k, 3] + dy * r.boxes[k, 2]) - r.boxes[k, 5]
+        if math.hypot(max(lx, 0.0), max(ly, 0.0)) < r.clearance:
             return False
-    for k in range(circles.shape[0]):
-        if math.hypot(x - circles[k, 0], y - circles[k, 1]) - circles[k, 2] < clearance:
+    for k in range(r.circles.shape[0]):
+        if math.hypot(x - r.circles[k, 0], y - r.circles[k, 1]) - r.circles[k, 2] < r.clearance:
             return False
     return True
 
 
 @kernel()
 def sample_free_point(
-    stream: np.ndarray,
-    i: int,
-    bounds: np.ndarray,
-    keep_in: np.ndarray,
-    keepout: np.ndarray,
-    clearance: float,
-    boxes: np.ndarray,
-    circles: np.ndarray,
-    away_x: float,
-    away_y: float,
-    min_dist: float,
+    stream: np.ndarray, i: int, region: Region, away_x: float, away_y: float, min_dist: float
 ) -> tuple[float, float]:
     """A free point at least ``min_dist`` from ``(away_x, away_y)``, drawn from stream ``i``.
 
     Returns NaNs if none is found in ``MAX_TRIES`` draws (the caller raises).
     """
+    bounds = region.bounds
     for _ in range(MAX_TRIES):
         x = uniform(stream, i, bounds[0], bounds[1])
         y = uniform(stream, i, bounds[2], bounds[3])
-        if math.hypot(x - away_x, y - away_y) >= min_dist and is_free(
-            x, y, keep_in, keepout, clearance, boxes, circles
-        ):
+        if math.hypot(x - away_x, y - away_y) >= min_dist and is_free(x, y, region):
             return x, y
     return math.nan, math.nan

@@ -17,9 +17,7 @@ def test_numba_test_agrees_with_the_reference_free_points(m):
     r = SamplingRegion.from_map(m)
     xs, ys = np.meshgrid(np.linspace(-5.2, 5.2, 105), np.linspace(-5.2, 5.2, 105))
     xs, ys = xs.ravel(), ys.ravel()
-    fast = np.array(
-        [is_free(x, y, r.keep_in, r.keepout, r.clearance, r.boxes, r.circles) for x, y in zip(xs, ys, strict=True)]
-    )
+    fast = np.array([is_free(x, y, r.region()) for x, y in zip(xs, ys, strict=True)])
     expected = free_points(m, xs, ys)
     assert 0 < expected.sum() < len(xs)
     assert np.array_equal(fast, expected)
@@ -29,7 +27,5 @@ def test_sampled_point_keeps_its_distance():
     r = SamplingRegion.from_map(load_map("td3"))
     stream = np.arange(200, dtype=np.uint64)
     for i in range(200):
-        x, y = sample_free_point(
-            stream, i, r.bounds, r.keep_in, r.keepout, r.clearance, r.boxes, r.circles, 1.0, 1.0, 4.0
-        )
+        x, y = sample_free_point(stream, i, r.region(), 1.0, 1.0, 4.0)
         assert np.hypot(x - 1.0, y - 1.0) >= 4.0 and free_points(load_map("td3"), np.array([x]), np.array([y]))[0]
