@@ -59,7 +59,7 @@ ARMS: dict[str, tuple[str, ...]] = {
     # the dt calibration: the reference profile at the neighbouring steps (fidelity_lengths.py reads their lengths)
     "ppo-cpu-reference-dt0.3": (*PPO_CPU, *REFERENCE, "--dt", "0.3"),
     "ppo-cpu-reference-dt0.5": (*PPO_CPU, *REFERENCE, "--dt", "0.5"),
-}  # fmt: skip
+}
 
 
 def run_seed(arm: str, seed: int, out: Path) -> str:
@@ -70,14 +70,45 @@ def run_seed(arm: str, seed: int, out: Path) -> str:
     start = time.perf_counter()
     with log.open("a") as f:
         if not (run / "final_model.zip").is_file():
-            train = ["deniednav", "train", *ARMS[arm], "--modality", "lidar", "--seed", str(seed), "--threads", "1",
-                     "--no-progress", "--eval-every", "50000", "--out", str(run), "--force"]  # fmt: skip
+            train = [
+                "deniednav",
+                "train",
+                *ARMS[arm],
+                "--modality",
+                "lidar",
+                "--seed",
+                str(seed),
+                "--threads",
+                "1",
+                "--no-progress",
+                "--eval-every",
+                "50000",
+                "--out",
+                str(run),
+                "--force",
+            ]
             subprocess.run(train, stdout=f, stderr=subprocess.STDOUT, check=True)
         trained = time.perf_counter() - start
         if not (results / "summary.csv").is_file():
-            evaluate = ["deniednav", "evaluate", str(run), "--zones", *ZONES, "--episodes", "100", "--repeats", "5",
-                        "--threads", "1", "--no-progress", "--out", str(results), "--force",
-                        "--policy-id", f"{arm}-s{seed}"]  # fmt: skip
+            evaluate = [
+                "deniednav",
+                "evaluate",
+                str(run),
+                "--zones",
+                *ZONES,
+                "--episodes",
+                "100",
+                "--repeats",
+                "5",
+                "--threads",
+                "1",
+                "--no-progress",
+                "--out",
+                str(results),
+                "--force",
+                "--policy-id",
+                f"{arm}-s{seed}",
+            ]
             subprocess.run(evaluate, stdout=f, stderr=subprocess.STDOUT, check=True)
     return f"{arm} seed {seed}: trained in {trained:.0f} s, done in {time.perf_counter() - start:.0f} s"
 

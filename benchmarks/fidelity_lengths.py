@@ -35,8 +35,9 @@ REFERENCE = "camera static goal in the reference: successes of about 4 to 36 ste
 class Greedy:
     """Turn towards the goal at up to 1 rad/s, driving at full speed once it lies within 60 degrees ahead."""
 
-    def predict(self, observation: Any, state: Any = None, episode_start: Any = None,
-                deterministic: bool = True) -> tuple[np.ndarray, Any]:  # fmt: skip
+    def predict(
+        self, observation: Any, state: Any = None, episode_start: Any = None, deterministic: bool = True
+    ) -> tuple[np.ndarray, Any]:
         angle = np.asarray(observation)[:, 1] * 2.0 * math.pi - math.pi
         w = np.clip(2.0 * angle, -1.0, 1.0)
         v = np.clip(np.cos(angle) * 2.0 - 1.0, 0.0, 1.0)
@@ -58,8 +59,7 @@ def describe(ok: np.ndarray, success: float) -> dict[str, Any]:
     """Quantiles of successful lengths and their share in the reference's 9 to 20 step band."""
     q = np.percentile(ok, [5, 25, 50, 75, 95]).round(1).tolist() if len(ok) else []
     share = round(float(np.mean((ok >= 9) & (ok <= 20))), 3) if len(ok) else None
-    return {"success": round(success, 3), "successes": int(len(ok)), "p5_p25_median_p75_p95": q,
-            "share_9_to_20": share}  # fmt: skip
+    return {"success": round(success, 3), "successes": int(len(ok)), "p5_p25_median_p75_p95": q, "share_9_to_20": share}
 
 
 def main() -> None:
@@ -77,8 +77,15 @@ def main() -> None:
     from deniednav.training.run_dir import RunDir
 
     torch.set_num_threads(1)
-    rows = [{"driver": "greedy", "dt": dt, "goal": "static", **describe(*successful_lengths(Greedy(), dt, a.episodes,
-             "static"))} for dt in a.dts]  # fmt: skip
+    rows = [
+        {
+            "driver": "greedy",
+            "dt": dt,
+            "goal": "static",
+            **describe(*successful_lengths(Greedy(), dt, a.episodes, "static")),
+        }
+        for dt in a.dts
+    ]
     pooled: dict[float, list[tuple[np.ndarray, float]]] = {}
     for run in a.runs:
         config = TrainConfig.load(Path(run) / "config.yaml")
@@ -88,8 +95,14 @@ def main() -> None:
         rows.append({"driver": str(run), "dt": config.env.dt, "goal": "static", **describe(ok, success)})
     for dt, results in sorted(pooled.items()):  # every run of one dt together: the seeds' pooled lengths
         ok = np.concatenate([r[0] for r in results])
-        rows.append({"driver": f"{len(results)} runs pooled", "dt": dt, "goal": "static",
-                     **describe(ok, float(np.mean([r[1] for r in results])))})  # fmt: skip
+        rows.append(
+            {
+                "driver": f"{len(results)} runs pooled",
+                "dt": dt,
+                "goal": "static",
+                **describe(ok, float(np.mean([r[1] for r in results]))),
+            }
+        )
     print(REFERENCE)
     for row in rows:
         print(json.dumps(row))

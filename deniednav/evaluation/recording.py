@@ -25,9 +25,15 @@ END_MS = 1500
 
 
 def record_episodes(
-    policy: Policy, info: PolicyInfo, spec: EvalSpec, out: Path | str, episodes: int = 3, zone: float = 3.0,
-    repeat: int = 0, progress: bool = True,
-) -> tuple[Path, int]:  # fmt: skip
+    policy: Policy,
+    info: PolicyInfo,
+    spec: EvalSpec,
+    out: Path | str,
+    episodes: int = 3,
+    zone: float = 3.0,
+    repeat: int = 0,
+    progress: bool = True,
+) -> tuple[Path, int]:
     """Drive episodes ``0 .. episodes-1`` of ``spec``'s repeat ``repeat`` at zone size ``zone`` and write them as
     a GIF: one frame at the spawn and one after every step. Returns the file and its number of frames."""
     out = Path(out)
@@ -52,8 +58,9 @@ def record_episodes(
             durations.append(END_MS if outcome != Outcome.NONE else frame_ms)
             if outcome != Outcome.NONE:
                 break
-            actions, state = policy.predict(to_sb3_obs(obs), state=state, episode_start=start,
-                                            deterministic=spec.deterministic)  # fmt: skip
+            actions, state = policy.predict(
+                to_sb3_obs(obs), state=state, episode_start=start, deterministic=spec.deterministic
+            )
             obs, _, terminated, truncated, step_info = env.step(actions)
             start = np.zeros(1, dtype=np.bool_)
             path.append(env.state.poses[0, :2].copy())

@@ -101,9 +101,14 @@ def run_episodes(
 
 
 def rollout(
-    policy: Policy, config: EnvConfig, seeds: Sequence[int], num_envs: int = 16, deterministic: bool = True,
-    record_steps: bool = False, progress: Callable[[int], object] | None = None,
-) -> EpisodeResults:  # fmt: skip
+    policy: Policy,
+    config: EnvConfig,
+    seeds: Sequence[int],
+    num_envs: int = 16,
+    deterministic: bool = True,
+    record_steps: bool = False,
+    progress: Callable[[int], object] | None = None,
+) -> EpisodeResults:
     """Run one episode per reset seed with ``policy`` on ``config`` and return what happened in each.
 
     Episode ``j`` runs in environment ``j % num_envs``. ``progress(k)`` is called as ``k`` more episodes end.
@@ -175,8 +180,9 @@ class _Accumulator:
         self.goal_center[rows] = state.centers[Sensor.GOAL][mask]
         self.last_xy[rows] = state.poses[mask, :2]
 
-    def step(self, current: np.ndarray, running: np.ndarray, actions: np.ndarray, reward: np.ndarray,
-             info: dict[str, Any]) -> None:  # fmt: skip
+    def step(
+        self, current: np.ndarray, running: np.ndarray, actions: np.ndarray, reward: np.ndarray, info: dict[str, Any]
+    ) -> None:
         rows = current[running]
         xy = info["position"][running]
         self.returns[rows] += reward[running]
@@ -189,12 +195,22 @@ class _Accumulator:
         self.in_camera[rows] += in_camera
         self.in_goal[rows] += in_goal
         if self.steps is not None:
-            self.steps.append({
-                "episode": rows, "step": self.lengths[rows].copy(), "x": xy[:, 0], "y": xy[:, 1],
-                "yaw": info["yaw"][running], "v": actions[running, 0], "w": actions[running, 1],
-                "reward": reward[running], "in_lidar_zone": in_lidar.copy(), "in_camera_zone": in_camera.copy(),
-                "in_goal_zone": in_goal.copy(), "dist_to_goal": info["dist_to_goal"][running],
-            })  # fmt: skip
+            self.steps.append(
+                {
+                    "episode": rows,
+                    "step": self.lengths[rows].copy(),
+                    "x": xy[:, 0],
+                    "y": xy[:, 1],
+                    "yaw": info["yaw"][running],
+                    "v": actions[running, 0],
+                    "w": actions[running, 1],
+                    "reward": reward[running],
+                    "in_lidar_zone": in_lidar.copy(),
+                    "in_camera_zone": in_camera.copy(),
+                    "in_goal_zone": in_goal.copy(),
+                    "dist_to_goal": info["dist_to_goal"][running],
+                }
+            )
 
     def finish(self, current: np.ndarray, done: np.ndarray, info: dict[str, Any]) -> None:
         rows = current[done]
@@ -209,10 +225,22 @@ class _Accumulator:
             order = np.lexsort((columns["step"], columns["episode"]))  # episode by episode, step by step
             trajectory = StepRecords(**{k: v[order] for k, v in columns.items()})
         return EpisodeResults(
-            self.outcome, self.returns, self.lengths, seeds, self.spawn, self.goal, self.lidar_center,
-            self.camera_center, self.goal_center, self.path_length, self.in_lidar, self.in_camera, self.in_goal,
-            self.collision_in_zone, trajectory,
-        )  # fmt: skip
+            self.outcome,
+            self.returns,
+            self.lengths,
+            seeds,
+            self.spawn,
+            self.goal,
+            self.lidar_center,
+            self.camera_center,
+            self.goal_center,
+            self.path_length,
+            self.in_lidar,
+            self.in_camera,
+            self.in_goal,
+            self.collision_in_zone,
+            trajectory,
+        )
 
 
 def _merge(obs: Any, fresh: Any, mask: np.ndarray) -> Any:
