@@ -16,6 +16,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import NamedTuple
 
 import numpy as np
 
@@ -104,6 +105,28 @@ def fast_atan2(y: float, x: float) -> float:
     return -r if y < 0.0 else r
 
 
+class Rays(NamedTuple):
+    """The Lidar's rays, relative to its heading."""
+
+    cos: np.ndarray
+    """(R,) cosine of each ray's angle, right to left."""
+    sin: np.ndarray
+    """(R,) sine of each ray's angle."""
+    fov: float
+    """Field of view [rad]."""
+
+
+class Eye(NamedTuple):
+    """Where the Lidar is and where it looks, for one robot."""
+
+    x: float
+    y: float
+    cos: float
+    """Cosine of the heading."""
+    sin: float
+    """Sine of the heading."""
+
+
 @kernel(fastmath=True)
 def _cast(
     segs: np.ndarray,
@@ -116,71 +139,99 @@ def _cast(
     mount: float,
     out: np.ndarray,
 ) -> None:
-    # Rays keep the inverse of their nearest hit (largest 1/t): one division per segment, not per ray.
-    # Endpoint angles come from fast_atan2; a ray within 2e-6 rad of a segment's end may be counted in or
-    # out, which moves a reading by less than 0.1 mm at these ranges.
-    n = ray_c.shape[0]
-    n_sec = out.shape[1]
-    per = n // n_sec
-    inv = np.empty(n)
-    half = 0.5 * fov
+    """Sector ranges of each pose into ``out``: every ray's nearest hit on a segment or a circle, then the
+    minimum per sector.
+
+    Rays keep the inverse of their nearest hit (largest 1/t): one division per segment, not per ray.
+    """
+    rays = Rays(ray_c, ray_s, fov)
+    inv = np.empty(ray_c.shape[0])
     for i in range(poses.shape[0]):
         c, s = math.cos(poses[i, 2]), math.sin(poses[i, 2])
-        sx, sy = poses[i, 0] + mount * c, poses[i, 1] + mount * s
+        eye = Eye(poses[i, 0] + mount * c, poses[i, 1] + mount * s, c, s)
         inv[:] = 1.0 / max_range
-        for k in range(segs.shape[0]):
-            # Back-face culling: an edge facing away is hidden behind its box's front edges.
-            if (sx - segs[k, 0]) * segs[k, 4] + (sy - segs[k, 1]) * segs[k, 5] <= 0.0:
-                continue
-            # Endpoints in the sensor frame (x forward, y left).
-            dax, day = segs[k, 0] - sx, segs[k, 1] - sy
-            dbx, dby = segs[k, 2] - sx, segs[k, 3] - sy
-            ax, ay = c * dax + s * day, -s * dax + c * day
-            bx, by = c * dbx + s * dby, -s * dbx + c * dby
-            if half <= 0.5 * math.pi and ax <= 0.0 and bx <= 0.0:
-                continue  # entirely behind a field of view of at most 180 degrees
-            ta, tb = fast_atan2(ay, ax), fast_atan2(by, bx)
-            d = tb - ta
-            if d > math.pi:
-                d -= 2.0 * math.pi
-            elif d < -math.pi:
-                d += 2.0 * math.pi
-            lo = ta if d >= 0 else tb
-            hi = lo + abs(d)
-            ex, ey = bx - ax, by - ay
-            inv_num = 1.0 / (ax * ey - ay * ex)  # t = (a x e) / (dir x e)
-            i0, i1 = _ray_interval(lo, hi, fov, n)
+        _segment_hits(segs, eye, rays, inv)
+        _circle_hits(circles, eye, rays, inv)
+        _sector_minima(inv, out[i])
+
+
+@kernel(fastmath=True, inline=True)
+def _segment_hits(segs: np.ndarray, eye: Eye, rays: Rays, inv: np.ndarray) -> None:
+    """Raise each ray's inverse range to that of its nearest hit on a box edge.
+
+    Endpoint angles come from fast_atan2; a ray within 2e-6 rad of a segment's end may be counted in or out,
+    which moves a reading by less than 0.1 mm at these ranges.
+    """
+    c, s, sx, sy = eye.cos, eye.sin, eye.x, eye.y
+    fov, n = rays.fov, rays.cos.shape[0]
+    half = 0.5 * fov
+    for k in range(segs.shape[0]):
+        # Back-face culling: an edge facing away is hidden behind its box's front edges.
+        if (sx - segs[k, 0]) * segs[k, 4] + (sy - segs[k, 1]) * segs[k, 5] <= 0.0:
+            continue
+        # Endpoints in the sensor frame (x forward, y left).
+        dax, day = segs[k, 0] - sx, segs[k, 1] - sy
+        dbx, dby = segs[k, 2] - sx, segs[k, 3] - sy
+        ax, ay = c * dax + s * day, -s * dax + c * day
+        bx, by = c * dbx + s * dby, -s * dbx + c * dby
+        if half <= 0.5 * math.pi and ax <= 0.0 and bx <= 0.0:
+            continue  # entirely behind a field of view of at most 180 degrees
+        ta, tb = fast_atan2(ay, ax), fast_atan2(by, bx)
+        d = tb - ta
+        if d > math.pi:
+            d -= 2.0 * math.pi
+        elif d < -math.pi:
+            d += 2.0 * math.pi
+        lo = ta if d >= 0 else tb
+        hi = lo + abs(d)
+        ex, ey = bx - ax, by - ay
+        inv_num = 1.0 / (ax * ey - ay * ex)  # t = (a x e) / (dir x e)
+        i0, i1 = _ray_interval(lo, hi, fov, n)
+        for r in range(i0, i1 + 1):
+            inv[r] = max(inv[r], (rays.cos[r] * ey - rays.sin[r] * ex) * inv_num)
+        if hi > math.pi:  # the interval wraps past +pi
+            i0, i1 = _ray_interval(lo - 2.0 * math.pi, hi - 2.0 * math.pi, fov, n)
             for r in range(i0, i1 + 1):
-                inv[r] = max(inv[r], (ray_c[r] * ey - ray_s[r] * ex) * inv_num)
-            if hi > math.pi:  # the interval wraps past +pi
-                i0, i1 = _ray_interval(lo - 2.0 * math.pi, hi - 2.0 * math.pi, fov, n)
-                for r in range(i0, i1 + 1):
-                    inv[r] = max(inv[r], (ray_c[r] * ey - ray_s[r] * ex) * inv_num)
-        for k in range(circles.shape[0]):
-            dcx, dcy = circles[k, 0] - sx, circles[k, 1] - sy
-            px, py = c * dcx + s * dcy, -s * dcx + c * dcy
-            rad = circles[k, 2]
-            d2 = px * px + py * py
-            if d2 <= rad * rad:
-                inv[:] = np.inf  # sensor inside an obstacle: everything is at zero range
-                continue
-            if half <= 0.5 * math.pi and px <= -rad:
-                continue
-            centre, spread = math.atan2(py, px), math.asin(rad / math.sqrt(d2))
-            for shift in (0.0, -2.0 * math.pi, 2.0 * math.pi):
-                i0, i1 = _ray_interval(centre - spread + shift, centre + spread + shift, fov, n)
-                for r in range(i0, i1 + 1):
-                    b = ray_c[r] * px + ray_s[r] * py
-                    disc = b * b - (d2 - rad * rad)
-                    if disc >= 0.0:
-                        t = b - math.sqrt(disc)
-                        if t > 0.0:
-                            inv[r] = max(inv[r], 1.0 / t)
-        for j in range(n_sec):
-            m = 0.0
-            for r in range(j * per, (j + 1) * per):
-                m = max(m, inv[r])
-            out[i, j] = 1.0 / m
+                inv[r] = max(inv[r], (rays.cos[r] * ey - rays.sin[r] * ex) * inv_num)
+
+
+@kernel(fastmath=True, inline=True)
+def _circle_hits(circles: np.ndarray, eye: Eye, rays: Rays, inv: np.ndarray) -> None:
+    """Raise each ray's inverse range to that of its nearest hit on a cylinder (infinite inside one)."""
+    c, s, sx, sy = eye.cos, eye.sin, eye.x, eye.y
+    fov, n = rays.fov, rays.cos.shape[0]
+    half = 0.5 * fov
+    for k in range(circles.shape[0]):
+        dcx, dcy = circles[k, 0] - sx, circles[k, 1] - sy
+        px, py = c * dcx + s * dcy, -s * dcx + c * dcy
+        rad = circles[k, 2]
+        d2 = px * px + py * py
+        if d2 <= rad * rad:
+            inv[:] = np.inf  # sensor inside an obstacle: everything is at zero range
+            continue
+        if half <= 0.5 * math.pi and px <= -rad:
+            continue
+        centre, spread = math.atan2(py, px), math.asin(rad / math.sqrt(d2))
+        for shift in (0.0, -2.0 * math.pi, 2.0 * math.pi):
+            i0, i1 = _ray_interval(centre - spread + shift, centre + spread + shift, fov, n)
+            for r in range(i0, i1 + 1):
+                b = rays.cos[r] * px + rays.sin[r] * py
+                disc = b * b - (d2 - rad * rad)
+                if disc >= 0.0:
+                    t = b - math.sqrt(disc)
+                    if t > 0.0:
+                        inv[r] = max(inv[r], 1.0 / t)
+
+
+@kernel(fastmath=True, inline=True)
+def _sector_minima(inv: np.ndarray, row: np.ndarray) -> None:
+    """Each sector's range: the nearest of its rays (the largest inverse range)."""
+    per = inv.shape[0] // row.shape[0]
+    for j in range(row.shape[0]):
+        m = 0.0
+        for r in range(j * per, (j + 1) * per):
+            m = max(m, inv[r])
+        row[j] = 1.0 / m
 
 
 def add_range_noise(
