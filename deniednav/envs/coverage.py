@@ -15,15 +15,17 @@ from deniednav.sensors.kinds import SENSORS, Sensor
 class Coverage(NamedTuple):
     """Per sensor, which rows are inside one of its zones, and the severity of its effect there."""
 
-    inside: dict[Sensor, np.ndarray]
-    """Inside the square zone or any further zone; ``constants.none`` (shared, read-only) for a zoneless sensor."""
-    severity: dict[Sensor, np.ndarray]
+    inside: dict[str, np.ndarray]
+    """Inside the square zone or any further zone; ``constants.none`` (shared, read-only) for a zoneless sensor.
+    Keyed by :class:`~deniednav.sensors.kinds.Sensor` (a ``str``: its plain name finds the same entry)."""
+    severity: dict[str, np.ndarray]
     """How strongly the graded effect acts (see :attr:`~deniednav.envs.observations.Denied.severity`)."""
 
 
 def cover(world: World, state: BatchState, constants: BatchConstants) -> Coverage:
     """The coverage of every sensor for the batch's poses and episode times."""
-    inside, severity = {}, {}
+    inside: dict[str, np.ndarray] = {}
+    severity: dict[str, np.ndarray] = {}
     for sensor in SENSORS:
         inside[sensor], severity[sensor] = _sensor_coverage(world, state, constants, sensor)
     return Coverage(inside, severity)

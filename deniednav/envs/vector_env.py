@@ -240,9 +240,7 @@ class DeniedNavVectorEnv(VectorEnv):
         """Observations of the rows of ``part`` (environments ``envs``; the kernels advance its sensor streams in
         place); ``record`` marks the rows whose clean readings the memory keeps (a step, or the new episodes of a
         reset), ``fresh`` those starting an episode."""
-        flags = {str(sensor): coverage.inside[sensor] for sensor in SENSORS}
-        severity = {str(sensor): coverage.severity[sensor] for sensor in SENSORS}
-        denied = Denied(envs=envs, **flags, severity=severity, record=record, fresh=fresh)
+        denied = Denied(envs=envs, **coverage.inside, severity=coverage.severity, record=record, fresh=fresh)
         p, memory = part, self.memory
         return self.world.sensors.observe(
             p.poses, p.goals, p.prev_actions, p.dist, p.angle, denied, p.sensor_stream, memory

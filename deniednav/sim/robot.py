@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import NamedTuple
 
 import numpy as np
@@ -69,6 +70,17 @@ class _Body(NamedTuple):
     """Obstacle cylinders at body height (C, 5)."""
 
 
+@lru_cache(maxsize=64)
+def _bundles(dt: float, params: RobotParams, body: Geometry) -> tuple[tuple, tuple]:
+    """The fields of the step's :class:`_Drive` and :class:`_Body`, built once per (dt, robot, map): plain tuples
+    cross into the kernel, which names them (numba dispatches a NamedTuple argument slower, and building the
+    bundles every step cost a microsecond)."""
+    accel = params.max_wheel_accel if params.wheel_ramp else np.inf
+    drive = _Drive(dt, float(params.wheel_separation), float(accel))
+    disk = _Body(float(params.body_radius), float(params.body_offset), body.segments, body.circles)
+    return tuple(drive), tuple(disk)
+
+
 RAMP_SUBSTEPS = 4
 MIN_CHORDS = 2
 CHORD_ANGLE = 0.05
@@ -94,9 +106,7 @@ def advance_robots(
     collided = np.zeros(len(poses), dtype=np.bool_)
     if active is None:
         active = np.ones(len(poses), dtype=np.bool_)
-    accel = params.max_wheel_accel if params.wheel_ramp else np.inf
-    drive = _Drive(float(dt), float(params.wheel_separation), float(accel))
-    disk = _Body(float(params.body_radius), float(params.body_offset), body.segments, body.circles)
+    drive, disk = _bundles(float(dt), params, body)
     _advance(active, poses, wheels, np.ascontiguousarray(actions, dtype=np.float64), drive, disk, collided)
     return collided
 
@@ -170,10 +180,12 @@ def _advance(
     poses: np.ndarray,
     wheels: np.ndarray,
     actions: np.ndarray,
-    drive: _Drive,
-    body: _Body,
+    drive_fields: tuple,
+    body_fields: tuple,
     collided: np.ndarray,
 ) -> None:
+    """Move the active robots in place (the tuples are the fields of a :class:`_Drive` and a :class:`_Body`)."""
+    drive, body = _Drive(*drive_fields), _Body(*body_fields)
     dt, sep, accel = drive.dt, drive.separation, drive.max_accel
     radius, offset, segs, circles = body.radius, body.offset, body.segments, body.circles
     n_seg, n_circ = segs.shape[0], circles.shape[0]
