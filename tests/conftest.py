@@ -62,6 +62,13 @@ def is_slow(module: str, name: str) -> bool:
     return name in SLOW_TESTS.get(module, ())
 
 
+def pytest_configure(config: pytest.Config) -> None:
+    """A module the tables name must exist: a renamed or deleted test file would otherwise lose its marker."""
+    missing = [module for module in (*SLOW_MODULES, *SLOW_TESTS) if not (TESTS / module).is_file()]
+    if missing:
+        raise pytest.UsageError(f"tests/conftest.py names test modules that do not exist: {missing}")
+
+
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
     checked: set[str] = set()
     for item in items:

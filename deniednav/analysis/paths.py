@@ -12,9 +12,7 @@ from matplotlib.collections import LineCollection, PolyCollection
 from matplotlib.figure import Figure
 
 from deniednav.analysis.style import OUTCOME_COLOURS, OUTCOME_NAMES, new_figure, side_label, styled
-from deniednav.evaluation.records import SOURCE, steps_of
-from deniednav.sim.maps import MapError, load_map
-from deniednav.viz.topdown import (
+from deniednav.envs.render import (
     CAMERA_ZONE_COLOUR,
     GOAL_COLOUR,
     GOAL_ZONE_COLOUR,
@@ -22,6 +20,8 @@ from deniednav.viz.topdown import (
     draw_map,
     draw_zone,
 )
+from deniednav.evaluation.records import SOURCE, steps_of
+from deniednav.sim.maps import MapError, load_map
 
 PATH_COLOUR = "#3a3a3a"
 OUTCOME_MARKERS = {"SUCCESS": "o", "COLLISION": "o", "TIMEOUT": "X"}

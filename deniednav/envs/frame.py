@@ -15,7 +15,7 @@ from deniednav.envs.coverage import Coverage
 from deniednav.envs.state import BatchState
 from deniednav.envs.world import World
 from deniednav.sensors.kinds import SENSORS, Sensor
-from deniednav.sim.maps import Map
+from deniednav.sim.map_data import Map
 
 
 @dataclass(frozen=True)

@@ -96,7 +96,8 @@ class BatchState:
         return (self.poses, self.goals, self.wheels, self.prev_actions, self.steps, self.outcome)
 
     def subset(self, rows: np.ndarray) -> BatchState:
-        """A copy of the ``rows`` (indices or a bool mask), as a state of their own."""
+        """A copy of the ``rows`` (an index array or a bool mask: numpy copies on such indexing; a slice would give
+        views), as a state of their own."""
         arrays = {f.name: getattr(self, f.name)[rows] for f in _ROW_FIELDS}
         centers = {sensor: values[rows] for sensor, values in self.centers.items()}
         return BatchState(**arrays, centers=centers, zone_starts=self.zone_starts[:, rows])

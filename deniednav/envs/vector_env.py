@@ -65,7 +65,9 @@ class DeniedNavVectorEnv(VectorEnv):
         self.state = BatchState.zeros(self.num_envs, self.world.zone_center, len(self.config.zones))
         """Every environment's robot, episode, random streams and zone centres."""
         self.memory = self.world.sensors.memory(self.num_envs)
-        """The sensors' recent clean readings, for the ``freeze`` and ``delay`` effects."""
+        """The sensors' recent clean readings, for the ``freeze`` and ``delay`` effects. Per environment too, but
+        kept beside the state rather than in it: observing a subset addresses it by environment index
+        (``Denied.envs``), and only the rows ``record`` marks are pushed, so it needs no subset / assign."""
         names = {sensor: zones.denied_names for sensor, zones in self.world.zones.items()}
         self.constants = BatchConstants.build(self.num_envs, names)
         self.seeded = False

@@ -19,7 +19,8 @@ from deniednav.envs.config import EnvConfig
 from deniednav.envs.observations import Sensors
 from deniednav.sensors.kinds import SENSORS, Sensor
 from deniednav.sim.geometry import Geometry, compile_map, distance_to_geometry, free_points
-from deniednav.sim.maps import Map, load_map
+from deniednav.sim.map_data import Map
+from deniednav.sim.maps import load_map
 from deniednav.sim.robot import RobotParams
 from deniednav.sim.sampling import SamplingRegion
 

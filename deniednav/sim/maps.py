@@ -20,12 +20,7 @@ from deniednav.sim.map_data import MATERIALS, Box, Circle, Map, Rect
 
 __all__ = [
     "MAPS_DIR",
-    "MATERIALS",
-    "Box",
-    "Circle",
-    "Map",
     "MapError",
-    "Rect",
     "builtin_maps",
     "load_map",
     "parse_map",

@@ -8,9 +8,9 @@ from matplotlib.figure import Figure
 
 from deniednav.envs.frame import Frame
 from deniednav.envs.observations import GOAL_SCALE, IMAGE_KEY, VECTOR_KEY, VECTOR_SIZE
+from deniednav.envs.render import draw_frame, figure_to_array
 from deniednav.envs.task import Outcome
 from deniednav.sensors.kinds import Sensor
-from deniednav.viz.topdown import draw_frame, figure_to_array
 
 OUTCOME_TEXT = {
     Outcome.SUCCESS: ("goal reached", "#009E73"),

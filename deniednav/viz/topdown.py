@@ -1,9 +1,9 @@
 """Pictures of the world seen from above, alone (``render_mode="rgb_array"``) or beside the camera image.
 
 They draw a :class:`~deniednav.envs.frame.Frame`, the value the env hands out (``env.frame(i)``), never the env's
-state. The drawing functions live with the env (:mod:`deniednav.envs.render`, so that ``render()`` needs nothing
-above the envs layer) and are re-exported here; they take a matplotlib ``Axes`` so that the evaluation's path
-plots can reuse them.
+state. The drawing functions of a frame live with the env (:mod:`deniednav.envs.render`, so that ``render()``
+needs nothing above the envs layer); they take a matplotlib ``Axes``, so this overview, the agent frames and the
+evaluation's path plots reuse them.
 """
 
 from __future__ import annotations
@@ -20,45 +20,14 @@ matplotlib.use("Agg")  # headless by construction; a viewer that wants a window 
 import matplotlib.patches as mpatches
 from matplotlib.figure import Figure
 
-from deniednav.envs.render import (
-    CAMERA_ZONE_COLOUR,
-    GOAL_COLOUR,
-    GOAL_ZONE_COLOUR,
-    LIDAR_ZONE_COLOUR,
-    RAY_COLOUR,
-    draw_frame,
-    draw_lidar,
-    draw_map,
-    draw_robot,
-    draw_zone,
-    draw_zone_view,
-    figure_to_array,
-    material_colour,
-    render_frame,
-)
+from deniednav.envs.render import CAMERA_ZONE_COLOUR, GOAL_COLOUR, LIDAR_ZONE_COLOUR, RAY_COLOUR, draw_frame
 from deniednav.io import write_bytes_atomic
 from deniednav.sensors.kinds import Sensor
 
 if TYPE_CHECKING:
     from deniednav.envs.vector_env import DeniedNavVectorEnv
 
-__all__ = [
-    "CAMERA_ZONE_COLOUR",
-    "GOAL_COLOUR",
-    "GOAL_ZONE_COLOUR",
-    "LIDAR_ZONE_COLOUR",
-    "RAY_COLOUR",
-    "draw_frame",
-    "draw_lidar",
-    "draw_map",
-    "draw_robot",
-    "draw_zone",
-    "draw_zone_view",
-    "figure_to_array",
-    "material_colour",
-    "render_frame",
-    "render_overview",
-]
+__all__ = ["render_overview"]
 
 
 def render_overview(env: DeniedNavVectorEnv, path: str | Path, i: int = 0, title: str | None = None) -> Path:

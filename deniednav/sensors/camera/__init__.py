@@ -42,7 +42,6 @@ from deniednav.sensors.camera.config import (
     CameraConfig,
 )
 from deniednav.sensors.camera.render import render_camera
-from deniednav.sim.map_data import MATERIAL_COLOURS, MATERIAL_PATTERNS
 
 __all__ = [
     "AMBIENT",
@@ -52,8 +51,6 @@ __all__ = [
     "FLOOR_GREY",
     "GOAL_RGB",
     "LIGHT_DIRECTION",
-    "MATERIAL_COLOURS",
-    "MATERIAL_PATTERNS",
     "MAX_HITS",
     "MIN_DISTANCE_SHADE",
     "NEAR",
