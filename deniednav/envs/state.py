@@ -9,9 +9,11 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
+from deniednav.envs.task import Robots
 from deniednav.sensors.kinds import SENSORS, Sensor
 
 INFO_KEYS = (
@@ -90,10 +92,20 @@ class BatchState:
     def num_envs(self) -> int:
         return len(self.poses)
 
-    def robots(self) -> tuple[np.ndarray, ...]:
+    @cached_property
+    def robot_fields(self) -> tuple:
         """The fields of a :class:`~deniednav.envs.task.Robots` (the arrays the task kernels reset and judge), as
-        the plain tuple those kernels take."""
-        return (self.poses, self.goals, self.wheels, self.prev_actions, self.steps, self.outcome)
+        the plain tuple those kernels take; built once, as the arrays change in place, never the fields."""
+        return tuple(
+            Robots(
+                poses=self.poses,
+                goals=self.goals,
+                wheels=self.wheels,
+                prev_actions=self.prev_actions,
+                steps=self.steps,
+                outcome=self.outcome,
+            )
+        )
 
     def subset(self, rows: np.ndarray) -> BatchState:
         """A copy of the ``rows`` (an index array or a bool mask: numpy copies on such indexing; a slice would give

@@ -21,7 +21,7 @@ from deniednav.envs.docs import ENV_DOC
 from deniednav.envs.frame import Frame, make_frame
 from deniednav.envs.observations import Denied, observation_space
 from deniednav.envs.state import INFO_KEYS, BatchConstants, BatchState
-from deniednav.envs.task import goal_vector, judge_step, sample_episodes
+from deniednav.envs.task import GoalRule, Judged, goal_vector, judge_step, sample_episodes
 from deniednav.envs.world import World
 from deniednav.sensors.kinds import SENSORS, Sensor
 from deniednav.sim.rng import seed_streams
@@ -147,8 +147,14 @@ class DeniedNavVectorEnv(VectorEnv):
         if c.goal_reference == "previous_pose":
             previous = mask & s.has_previous
             anchors[previous] = s.poses[previous, :2]
-        goal = (c.goal == "random", self.world.goal_position, c.goal_min_distance, c.goal_radius)
-        return bool(sample_episodes(mask, s.episode_stream, r.fields(), self.world.spawn, goal, anchors, s.robots()))
+        goal = GoalRule(
+            random=c.goal == "random",
+            position=self.world.goal_position,
+            min_distance=c.goal_min_distance,
+            radius=c.goal_radius,
+        )
+        fields = (r.fields(), self.world.spawn, tuple(goal), anchors, s.robot_fields)
+        return bool(sample_episodes(mask, s.episode_stream, *fields))
 
     def _sampling_failure(self) -> str:
         c = self.config
@@ -181,9 +187,8 @@ class DeniedNavVectorEnv(VectorEnv):
         reward = np.empty(self.num_envs)
         terminated = np.empty(self.num_envs, dtype=np.bool_)
         truncated = np.empty(self.num_envs, dtype=np.bool_)
-        c = self.config
-        rules = (c.goal_radius, c.max_steps, c.step_penalty)
-        judge_step(active, a, collided, s.robots(), rules, (s.dist, s.angle, reward, terminated, truncated))
+        judged = Judged(dist=s.dist, angle=s.angle, reward=reward, terminated=terminated, truncated=truncated)
+        judge_step(active, a, collided, s.robot_fields, self.world.rule_fields, tuple(judged))
         done = terminated | truncated
         coverage = cover(w, s, k)
         obs = self._observe(s, coverage, k.index, record=k.all, fresh=fresh)

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -17,6 +18,7 @@ from deniednav.denial.registry import is_graded
 from deniednav.denial.shapes import Zone
 from deniednav.envs.config import EnvConfig
 from deniednav.envs.observations import Sensors
+from deniednav.envs.task import Rules
 from deniednav.sensors.kinds import SENSORS, Sensor
 from deniednav.sim.geometry import Geometry, compile_map, distance_to_geometry, free_points
 from deniednav.sim.map_data import Map
@@ -92,6 +94,12 @@ class World:
     def scaled(self, scale: float) -> World:
         """The same world with the square zones at ``scale`` (0 to 1) of their configured sides."""
         return dataclasses.replace(self, zones={s: _sensor_zones(self.config, s, scale) for s in SENSORS})
+
+    @cached_property
+    def rule_fields(self) -> tuple:
+        """The fields of the task's :class:`~deniednav.envs.task.Rules`, as the plain tuple ``judge_step`` takes."""
+        c = self.config
+        return tuple(Rules(goal_radius=c.goal_radius, max_steps=c.max_steps, step_penalty=c.step_penalty))
 
     def square_side(self, sensor: Sensor) -> float:
         """The side of the sensor's square zone now [m] (0: none)."""

@@ -63,14 +63,21 @@ class SamplingRegion:
             circles=g.circles,
         )
 
-    def fields(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, float, np.ndarray, np.ndarray]:
-        """The fields of its :class:`Region`, as a plain tuple: what a kernel called from Python takes (numba
-        dispatches a tuple faster than a NamedTuple) and names again inside."""
-        return (self.bounds, self.keep_in, self.keepout, self.clearance, self.boxes, self.circles)
-
     def region(self) -> Region:
         """The kernels' view of it."""
-        return Region(*self.fields())
+        return Region(
+            bounds=self.bounds,
+            keep_in=self.keep_in,
+            keepout=self.keepout,
+            clearance=self.clearance,
+            boxes=self.boxes,
+            circles=self.circles,
+        )
+
+    def fields(self) -> tuple:
+        """The fields of its :class:`Region`, as a plain tuple: what a kernel called from Python takes (numba
+        dispatches a tuple faster than a NamedTuple) and names again inside."""
+        return tuple(self.region())
 
 
 @kernel()
