@@ -5,12 +5,12 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from stable_baselines3 import PPO, TD3
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.noise import NormalActionNoise
 from stable_baselines3.common.vec_env import VecEnv
 
 from deniednav.agents.features import FusionExtractor, PaperCNN
+from deniednav.agents.lean import FUSED_ADAM, LeanPPO, LeanTD3
 from deniednav.agents.params import (
     SB3_ALGORITHMS,
     AlgoParams,
@@ -30,7 +30,8 @@ POLICIES = {
 
 
 def algorithm_class(algo: str) -> type[BaseAlgorithm]:
-    """The SB3 / sb3-contrib class of an algorithm name."""
+    """The SB3 / sb3-contrib class of an algorithm name: TD3 and PPO are the lean subclasses of
+    :mod:`deniednav.agents.lean` (SB3's updates, less overhead; they read and write SB3's model files)."""
     params_class(algo)  # names the known algorithms if this one is not
     if algo not in SB3_ALGORITHMS:
         raise ValueError(f"{algo!r} is not a Stable-Baselines3 algorithm (those are {list(SB3_ALGORITHMS)})")
@@ -38,7 +39,7 @@ def algorithm_class(algo: str) -> type[BaseAlgorithm]:
         from sb3_contrib import RecurrentPPO
 
         return RecurrentPPO
-    return TD3 if algo == "td3" else PPO
+    return LeanTD3 if algo == "td3" else LeanPPO
 
 
 def policy_kwargs(params: SB3Params, modality: str) -> dict[str, Any]:
@@ -51,6 +52,10 @@ def policy_kwargs(params: SB3Params, modality: str) -> dict[str, Any]:
         kwargs["features_extractor_class"] = PaperCNN
     elif modality == "fusion":
         kwargs["features_extractor_class"] = FusionExtractor
+    if isinstance(params, TD3Params):
+        kwargs["optimizer_kwargs"] = dict(FUSED_ADAM)
+    elif not isinstance(params, RecurrentPPOParams):  # SB3's ActorCriticPolicy default eps, kept
+        kwargs["optimizer_kwargs"] = {"eps": 1e-5, **FUSED_ADAM}
     if isinstance(params, RecurrentPPOParams):
         kwargs.update(
             lstm_hidden_size=params.lstm_hidden_size,

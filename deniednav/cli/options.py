@@ -33,11 +33,11 @@ SEED = integer_in(0, MAX_SEED)
 
 
 def set_threads(threads: int | None) -> None:
-    """PyTorch's CPU threads, when ``--threads`` was given (imports torch only then)."""
-    if threads is not None:
-        import torch
+    """PyTorch's CPU threads: ``--threads`` when given (warned about when it oversubscribes the free cores), else
+    the cores this job may use that other work does not keep busy (:mod:`deniednav.cores`)."""
+    from deniednav.cores import set_torch_threads
 
-        torch.set_num_threads(threads)
+    set_torch_threads(threads)
 
 
 def add_threads(p: argparse.ArgumentParser) -> None:
@@ -46,7 +46,8 @@ def add_threads(p: argparse.ArgumentParser) -> None:
         "--threads",
         type=integer_in(1, MAX_THREADS),
         default=None,
-        help=f"PyTorch CPU threads, 1 to {MAX_THREADS} (default: PyTorch's choice)",
+        help=f"PyTorch CPU threads, 1 to {MAX_THREADS} (default: this job's cores that other work does not keep "
+        "busy, at least 1; docs/performance.md)",
     )
 
 

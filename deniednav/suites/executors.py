@@ -13,11 +13,13 @@ import signal
 import socket
 import threading
 import time
+import warnings
 from multiprocessing.connection import Connection
 from multiprocessing.connection import wait as wait_for
 from multiprocessing.process import BaseProcess
 from typing import Any, Protocol
 
+from deniednav.cores import Cores, OversubscribedWarning, oversubscription, usable_cores
 from deniednav.suites.jobs import Job, JobResult
 
 EXECUTORS = ("local", "ray")
@@ -48,11 +50,6 @@ class Executor(Protocol):
         ...
 
 
-def available_cores() -> int:
-    """Cores this process may use."""
-    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
-
-
 def make_executor(
     name: str, root: str, jobs: list[Job], workers: int | None = None, address: str | None = None
 ) -> Executor:
@@ -64,7 +61,13 @@ def make_executor(
     if name == "local":
         if address is not None:
             raise ValueError("--address is for --executor ray; the local executor runs on this machine")
-        return LocalExecutor(root, workers or available_cores(), _local_gpus(jobs))
+        workers = workers or usable_cores()
+        threads = max((j.cpus for j in jobs), default=1)
+        side_by_side = max(1, min(workers, len(jobs)))
+        remedy = "run fewer jobs at once (--workers)"
+        if (message := oversubscription(threads, side_by_side, Cores(usable_cores(), 0), remedy)) is not None:
+            warnings.warn(message, OversubscribedWarning, stacklevel=2)
+        return LocalExecutor(root, workers, _local_gpus(jobs))
     if address is None:
         raise ValueError("--executor ray needs --address HOST:PORT of the cluster's head (or 'auto' on a node)")
     return RayExecutor(root, address, jobs, workers)
