@@ -2,6 +2,7 @@
 
 from typing import Any
 
+import deniednav.cores  # noqa: F401  (first: OMP_WAIT_POLICY=passive before PyTorch or numba load OpenMP)
 from deniednav.envs import DeniedNavEnv, DeniedNavVectorEnv, EnvConfig, Outcome
 from deniednav.envs.registration import ENV_IDS, register_envs
 from deniednav.sim.maps import load_map

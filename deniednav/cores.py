@@ -1,8 +1,10 @@
 """The CPU cores a job may use, and the PyTorch threads it picks from them.
 
-PyTorch's own default is a thread per physical core of the machine, whether or not something else runs on them.
-On a shared machine that is a trap: with the other of two cores busy, 7k TD3 steps took 107.7 s with PyTorch's
-default threads and 14.0 s with one thread (docs/performance.md, "Threads"). A deniednav job therefore counts
+PyTorch's own default is a thread per physical core of the machine, whether or not something else runs on them,
+and OpenMP's default lets a thread that waits spin on its core. On a shared machine that is a trap: with the other
+of two cores busy, TD3 trained 20x slower on two threads than on one (docs/performance.md, "Threads").
+``import deniednav`` therefore asks OpenMP to let waiting threads sleep (:func:`passive_waits`, unless
+``OMP_WAIT_POLICY`` is set already), which removes most of the penalty, and a deniednav job counts
 the cores it may use (its CPU affinity and its cgroup's CPU quota), takes away the cores other work keeps busy
 (the one-minute load average) and the cores its siblings take (``jobs`` side by side), and uses what is left,
 at least one thread. ``--threads`` overrides the choice; a choice that oversubscribes the cores is warned about.
@@ -17,6 +19,9 @@ import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
+WAIT_POLICY = "OMP_WAIT_POLICY"
+"""OpenMP's setting of what a waiting thread does: ``active`` spins, ``passive`` sleeps. Read once, when the
+OpenMP runtime loads (with PyTorch, or numba's OpenMP threading layer)."""
 CGROUP_CPU_MAX = Path("/sys/fs/cgroup/cpu.max")
 """cgroup v2's CPU quota of this process's group (``max 100000`` when none; a container's ``--cpus``)."""
 
@@ -38,6 +43,15 @@ class Cores:
     def free(self) -> int:
         """Cores left for this job and its siblings [-]."""
         return self.usable - self.busy
+
+
+def passive_waits() -> None:
+    """``OMP_WAIT_POLICY=passive`` unless the user set it: waiting OpenMP threads sleep instead of spinning on a
+    core another thread needs. It takes effect only if no OpenMP runtime has loaded yet in this process."""
+    os.environ.setdefault(WAIT_POLICY, "passive")
+
+
+passive_waits()  # at import: deniednav/__init__.py imports this module before anything that loads OpenMP
 
 
 def usable_cores() -> int:

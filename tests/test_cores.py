@@ -1,6 +1,9 @@
 """The thread default: a job's PyTorch threads are the cores it may use that other work leaves free, never more
 than those unless asked for, and an oversubscribing choice is warned about."""
 
+import os
+import subprocess
+import sys
 import warnings
 
 import pytest
@@ -90,3 +93,13 @@ def test_a_local_suite_warns_when_its_jobs_oversubscribe(monkeypatch, tmp_path):
         make_executor("local", str(tmp_path), jobs).close()  # two workers of one thread: fits
     with pytest.warns(OversubscribedWarning, match=r"1 PyTorch threads x 4 jobs side by side on 2 free"):
         make_executor("local", str(tmp_path), jobs, workers=4).close()
+
+
+@pytest.mark.parametrize(("given", "expected"), [(None, "passive"), ("active", "active")])
+def test_import_makes_waiting_openmp_threads_sleep_unless_told_otherwise(given, expected):
+    env = {k: v for k, v in os.environ.items() if k != "OMP_WAIT_POLICY"}
+    if given is not None:
+        env["OMP_WAIT_POLICY"] = given
+    code = "import os, deniednav; print(os.environ['OMP_WAIT_POLICY'])"
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == expected
