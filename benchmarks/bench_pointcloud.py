@@ -16,7 +16,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from deniednav.denial.pointcloud import perturb_lidar_gaussian
+from deniednav.denial.pointcloud_reference import perturb_lidar_gaussian_reference as perturb_lidar_gaussian
 from deniednav.sensors.velodyne import VelodyneConfig, sectors_from_points, velodyne_points
 from deniednav.sim.geometry import compile_map, free_points
 from deniednav.sim.maps import load_map

@@ -189,6 +189,11 @@ def gap_edges(n_sectors: int = 20, margin: float = 0.03) -> np.ndarray:
     return edges
 
 
+def scan_tables(config: VelodyneConfig) -> tuple[RayTables, Mount]:
+    """The ray tables and the mount of ``config``, as :func:`cast_ranges` takes them."""
+    return _ray_tables(config), Mount(config.mount_offset, config.mount_height, config.min_range, config.max_range)
+
+
 def velodyne_points(geometry: Geometry, poses: np.ndarray, config: VelodyneConfig) -> np.ndarray:
     """One scan per pose, as the Gazebo VLP-16 plugin would return it.
 
@@ -200,8 +205,8 @@ def velodyne_points(geometry: Geometry, poses: np.ndarray, config: VelodyneConfi
     if poses.ndim != 2 or poses.shape[1] != 3:
         raise ValueError(f"poses must have shape (K, 3) (x, y, yaw), got {poses.shape}")
     out = np.empty((poses.shape[0], config.n_points, 3), dtype=np.float64)
-    mount = Mount(config.mount_offset, config.mount_height, config.min_range, config.max_range)
-    _cast_scans(poses, geometry.boxes, geometry.circles, _ray_tables(config), mount, out)
+    rays, mount = scan_tables(config)
+    _cast_scans(poses, geometry.boxes, geometry.circles, rays, mount, out)
     return out
 
 
@@ -230,34 +235,18 @@ def sectors_from_points(points: np.ndarray, config: VelodyneConfig) -> np.ndarra
 
 @kernel()
 def _cast_scans(poses, boxes, circles, rays, mount, out):
-    az, cos_az, sin_az = rays.azimuth, rays.cos_azimuth, rays.sin_azimuth
-    tan_el, cos_el = rays.tan_elevation, rays.cos_elevation
-    offset, height, rmin, rmax = mount.offset, mount.height, mount.min_range, mount.max_range
-    n_az, n_el = az.shape[0], tan_el.shape[0]
+    cos_az, sin_az, tan_el = rays.cos_azimuth, rays.sin_azimuth, rays.tan_elevation
+    n_az, n_el = cos_az.shape[0], tan_el.shape[0]
     best = np.empty((n_az, n_el))
-    s_lo = rmin * cos_el
-    s_hi = rmax * cos_el
     dir_x = np.empty(n_az)
     dir_y = np.empty(n_az)
     for k in range(poses.shape[0]):
-        x, y, yaw = poses[k, 0], poses[k, 1], poses[k, 2]
-        ox, oy = x + offset * math.cos(yaw), y + offset * math.sin(yaw)
-        for a in range(n_az):
-            dir_x[a] = math.cos(yaw + az[a])
-            dir_y[a] = math.sin(yaw + az[a])
-            for e in range(n_el):
-                s_floor = height / -tan_el[e] if tan_el[e] < 0.0 else np.inf
-                best[a, e] = s_floor if s_floor > s_lo[e] else np.inf
-        scan = Scan(ox, oy, yaw, height, az, dir_x, dir_y, tan_el, s_lo, best)
-        for b in range(boxes.shape[0]):
-            _box_hits(boxes[b], scan)
-        for c in range(circles.shape[0]):
-            _circle_hits(circles[c], scan)
+        cast_ranges(poses[k], boxes, circles, rays, mount, best, dir_x, dir_y)
         for a in range(n_az):
             for e in range(n_el):
                 p = a * n_el + e
                 s = best[a, e]
-                if s < s_hi[e]:
+                if s < np.inf:
                     out[k, p, 0] = s * cos_az[a]
                     out[k, p, 1] = s * sin_az[a]
                     out[k, p, 2] = s * tan_el[e]
@@ -265,6 +254,35 @@ def _cast_scans(poses, boxes, circles, rays, mount, out):
                     out[k, p, 0] = np.nan
                     out[k, p, 1] = np.nan
                     out[k, p, 2] = np.nan
+
+
+@kernel()
+def cast_ranges(pose, boxes, circles, rays, mount, best, dir_x, dir_y):
+    """One scan from ``pose`` (x, y, yaw): ``best[a, e]`` (A, E) the horizontal distance of the return of azimuth a,
+    beam e [m], inf where the ray returns nothing (its point is ``best * (cos_az, sin_az, tan_el)``). ``dir_x``,
+    ``dir_y`` (A,) are scratch."""
+    az, tan_el, cos_el = rays.azimuth, rays.tan_elevation, rays.cos_elevation
+    offset, height, rmin, rmax = mount.offset, mount.height, mount.min_range, mount.max_range
+    n_az, n_el = az.shape[0], tan_el.shape[0]
+    s_lo = rmin * cos_el
+    s_hi = rmax * cos_el
+    x, y, yaw = pose[0], pose[1], pose[2]
+    ox, oy = x + offset * math.cos(yaw), y + offset * math.sin(yaw)
+    for a in range(n_az):
+        dir_x[a] = math.cos(yaw + az[a])
+        dir_y[a] = math.sin(yaw + az[a])
+        for e in range(n_el):
+            s_floor = height / -tan_el[e] if tan_el[e] < 0.0 else np.inf
+            best[a, e] = s_floor if s_floor > s_lo[e] else np.inf
+    scan = Scan(ox, oy, yaw, height, az, dir_x, dir_y, tan_el, s_lo, best)
+    for b in range(boxes.shape[0]):
+        _box_hits(boxes[b], scan)
+    for c in range(circles.shape[0]):
+        _circle_hits(circles[c], scan)
+    for a in range(n_az):
+        for e in range(n_el):
+            if not best[a, e] < s_hi[e]:
+                best[a, e] = np.inf
 
 
 @kernel()
@@ -419,3 +437,17 @@ def _sector_row(points, edges, drop_z, sector_max, row):
     row[:] = sector_max
     for p in range(points.shape[0]):
         _add_point(points[p, 0], points[p, 1], points[p, 2], edges, drop_z, c_min, d2_max, row)
+
+
+@kernel()
+def sectors_from_ranges(best, rays, edges, drop_z, sector_max, row):
+    """The reference callback on one scan of :func:`cast_ranges` (``best`` (A, E)), into ``row`` (n_sectors,): the
+    same numbers as :func:`sectors_from_points` on the scan's points."""
+    cos_az, sin_az, tan_el = rays.cos_azimuth, rays.sin_azimuth, rays.tan_elevation
+    c_min, d2_max = _skip_bounds(edges, sector_max)
+    row[:] = sector_max
+    for a in range(best.shape[0]):
+        for e in range(best.shape[1]):
+            s = best[a, e]
+            if s < np.inf:
+                _add_point(s * cos_az[a], s * sin_az[a], s * tan_el[e], edges, drop_z, c_min, d2_max, row)

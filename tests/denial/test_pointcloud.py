@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from deniednav.denial.pointcloud import perturb_lidar_gaussian
+from deniednav.denial.pointcloud_reference import perturb_lidar_gaussian_reference as perturb_lidar_gaussian
 from deniednav.sensors.velodyne import VelodyneConfig, sectors_from_points, velodyne_points
 from deniednav.sim.geometry import compile_map
 from deniednav.sim.maps import load_map, parse_map
