@@ -20,14 +20,24 @@ the readings have the reference's distribution, from different draws of the same
 from __future__ import annotations
 
 import math
+from functools import lru_cache
+from typing import NamedTuple
 
 import numpy as np
 
 from deniednav.denial.pointcloud_reference import check_arguments
 from deniednav.jit import kernel
 from deniednav.sensors.lidar import fast_atan2
-from deniednav.sensors.velodyne import VELODYNE, VelodyneConfig, cast_ranges, gap_edges, scan_tables
-from deniednav.sensors.velodyne import sectors_from_ranges
+from deniednav.sensors.velodyne import (
+    VELODYNE,
+    Mount,
+    RayTables,
+    VelodyneConfig,
+    gap_edges,
+    scan_tables,
+    sectors_from_ranges,
+)
+from deniednav.sensors.velodyne_azimuths import Beams, beam_tables, begin_scan, cast_azimuth
 from deniednav.sim.geometry import Geometry
 from deniednav.sim.rng import normal, uniform
 
@@ -36,9 +46,9 @@ __all__ = ["perturb_lidar_gaussian"]
 THIN_BELOW = 0.25
 """Points are thinned once the candidate probability ``m`` is below this (else drawn one by one) [-]."""
 
-_ORDER_STRIDE = 1213
-"""The points are visited in the order ``k * stride mod P`` (a prime not dividing P = 5760): early points spread
-over every azimuth, so the readings of all sectors fall together."""
+_AZIMUTH_STRIDE = 97
+"""The azimuths are visited in the order ``k * stride mod A`` (a prime not dividing A = 360): early points spread
+over every direction, so the readings of all sectors fall together."""
 
 
 def perturb_lidar_gaussian(
@@ -70,29 +80,86 @@ def perturb_lidar_gaussian(
     stds = np.full(rows.size, float(std)) if severity is None else std * np.asarray(severity, np.float64)[rows]
     rays, mount = scan_tables(config)
     edges = gap_edges(config.n_sectors, config.gap_margin)
+    boxes, circles = geometry.boxes, geometry.circles
+    n_obstacles = len(boxes) + len(circles)
+    scan = Scan(
+        boxes,
+        circles,
+        rays,
+        mount,
+        beam_tables(boxes, circles, rays, mount),
+        np.zeros((n_obstacles, 3)),
+        np.zeros((n_obstacles, 4), dtype=np.int64),
+        np.empty((config.n_azimuth, config.n_beams)),
+        np.zeros(config.n_azimuth, dtype=np.bool_),
+    )
     noisy = np.empty((rows.size, config.n_sectors), dtype=np.float64)
     bins = (edges, config.drop_z_below, config.sector_max)
-    _noisy_rows(poses, rows, stds, stream, geometry.boxes, geometry.circles, rays, mount, bins, noisy)
+    _noisy_rows(poses, rows, stds, stream, scan, bins, _wedges(edges), _order(config), noisy)
     out[rows] = noisy
     return out
 
 
+class Scan(NamedTuple):
+    """A scan cast one azimuth at a time (:mod:`deniednav.sensors.velodyne_azimuths`), and its scratch arrays."""
+
+    boxes: np.ndarray
+    circles: np.ndarray
+    rays: RayTables
+    mount: Mount
+    beams: Beams
+    frames: np.ndarray
+    """(O, 3) the obstacles' frames of :func:`begin_scan`."""
+    spans: np.ndarray
+    """(O, 4) their shadows' azimuth index spans."""
+    ranges: np.ndarray
+    """(A, E) horizontal range of each return, inf for none; valid where ``cast`` [m]."""
+    cast: np.ndarray
+    """(A,) whether the azimuth's ranges are cast for the current pose."""
+
+
+def _wedges(edges: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Per sector: cos and sin of its bisector's direction, tan and sin of its half-angle."""
+    mid, half = 0.5 * (edges[1:] + edges[:-1]), 0.5 * np.diff(edges)
+    return np.cos(mid), np.sin(mid), np.tan(half), np.sin(half)
+
+
+@lru_cache(maxsize=8)
+def _order(config: VelodyneConfig) -> tuple[np.ndarray, np.ndarray]:
+    """The order the points are visited in: point k is beam ``k % E`` of azimuth ``(k // E) * stride % A`` (early
+    points spread over every direction, so all sectors fall together; a scan's beams are cast together)."""
+    k = np.arange(config.n_points)
+    azimuth = (k // config.n_beams) * _AZIMUTH_STRIDE % config.n_azimuth
+    beam = k % config.n_beams
+    for table in (azimuth, beam):
+        table.flags.writeable = False
+    return azimuth, beam
+
+
 @kernel()
-def _noisy_rows(poses, rows, stds, stream, boxes, circles, rays, mount, bins, out):
+def _noisy_rows(poses, rows, stds, stream, scan, bins, wedges, order, out):
     edges, drop_z, sector_max = bins
-    n_az, n_el = rays.azimuth.shape[0], rays.tan_elevation.shape[0]
-    best = np.empty((n_az, n_el))
-    dir_x = np.empty(n_az)
-    dir_y = np.empty(n_az)
     d2 = np.empty(edges.shape[0] - 1)
     vol = np.empty(edges.shape[0] - 1)
     for r in range(rows.shape[0]):
         i = rows[r]
-        cast_ranges(poses[i], boxes, circles, rays, mount, best, dir_x, dir_y)
+        heading = begin_scan(poses[i], scan.boxes, scan.circles, scan.rays, scan.mount, scan.frames, scan.spans)
+        scan.cast[:] = False
         if stds[r] > 0.0:
-            _noisy_row(best, rays, stream, i, stds[r], bins, d2, vol, out[r])
+            _noisy_row(scan, heading, order, stream, i, stds[r], bins, wedges, d2, vol, out[r])
         else:
-            sectors_from_ranges(best, rays, edges, drop_z, sector_max, out[r])
+            for a in range(scan.cast.shape[0]):
+                _ranges(scan, heading, a)
+            sectors_from_ranges(scan.ranges, scan.rays, edges, drop_z, sector_max, out[r])
+
+
+@kernel(inline=True)
+def _ranges(scan, heading, a):
+    """Azimuth a's ranges (E,), cast on first use."""
+    if not scan.cast[a]:
+        cast_azimuth(a, heading, scan.boxes, scan.circles, scan.rays, scan.beams, scan.frames, scan.spans, scan.ranges[a])
+        scan.cast[a] = True
+    return scan.ranges[a]
 
 
 @kernel(inline=True)
@@ -114,87 +181,89 @@ def _set_sector(j, value2, edges, drop_z, d2, vol):
 
 
 @kernel()
-def _noisy_row(best, rays, stream, i, s, bins, d2, vol, row):
+def _noisy_row(scan, heading, order, stream, i, s, bins, wedges, d2, vol, row):
     edges, drop_z, sector_max = bins
-    n = d2.shape[0]
-    n_el = best.shape[1]
-    n_points = best.shape[0] * n_el
+    rays = scan.rays
+    n_points = order[0].shape[0]
     peak = (2.0 * math.pi * s * s) ** -1.5  # phi(0), the density's maximum
-    for j in range(n):
+    for j in range(d2.shape[0]):
         _set_sector(j, sector_max * sector_max, edges, drop_z, d2, vol)
+    total = vol.sum()
     k = 0
-    while k < n_points:
-        m = peak * vol.sum()
-        ray = (k * _ORDER_STRIDE) % n_points
-        a, e = ray // n_el, ray % n_el
-        if m >= THIN_BELOW:
-            if best[a, e] < np.inf:
-                _direct(best[a, e], a, e, rays, stream, i, s, edges, drop_z, d2, vol)
-            k += 1
-            continue
-        # Skip the points that are not candidates: each is one with probability m, independently.
-        gap = math.floor(math.log1p(-uniform(stream, i, 0.0, 1.0)) / math.log1p(-m))
+    while k < n_points and peak * total >= THIN_BELOW:  # drawn one by one
+        a, e = order[0][k], order[1][k]
+        sh = _ranges(scan, heading, a)[e]
+        k += 1
+        if sh < np.inf and _direct(sh, a, e, rays, stream, i, s, edges, drop_z, d2, vol):
+            total = vol.sum()
+    log_q = math.log(1.0 - peak * total)
+    while True:  # thinned: each point is a candidate with probability m, independently
+        gap = math.floor(math.log(1.0 - uniform(stream, i, 0.0, 1.0)) / log_q)
         if gap >= n_points - k:
             break
         k += gap
-        ray = (k * _ORDER_STRIDE) % n_points
-        a, e = ray // n_el, ray % n_el
+        a, e = order[0][k], order[1][k]
         k += 1
-        if best[a, e] < np.inf:
-            _thinned(best[a, e], a, e, rays, stream, i, s, m / peak, edges, drop_z, d2, vol)
-    for j in range(n):
+        sh = _ranges(scan, heading, a)[e]
+        if sh < np.inf and _thinned(sh, a, e, rays, stream, i, s, total, bins, wedges, d2, vol):
+            total = vol.sum()
+            log_q = math.log(1.0 - peak * total)
+    for j in range(d2.shape[0]):
         row[j] = math.sqrt(d2[j])
 
 
 @kernel(inline=True)
 def _direct(sh, a, e, rays, stream, i, s, edges, drop_z, d2, vol):
-    """Point (a, e) at horizontal distance sh, noise drawn axis by axis: a partial sum that already reaches the
-    largest reading stops the draws (the axes are independent, so skipping them keeps the law)."""
+    """Point (a, e) at horizontal distance sh with its noise drawn, binned as the reference does. True if it lowered
+    a sector."""
     n = d2.shape[0]
-    z = sh * rays.tan_elevation[e] + s * normal(stream, i)
-    if not z > drop_z:
-        return
-    bound = d2.max()
     x = sh * rays.cos_azimuth[a] + s * normal(stream, i)
-    if x * x + z * z >= bound:
-        return
     y = sh * rays.sin_azimuth[a] + s * normal(stream, i)
-    dist2 = x * x + y * y + z * z
-    if dist2 >= bound:
-        return
-    # The reference's binning (beta = acos(x / |(x, y)|) sign(y) = atan2(y, x)), as in its kernel.
+    z = sh * rays.tan_elevation[e] + s * normal(stream, i)
+    # Branch-free binning (beta = acos(x / |(x, y)|) sign(y) = atan2(y, x), as in the reference's kernel): these
+    # tests do not predict, and testing a partial sum to skip a draw costs more than the draw.
     beta = fast_atan2(y, x) if y != 0.0 else 0.0
-    if not (edges[0] <= beta < edges[n]):
-        return
+    keep = (z > drop_z) & (edges[0] <= beta) & (beta < edges[n])
     j = min(n - 1, max(0, int(math.floor((beta - edges[1]) / (edges[2] - edges[1]))) + 1))
     j = j - 1 if beta < edges[j] else j
     j = min(j + 1, n - 1) if beta >= edges[j + 1] else j
-    if dist2 < d2[j]:
+    dist2 = x * x + y * y + z * z
+    if keep & (dist2 < d2[j]):
         _set_sector(j, dist2, edges, drop_z, d2, vol)
+        return True
+    return False
 
 
 @kernel(inline=True)
-def _thinned(sh, a, e, rays, stream, i, s, total, edges, drop_z, d2, vol):
+def _thinned(sh, a, e, rays, stream, i, s, total, bins, wedges, d2, vol):
     """A candidate for point (a, e): a position uniform in D (``total`` its volume), kept with probability
-    phi(y - p) / phi(0)."""
+    phi(y - p) / phi(0). True if kept (it lowers a sector)."""
+    edges, drop_z = bins[0], bins[1]
     n = d2.shape[0]
     pick = uniform(stream, i, 0.0, total)
     j = 0
     while j < n - 1 and pick >= vol[j]:
         pick -= vol[j]
         j += 1
-    radius = math.sqrt(d2[j])
-    while True:  # uniform in sector j's wedge of the ball, above the z cut
-        rho = radius * uniform(stream, i, 0.0, 1.0) ** (1.0 / 3.0)
-        cos_polar = uniform(stream, i, -1.0, 1.0)
-        z = rho * cos_polar
-        if z > drop_z:
+    radius2 = d2[j]
+    radius = math.sqrt(radius2)
+    cos_mid, sin_mid, tan_half = wedges[0][j], wedges[1][j], wedges[2][j]
+    v_max = radius * wedges[3][j]
+    z_lo = max(drop_z, -radius)
+    while True:  # uniform in sector j's wedge of the ball above the z cut, by rejection from its bounding box
+        u = uniform(stream, i, 0.0, radius)  # along the wedge's bisector
+        v = uniform(stream, i, -v_max, v_max)  # across it
+        z = uniform(stream, i, z_lo, radius)
+        if abs(v) <= u * tan_half and u * u + v * v + z * z < radius2 and z > drop_z:
             break
-    beta = uniform(stream, i, edges[j], edges[j + 1])
-    h = rho * math.sqrt(max(0.0, 1.0 - cos_polar * cos_polar))
-    x, y = h * math.cos(beta), h * math.sin(beta)
+    x, y = u * cos_mid - v * sin_mid, u * sin_mid + v * cos_mid
     dx = x - sh * rays.cos_azimuth[a]
     dy = y - sh * rays.sin_azimuth[a]
     dz = z - sh * rays.tan_elevation[e]
-    if uniform(stream, i, 0.0, 1.0) < math.exp(-(dx * dx + dy * dy + dz * dz) / (2.0 * s * s)):
+    t = (dx * dx + dy * dy + dz * dz) / (2.0 * s * s)
+    w = uniform(stream, i, 0.0, 1.0)
+    # Kept with probability exp(-t): 1 - t <= exp(-t) <= 1 / (1 + t) decide most candidates without the exp.
+    if w < 1.0 - t or (w * (1.0 + t) < 1.0 and w < math.exp(-t)):
         _set_sector(j, x * x + y * y + z * z, edges, drop_z, d2, vol)
+        return True
+    return False

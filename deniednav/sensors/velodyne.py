@@ -267,13 +267,17 @@ def cast_ranges(pose, boxes, circles, rays, mount, best, dir_x, dir_y):
     s_lo = rmin * cos_el
     s_hi = rmax * cos_el
     x, y, yaw = pose[0], pose[1], pose[2]
-    ox, oy = x + offset * math.cos(yaw), y + offset * math.sin(yaw)
-    for a in range(n_az):
-        dir_x[a] = math.cos(yaw + az[a])
-        dir_y[a] = math.sin(yaw + az[a])
+    cos_yaw, sin_yaw = math.cos(yaw), math.sin(yaw)
+    ox, oy = x + offset * cos_yaw, y + offset * sin_yaw
+    floor = np.empty(n_el)  # the floor's hit per beam, the same for every azimuth
+    for e in range(n_el):
+        s_floor = height / -tan_el[e] if tan_el[e] < 0.0 else np.inf
+        floor[e] = s_floor if s_floor > s_lo[e] else np.inf
+    for a in range(n_az):  # cos and sin of yaw + azimuth by the angle-sum formulas
+        dir_x[a] = cos_yaw * rays.cos_azimuth[a] - sin_yaw * rays.sin_azimuth[a]
+        dir_y[a] = sin_yaw * rays.cos_azimuth[a] + cos_yaw * rays.sin_azimuth[a]
         for e in range(n_el):
-            s_floor = height / -tan_el[e] if tan_el[e] < 0.0 else np.inf
-            best[a, e] = s_floor if s_floor > s_lo[e] else np.inf
+            best[a, e] = floor[e]
     scan = Scan(ox, oy, yaw, height, az, dir_x, dir_y, tan_el, s_lo, best)
     for b in range(boxes.shape[0]):
         _box_hits(boxes[b], scan)
@@ -323,10 +327,10 @@ def _wrap(angle):
 
 @kernel(inline=True)
 def _update_beams(s_in, s_out, a, z_lo, z_hi, s_lo, best):
-    for e in range(best.shape[1]):
+    for e in range(best.shape[1]):  # branch-free: the beams' tests do not predict
         enter = max(s_in, z_lo[e])
-        if enter <= min(s_out, z_hi[e]) and enter > s_lo[e] and enter < best[a, e]:
-            best[a, e] = enter
+        ok = (enter <= min(s_out, z_hi[e])) & (enter > s_lo[e])
+        best[a, e] = min(best[a, e], enter if ok else np.inf)
 
 
 @kernel()
