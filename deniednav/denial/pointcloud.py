@@ -39,11 +39,12 @@ from deniednav.sensors.velodyne import (
 )
 from deniednav.sensors.velodyne_azimuths import Beams, beam_tables, begin_scan, cast_azimuth
 from deniednav.sim.geometry import Geometry
-from deniednav.sim.rng import normal, uniform
+from deniednav.sim.rng import normal_inlined as normal
+from deniednav.sim.rng import uniform_inlined as uniform
 
 __all__ = ["perturb_lidar_gaussian"]
 
-THIN_BELOW = 0.25
+THIN_BELOW = 0.5
 """Points are thinned once the candidate probability ``m`` is below this (else drawn one by one) [-]."""
 
 _AZIMUTH_STRIDE = 97
@@ -79,23 +80,22 @@ def perturb_lidar_gaussian(
         return out
     stds = np.full(rows.size, float(std)) if severity is None else std * np.asarray(severity, np.float64)[rows]
     rays, mount = scan_tables(config)
-    edges = gap_edges(config.n_sectors, config.gap_margin)
-    boxes, circles = geometry.boxes, geometry.circles
-    n_obstacles = len(boxes) + len(circles)
-    scan = Scan(
-        boxes,
-        circles,
+    noisy = np.empty((rows.size, config.n_sectors), dtype=np.float64)
+    bins = (gap_edges(config.n_sectors, config.gap_margin), config.drop_z_below, config.sector_max)
+    geo = (geometry.boxes, geometry.circles)
+    _noisy_rows(
+        poses,
+        rows,
+        stds,
+        stream,
+        geo,
         rays,
         mount,
-        beam_tables(boxes, circles, rays, mount),
-        np.zeros((n_obstacles, 3)),
-        np.zeros((n_obstacles, 4), dtype=np.int64),
-        np.empty((config.n_azimuth, config.n_beams)),
-        np.zeros(config.n_azimuth, dtype=np.bool_),
+        bins,
+        _wedges(config.n_sectors, config.gap_margin),
+        _order(config),
+        noisy,
     )
-    noisy = np.empty((rows.size, config.n_sectors), dtype=np.float64)
-    bins = (edges, config.drop_z_below, config.sector_max)
-    _noisy_rows(poses, rows, stds, stream, scan, bins, _wedges(edges), _order(config), noisy)
     out[rows] = noisy
     return out
 
@@ -118,8 +118,10 @@ class Scan(NamedTuple):
     """(A,) whether the azimuth's ranges are cast for the current pose."""
 
 
-def _wedges(edges: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+@lru_cache(maxsize=8)
+def _wedges(n_sectors: int, margin: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Per sector: cos and sin of its bisector's direction, tan and sin of its half-angle."""
+    edges = gap_edges(n_sectors, margin)
     mid, half = 0.5 * (edges[1:] + edges[:-1]), 0.5 * np.diff(edges)
     return np.cos(mid), np.sin(mid), np.tan(half), np.sin(half)
 
@@ -137,8 +139,14 @@ def _order(config: VelodyneConfig) -> tuple[np.ndarray, np.ndarray]:
 
 
 @kernel()
-def _noisy_rows(poses, rows, stds, stream, scan, bins, wedges, order, out):
+def _noisy_rows(poses, rows, stds, stream, geo, rays, mount, bins, wedges, order, out):
     edges, drop_z, sector_max = bins
+    boxes, circles = geo
+    n_obstacles, n_az, n_el = boxes.shape[0] + circles.shape[0], rays.azimuth.shape[0], rays.tan_elevation.shape[0]
+    beams = beam_tables(boxes, circles, rays, mount)
+    frames = np.zeros((n_obstacles, 3))
+    spans = np.zeros((n_obstacles, 4), dtype=np.int64)
+    scan = Scan(boxes, circles, rays, mount, beams, frames, spans, np.empty((n_az, n_el)), np.zeros(n_az, np.bool_))
     d2 = np.empty(edges.shape[0] - 1)
     vol = np.empty(edges.shape[0] - 1)
     for r in range(rows.shape[0]):
@@ -149,17 +157,17 @@ def _noisy_rows(poses, rows, stds, stream, scan, bins, wedges, order, out):
             _noisy_row(scan, heading, order, stream, i, stds[r], bins, wedges, d2, vol, out[r])
         else:
             for a in range(scan.cast.shape[0]):
-                _ranges(scan, heading, a)
+                _range(scan, heading, a, 0)
             sectors_from_ranges(scan.ranges, scan.rays, edges, drop_z, sector_max, out[r])
 
 
 @kernel(inline=True)
-def _ranges(scan, heading, a):
-    """Azimuth a's ranges (E,), cast on first use."""
+def _range(scan, heading, a, e):
+    """The horizontal range of beam e of azimuth a, its azimuth cast on first use."""
     if not scan.cast[a]:
-        cast_azimuth(a, heading, scan.boxes, scan.circles, scan.rays, scan.beams, scan.frames, scan.spans, scan.ranges[a])
+        cast_azimuth(a, heading, scan.boxes, scan.circles, scan.rays, scan.beams, scan.frames, scan.spans, scan.ranges)
         scan.cast[a] = True
-    return scan.ranges[a]
+    return scan.ranges[a, e]
 
 
 @kernel(inline=True)
@@ -180,7 +188,7 @@ def _set_sector(j, value2, edges, drop_z, d2, vol):
     vol[j] = (edges[j + 1] - edges[j]) / (2.0 * math.pi) * _cap_volume(math.sqrt(value2), drop_z)
 
 
-@kernel()
+@kernel(inline=True)
 def _noisy_row(scan, heading, order, stream, i, s, bins, wedges, d2, vol, row):
     edges, drop_z, sector_max = bins
     rays = scan.rays
@@ -192,7 +200,7 @@ def _noisy_row(scan, heading, order, stream, i, s, bins, wedges, d2, vol, row):
     k = 0
     while k < n_points and peak * total >= THIN_BELOW:  # drawn one by one
         a, e = order[0][k], order[1][k]
-        sh = _ranges(scan, heading, a)[e]
+        sh = _range(scan, heading, a, e)
         k += 1
         if sh < np.inf and _direct(sh, a, e, rays, stream, i, s, edges, drop_z, d2, vol):
             total = vol.sum()
@@ -204,7 +212,7 @@ def _noisy_row(scan, heading, order, stream, i, s, bins, wedges, d2, vol, row):
         k += gap
         a, e = order[0][k], order[1][k]
         k += 1
-        sh = _ranges(scan, heading, a)[e]
+        sh = _range(scan, heading, a, e)
         if sh < np.inf and _thinned(sh, a, e, rays, stream, i, s, total, bins, wedges, d2, vol):
             total = vol.sum()
             log_q = math.log(1.0 - peak * total)

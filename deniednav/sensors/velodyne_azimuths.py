@@ -16,7 +16,7 @@ from typing import NamedTuple
 import numpy as np
 
 from deniednav.jit import kernel
-from deniednav.sensors.velodyne import _TWO_PI, Mount, RayTables, _azimuth_range, _height_window, _slab, _wrap
+from deniednav.sensors.velodyne import _TWO_PI, _azimuth_range, _height_window, _slab, _wrap
 
 
 class Beams(NamedTuple):
@@ -34,21 +34,27 @@ class Beams(NamedTuple):
     """... and where it leaves it (O, E) [m]."""
 
 
-def beam_tables(boxes: np.ndarray, circles: np.ndarray, rays: RayTables, mount: Mount) -> Beams:
-    """The per-beam constants of :func:`cast_azimuth` for a map's obstacles."""
-    tan_el, cos_el = rays.tan_elevation, rays.cos_elevation
-    with np.errstate(divide="ignore"):
-        s_floor = np.where(tan_el < 0.0, mount.height / -tan_el, np.inf)
-    s_lo = mount.min_range * cos_el
-    z_lo = np.empty((len(boxes) + len(circles), len(tan_el)))
-    z_hi = np.empty_like(z_lo)
-    ranges = [(b[6], b[7]) for b in boxes] + [(c[3], c[4]) for c in circles]
-    for o, (z0, z1) in enumerate(ranges):
-        z_lo[o], z_hi[o] = _height_window(z0, z1, mount.height, tan_el)
-    return Beams(np.where(s_floor > s_lo, s_floor, np.inf), s_lo, mount.max_range * cos_el, z_lo, z_hi)
-
-
 @kernel()
+def beam_tables(boxes, circles, rays, mount):
+    """The per-beam constants of :func:`cast_azimuth` for a map's obstacles (a :class:`Beams`)."""
+    tan_el, cos_el = rays.tan_elevation, rays.cos_elevation
+    n_el = tan_el.shape[0]
+    s_lo = mount.min_range * cos_el
+    floor = np.empty(n_el)
+    for e in range(n_el):
+        s_floor = mount.height / -tan_el[e] if tan_el[e] < 0.0 else np.inf
+        floor[e] = s_floor if s_floor > s_lo[e] else np.inf
+    z_lo = np.empty((boxes.shape[0] + circles.shape[0], n_el))
+    z_hi = np.empty_like(z_lo)
+    for b in range(boxes.shape[0]):
+        z_lo[b], z_hi[b] = _height_window(boxes[b, 6], boxes[b, 7], mount.height, tan_el)
+    for k in range(circles.shape[0]):
+        o = boxes.shape[0] + k
+        z_lo[o], z_hi[o] = _height_window(circles[k, 3], circles[k, 4], mount.height, tan_el)
+    return Beams(floor, s_lo, mount.max_range * cos_el, z_lo, z_hi)
+
+
+@kernel(inline=True)
 def begin_scan(pose, boxes, circles, rays, mount, frames, spans):
     """Prepare a scan from ``pose`` (x, y, yaw): per obstacle (boxes, then circles) its frame ``frames[o]``
     (boxes: the sensor in the box frame; circles: the sensor relative to the centre, and its squared distance) and
@@ -91,16 +97,18 @@ def _spans(lo, width, az, full, span):
         span[2], span[3] = _azimuth_range(lo - _TWO_PI, width, az, full)
 
 
-@kernel()
+@kernel(inline=True)
 def cast_azimuth(a, heading, boxes, circles, rays, beams, frames, spans, out):
-    """The horizontal ranges of azimuth ``a``'s beams into ``out`` (E,) [m], inf where a beam returns nothing;
-    ``heading`` is :func:`begin_scan`'s ``(x, y, cos yaw, sin yaw)``."""
+    """The horizontal ranges of azimuth ``a``'s beams into ``out[a]`` (out: (A, E)) [m], inf where a beam returns
+    nothing; ``heading`` is :func:`begin_scan`'s ``(x, y, cos yaw, sin yaw)``. (Indexing ``out`` here, not taking a
+    row view, and inlining it, keep numba's call overhead (about 2 us with these arguments) out of the callers'
+    loops.)"""
     cos_yaw, sin_yaw = heading[2], heading[3]
     dir_x = cos_yaw * rays.cos_azimuth[a] - sin_yaw * rays.sin_azimuth[a]
     dir_y = sin_yaw * rays.cos_azimuth[a] + cos_yaw * rays.sin_azimuth[a]
-    n_el = out.shape[0]
+    n_el = out.shape[1]
     for e in range(n_el):
-        out[e] = beams.floor[e]
+        out[a, e] = beams.floor[e]
     for b in range(boxes.shape[0]):
         if (spans[b, 0] <= a < spans[b, 1]) or (spans[b, 2] <= a < spans[b, 3]):
             c, s = boxes[b, 2], boxes[b, 3]
@@ -108,7 +116,7 @@ def cast_azimuth(a, heading, boxes, circles, rays, beams, frames, spans, out):
             s_in, s_out = _slab(frames[b, 0], dx, boxes[b, 4], -np.inf, np.inf)
             s_in, s_out = _slab(frames[b, 1], dy, boxes[b, 5], s_in, s_out)
             if s_in <= s_out:
-                _update(s_in, s_out, beams, b, out)
+                _update(s_in, s_out, beams, b, a, out)
     for k in range(circles.shape[0]):
         o = boxes.shape[0] + k
         if (spans[o, 0] <= a < spans[o, 1]) or (spans[o, 2] <= a < spans[o, 3]):
@@ -117,15 +125,15 @@ def cast_azimuth(a, heading, boxes, circles, rays, beams, frames, spans, out):
             disc = bb * bb - (frames[o, 2] - r * r)
             if disc >= 0.0:
                 root = math.sqrt(disc)
-                _update(-bb - root, -bb + root, beams, o, out)
+                _update(-bb - root, -bb + root, beams, o, a, out)
     for e in range(n_el):
-        if not out[e] < beams.s_hi[e]:
-            out[e] = np.inf
+        if not out[a, e] < beams.s_hi[e]:
+            out[a, e] = np.inf
 
 
 @kernel(inline=True)
-def _update(s_in, s_out, beams, o, out):
-    for e in range(out.shape[0]):  # branch-free, as the full caster's
+def _update(s_in, s_out, beams, o, a, out):
+    for e in range(out.shape[1]):  # branch-free, as the full caster's
         enter = max(s_in, beams.z_lo[o, e])
         ok = (enter <= min(s_out, beams.z_hi[o, e])) & (enter > beams.s_lo[e])
-        out[e] = min(out[e], enter if ok else np.inf)
+        out[a, e] = min(out[a, e], enter if ok else np.inf)

@@ -108,3 +108,34 @@ def fill_normal(state: np.ndarray, i: int, out: np.ndarray) -> None:
     """Fill a 1-D float array with standard normal numbers from stream ``state[i]``, in order."""
     for k in range(out.shape[0]):
         out[k] = normal(state, i)
+
+
+# Inlined twins, for the hot loops of large kernels (where LLVM no longer inlines a call and each draw pays a
+# call): the same numbers as the functions they mirror, from the same state.
+
+
+@kernel(inline=True)
+def next_u64_inlined(state: np.ndarray, i: int) -> np.uint64:
+    """:func:`next_u64`, inlined into the caller."""
+    state[i] += _GOLDEN
+    z = state[i]
+    z = (z ^ (z >> _S30)) * _MIX1
+    z = (z ^ (z >> _S27)) * _MIX2
+    return z ^ (z >> _S31)
+
+
+@kernel(inline=True)
+def uniform_inlined(state: np.ndarray, i: int, low: float, high: float) -> float:
+    """:func:`uniform`, inlined into the caller."""
+    return low + (high - low) * (float(next_u64_inlined(state, i) >> _S11) * _INV53)
+
+
+@kernel(inline=True)
+def normal_inlined(state: np.ndarray, i: int) -> float:
+    """:func:`normal`, inlined into the caller (its rare rejection path stays a call)."""
+    z = next_u64_inlined(state, i)
+    iz = int(z & _S7)
+    hz = int(z >> _S32) - _HALF32
+    if abs(hz) < _KN[iz]:
+        return hz * _WN[iz]
+    return _normal_slow(state, i, iz, hz)

@@ -1,4 +1,4 @@
-"""The simulated Velodyne cloud, the reference sectoring, and the reference `gaussian` Lidar denial.
+"""The simulated Velodyne cloud, the reference sectoring, and the reference kernel of the `gaussian` Lidar denial.
 
 The expected values come from hand geometry or from an independent plain-numpy model: for the ``empty`` map the
 clean cloud is analytic (floor plane and four wall planes), and the reference callback is rewritten here from
@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from deniednav.denial.pointcloud_reference import perturb_lidar_gaussian_reference as perturb_lidar_gaussian
+from deniednav.denial.pointcloud_reference import perturb_lidar_gaussian_reference
 from deniednav.sensors.velodyne import VelodyneConfig, sectors_from_points, velodyne_points
 from deniednav.sim.geometry import compile_map
 from deniednav.sim.maps import load_map, parse_map
@@ -280,7 +280,7 @@ def _denied_draws(n_draws: int, seed: int) -> np.ndarray:
     for start in range(0, n_draws, 250):  # chunks keep the (rows, 5760, 3) cloud small
         rows = min(250, n_draws - start)
         out.append(
-            perturb_lidar_gaussian(
+            perturb_lidar_gaussian_reference(
                 np.full((rows, 20), 10.0),
                 np.tile(ZONE_POSE, (rows, 1)),
                 np.ones(rows, dtype=bool),
@@ -317,7 +317,9 @@ def test_same_draws_give_the_reference_callback_exactly() -> None:
     # Three draws per returned point, in cloud order, from the env's stream: what fill_normal gives.
     clean = empty_map_cloud(ZONE_POSE)
     clean = clean[~np.isnan(clean[:, 0])]
-    ours = perturb_lidar_gaussian(np.full((1, 20), 10.0), np.array([ZONE_POSE]), np.array([True]), streams(42), EMPTY)
+    ours = perturb_lidar_gaussian_reference(
+        np.full((1, 20), 10.0), np.array([ZONE_POSE]), np.array([True]), streams(42), EMPTY
+    )
     noise = np.empty(clean.size)
     fill_normal(streams(42), 0, noise)
     noisy = clean + 3.0 * noise.reshape(clean.shape)
@@ -331,7 +333,7 @@ def test_rows_outside_are_unchanged_and_input_is_not_modified() -> None:
     stream = streams(0, 1, 2, 3)
     states = stream.copy()
     poses = np.array([[0.0, 0.0, 0.0], [1.0, 1.0, 1.0], [-2.0, 1.0, 3.0], [2.0, -3.0, -1.0]])
-    out = perturb_lidar_gaussian(sectors, poses, inside, stream, EMPTY)
+    out = perturb_lidar_gaussian_reference(sectors, poses, inside, stream, EMPTY)
     np.testing.assert_array_equal(sectors, before)
     assert not np.shares_memory(out, sectors)
     np.testing.assert_array_equal(out[~inside], sectors[~inside])
@@ -346,30 +348,30 @@ def test_same_seed_same_result_and_each_row_uses_its_own_generator() -> None:
     sectors = np.full((2, 20), 10.0)
 
     def run(seeds: list[int]) -> np.ndarray:
-        return perturb_lidar_gaussian(sectors, poses, inside, streams(*seeds), EMPTY)
+        return perturb_lidar_gaussian_reference(sectors, poses, inside, streams(*seeds), EMPTY)
 
     np.testing.assert_array_equal(run([3, 4]), run([3, 4]))
     assert not np.array_equal(run([3, 4])[0], run([5, 4])[0])
     np.testing.assert_array_equal(run([3, 4])[1], run([5, 4])[1])  # row 1 does not depend on row 0's generator
-    alone = perturb_lidar_gaussian(sectors[:1], poses[:1], inside[:1], streams(3), EMPTY)
+    alone = perturb_lidar_gaussian_reference(sectors[:1], poses[:1], inside[:1], streams(3), EMPTY)
     np.testing.assert_array_equal(alone[0], run([3, 4])[0])
 
 
 def test_no_noise_inside_gives_the_clean_reading() -> None:
     poses = np.array([[0.0, 0.0, 0.0]])
     clean = sectors_from_points(velodyne_points(EMPTY, poses, CFG), CFG)
-    out = perturb_lidar_gaussian(np.zeros((1, 20)), poses, np.array([True]), streams(0), EMPTY, 0.0)
+    out = perturb_lidar_gaussian_reference(np.zeros((1, 20)), poses, np.array([True]), streams(0), EMPTY, 0.0)
     np.testing.assert_array_equal(out, clean)
 
 
 def test_bad_arguments_are_rejected() -> None:
     stream = streams(0)
     with pytest.raises(ValueError, match="inside"):
-        perturb_lidar_gaussian(np.zeros((1, 20)), np.zeros((1, 3)), np.array([1]), stream, EMPTY)
+        perturb_lidar_gaussian_reference(np.zeros((1, 20)), np.zeros((1, 3)), np.array([1]), stream, EMPTY)
     with pytest.raises(ValueError, match="stream"):
-        perturb_lidar_gaussian(np.zeros((1, 20)), np.zeros((1, 3)), np.array([True]), streams(0, 1), EMPTY)
+        perturb_lidar_gaussian_reference(np.zeros((1, 20)), np.zeros((1, 3)), np.array([True]), streams(0, 1), EMPTY)
     with pytest.raises(ValueError, match="sectors"):
-        perturb_lidar_gaussian(np.zeros((1, 19)), np.zeros((1, 3)), np.array([True]), stream, EMPTY)
+        perturb_lidar_gaussian_reference(np.zeros((1, 19)), np.zeros((1, 3)), np.array([True]), stream, EMPTY)
     legacy: Any = [np.random.default_rng(0)]
     with pytest.raises(ValueError, match="stream"):
-        perturb_lidar_gaussian(np.zeros((1, 20)), np.zeros((1, 3)), np.array([True]), legacy, EMPTY)
+        perturb_lidar_gaussian_reference(np.zeros((1, 20)), np.zeros((1, 3)), np.array([True]), legacy, EMPTY)

@@ -3,7 +3,9 @@
 ``strict`` is the task before the ``reference`` profile: its digests were taken before the denial effects were
 generalised (commit 'effect library, first part') and still hold. ``reference`` (the defaults since the fidelity
 issue: a 0.4 s step, goals 4 m from the previous episode's final pose) was pinned when it became the default.
-A change to either's behaviour, however small, changes them.
+A change to either's behaviour, however small, changes them. The Lidar and fusion digests (both profiles) were
+re-pinned when the `gaussian` Lidar zone got its fast kernel (issue 18: same distribution, other draws); the
+camera's did not change.
 """
 
 import hashlib
@@ -14,14 +16,14 @@ import pytest
 from deniednav.envs.vector_env import DeniedNavVectorEnv
 
 STRICT_DIGESTS = {
-    "lidar": "af23fcd9561c33c6",
+    "lidar": "fe59fa1dff0b32b9",
     "camera": "0a2df5999d7564c5",
-    "fusion": "b50d392ce2990770",
+    "fusion": "c0b87395e0a67b42",
 }
 DIGESTS = {
-    "lidar": "77b4f6e66d4daf4a",
+    "lidar": "dfeecb67dfa3aaf8",
     "camera": "f35f528c55e87881",
-    "fusion": "67a22e7cb4ce4fb2",
+    "fusion": "154623dbc72f22a1",
 }
 
 
