@@ -1,11 +1,11 @@
 """The lean learners: Stable-Baselines3's TD3 and PPO with the same updates and less overhead around them.
 
-Measured on a 1-core CPU (docs/performance.md, ``benchmarks/profile_learners.py``), SB3 spends a large part of a
-small network's update outside the matrix products: a single-tensor Adam that runs ten tensor operations per
-parameter, a parameter-by-parameter Polyak average, a walk over every module to set a training mode that no module
-here reads, gradients of the critics that the actor loss computes and the next critic update throws away, and
-the argument checks of ``torch.distributions`` on every action distribution. The lean classes remove those and
-nothing else: the same batches from the same random calls, the same losses, the same order of updates. The first
+On one CPU core most of an update of the ``cpu`` presets' networks is matrix products and their backward
+passes (docs/performance.md, ``benchmarks/profile_learners.py``); around them SB3 spends time on a single-tensor
+Adam that runs ten tensor operations per parameter, a parameter-by-parameter Polyak average, a walk over every
+module to set a training mode that no module here reads, gradients of the critics that the actor loss computes
+and the next critic update throws away, and the argument checks of ``torch.distributions`` on every action
+distribution. The lean classes remove those and nothing else: the same batches from the same random calls, the same losses, the same order of updates. The first
 updates match SB3's within float tolerance (tests/agents/test_lean.py); what changes is the Adam kernel
 (``fused=True``, the same algorithm in one pass) and the rounding order of a few sums.
 
@@ -80,7 +80,8 @@ class LeanTD3(TD3):
     def _setup_model(self) -> None:
         super()._setup_model()
         self._reads_mode = reads_training_mode(self.policy)
-        self._critic_params = list(self.critic.parameters())
+        shared = {id(p) for p in self.actor.parameters()}  # a features extractor the actor shares, if any
+        self._critic_params = [p for p in self.critic.parameters() if id(p) not in shared]
         # Loading a model copies into these same tensors. Running statistics are copied (SB3 GH issue #996).
         self._averaged: list[tuple[list[th.Tensor], list[th.Tensor]]] = [
             (list(self.critic.parameters()), list(self.critic_target.parameters())),
