@@ -5,9 +5,10 @@ passes (docs/performance.md, ``benchmarks/profile_learners.py``); around them SB
 Adam that runs ten tensor operations per parameter, a parameter-by-parameter Polyak average, a walk over every
 module to set a training mode that no module here reads, gradients of the critics that the actor loss computes
 and the next critic update throws away, and the argument checks of ``torch.distributions`` on every action
-distribution. The lean classes remove those and nothing else: the same batches from the same random calls, the same losses, the same order of updates. The first
-updates match SB3's within float tolerance (tests/agents/test_lean.py); what changes is the Adam kernel
-(``fused=True``, the same algorithm in one pass) and the rounding order of a few sums.
+distribution. The lean classes remove those and nothing else: the same batches from the same random calls, the
+same losses, the same order of updates. The first updates match SB3's within float tolerance
+(tests/agents/test_lean.py); what changes is the Adam kernel (``fused=True``, the same algorithm in one pass) and
+the rounding order of a few sums.
 
 Models stay SB3 models: the policy classes are SB3's own, so ``TD3.load`` and ``PPO.load`` of plain SB3 read a
 lean model's file, and the lean classes read plain SB3 files.
