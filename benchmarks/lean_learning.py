@@ -13,7 +13,7 @@ Then::
 prints, per arm (``old``, ``new``) and seed, the periodic 50-episode evaluations and the training success rate
 per fifth of the run; ``--protocol`` also evaluates every final model with the protocol
 (``deniednav evaluate RUN --episodes 100 --repeats 5``, clean) and prints its success rate; ``--figure`` draws
-the training curves (episode return, rolling mean of 100 episodes), one line per run.
+the training curves (episode return, rolling mean of 100 episodes), one panel per arm, one line per seed.
 """
 
 from __future__ import annotations
@@ -54,7 +54,7 @@ def protocol_success(path: Path, out: Path) -> float:
     if not (out / "summary.csv").is_file():
         command = [sys.executable, "-m", "deniednav", "evaluate", str(path), "--model", "final", "--episodes", "100"]
         command += ["--repeats", "5", "--zones", "0", "--out", str(out), "--threads", "1", "--force"]
-        subprocess.run(command, check=True, stdout=subprocess.DEVNULL)
+        subprocess.run(command, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     summary = pd.read_csv(out / "summary.csv")
     return float(summary["success_mean"].iloc[0])
 
@@ -86,8 +86,12 @@ def main() -> None:
     if a.figure:
         from deniednav.analysis.curves import training_curves
 
-        logs = {f"{arm} seed {s}": pd.read_csv(path / "episodes.csv") for arm in ARMS for s, path in found[arm].items()}
-        fig = training_curves(logs, title=f"{a.algo} cpu, Lidar: SB3 (old) and lean (new), 3 seeds")
+        titles = {"old": f"SB3 {a.algo} (old)", "new": f"lean {a.algo} (new)"}
+        panels = {
+            titles[arm]: {f"seed {s}": pd.read_csv(path / "episodes.csv") for s, path in found[arm].items()}
+            for arm in ARMS
+        }
+        fig = training_curves(panels, title=f"{a.algo} cpu, Lidar, training episodes", columns=2)
         fig.savefig(a.figure, dpi=110)
         print(f"figure: {a.figure}")
 

@@ -1,5 +1,7 @@
 """``render()`` draws the env's frame: its pixels are pinned (the same before and after the env became World +
-BatchState), and it reads no random stream."""
+BatchState), and it reads no random stream. Both digests were re-pinned when the `gaussian` Lidar zone got its
+fast kernel (issue 18: the frame draws the Lidar's readings, the same distribution from other draws); with the
+reference kernel swapped in they are the old ones (e53778e2f19da311, 0a271c68b077cd6f)."""
 
 import hashlib
 
@@ -14,8 +16,8 @@ ZONES = [
     {"sensor": "goal", "placement": "static", "center": (1.0, 1.0)},
 ]
 PINNED = {
-    "squares": ({"lidar_zone": 5.0, "camera_zone": 3.0, "goal_zone": 2.0}, "e53778e2f19da311"),
-    "further zones": ({"lidar_zone": 3.0, "zones": ZONES}, "0a271c68b077cd6f"),
+    "squares": ({"lidar_zone": 5.0, "camera_zone": 3.0, "goal_zone": 2.0}, "6cf92d1900ec58ca"),
+    "further zones": ({"lidar_zone": 3.0, "zones": ZONES}, "152a7c54433bb2d8"),
 }
 
 
