@@ -73,7 +73,6 @@ def instrument_td3(model: Any, timers: Timers) -> None:
     timers.patch(model, "predict", "collection: predict (obs to torch, to numpy)")
     timers.patch(model.env, "step_wait", "env step (batched env + SB3 adapter)")
     timers.patch(model, "_store_transition", "collection: store transition")
-    timers.patch(model.logger, "record", "logging")
 
 
 def instrument_ppo(model: Any, timers: Timers) -> None:
@@ -85,13 +84,11 @@ def instrument_ppo(model: Any, timers: Timers) -> None:
     timers.patch(model.policy.optimizer, "step", "Adam step")
     timers.patch(model.policy.optimizer, "zero_grad", "zero_grad")
     timers.patch(model.env, "step_wait", "env step (batched env + SB3 adapter)")
-    timers.patch(model.logger, "record", "logging")
 
 
-def profile(model: BaseAlgorithm, algo: str, steps: int) -> tuple[Timings, float]:
-    """Seconds per part over ``steps`` more env-steps of training, and the total."""
-    timers = Timers()
-    (instrument_td3 if algo == "td3" else instrument_ppo)(model, timers)
+def profile(model: BaseAlgorithm, timers: Timers, steps: int) -> float:
+    """Train ``steps`` more env-steps, the shared functions timed into ``timers`` (the model's parts were
+    instrumented once); returns the seconds it took."""
     backward = th.Tensor.backward
     clip = th.nn.utils.clip_grad_norm_
     th.Tensor.backward = timers.wrap("backward passes", backward)  # type: ignore[method-assign]
@@ -107,7 +104,7 @@ def profile(model: BaseAlgorithm, algo: str, steps: int) -> tuple[Timings, float
         th.nn.utils.clip_grad_norm_ = clip
         for module, name, fn in averages:
             setattr(module, name, fn)
-    return dict(timers.seconds), time.perf_counter() - start
+    return time.perf_counter() - start
 
 
 def main() -> None:
@@ -124,13 +121,14 @@ def main() -> None:
         steps = a.td3_steps if algo == "td3" else a.ppo_steps
         for model in pair.values():  # TD3: past learning_starts; PPO: one rollout
             model.learn(model.learning_starts + 400 if algo == "td3" else 2048)  # type: ignore[attr-defined]
-        results: dict[str, tuple[Timings, float]] = {name: ({}, 0.0) for name in pair}
+        timers = {name: Timers() for name in pair}
+        for name, model in pair.items():
+            (instrument_td3 if algo == "td3" else instrument_ppo)(model, timers[name])
+        totals = dict.fromkeys(pair, 0.0)
         for r in range(a.rounds):  # alternating chunks: a busy machine slows both alike
             for name, model in pair.items() if r % 2 == 0 else reversed(pair.items()):
-                timings, total = profile(model, algo, steps // a.rounds)
-                before, before_total = results[name]
-                merged = {k: before.get(k, 0.0) + timings.get(k, 0.0) for k in {*before, *timings}}
-                results[name] = (merged, before_total + total)
+                totals[name] += profile(model, timers[name], steps // a.rounds)
+        results = {name: (dict(timers[name].seconds), totals[name]) for name in pair}
         unit = steps / (4 if algo == "td3" else 2048)  # TD3 updates (one per 4-env step), PPO rollouts
         label = "ms per update" if algo == "td3" else "ms per rollout"
         sb3_parts = results["sb3"][0]
@@ -142,7 +140,7 @@ def main() -> None:
             print(f"| {part} | {row[0]:.2f} | {row[1]:.2f} |")
         rest = [(total - sum(t.values())) / unit * 1e3 for t, total in results.values()]
         totals = [total / unit * 1e3 for _, total in results.values()]
-        print(f"| rest (losses' small ops, SB3's loop) | {rest[0]:.2f} | {rest[1]:.2f} |")
+        print(f"| rest (losses' small ops, SB3's loop, logging) | {rest[0]:.2f} | {rest[1]:.2f} |")
         print(f"| **total** | **{totals[0]:.2f}** | **{totals[1]:.2f}** |")
         rates = [steps / total for _, total in results.values()]
         print(f"env-steps/s: SB3 {rates[0]:.0f}, deniednav {rates[1]:.0f} (ratio {rates[1] / rates[0]:.2f}x)")
