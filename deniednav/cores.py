@@ -8,6 +8,8 @@ of two cores busy, TD3 trained 20x slower on two threads than on one (docs/perfo
 the cores it may use (its CPU affinity and its cgroup's CPU quota), takes away the cores other work keeps busy
 (the one-minute load average) and the cores its siblings take (``jobs`` side by side), and uses what is left,
 at least one thread. ``--threads`` overrides the choice; a choice that oversubscribes the cores is warned about.
+In a container the load average is the host's, so the choice errs towards fewer threads: give ``--threads``
+there.
 Nothing here imports torch until :func:`set_torch_threads` is called.
 """
 
