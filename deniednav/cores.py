@@ -102,8 +102,7 @@ def oversubscription(
     side = f" x {jobs} jobs side by side" if jobs > 1 else ""
     return (
         f"{threads} PyTorch threads{side} on {cores.free} free of {cores.usable} usable cores ({cores.busy} kept busy "
-        f"by other work): threads that wait for a core slow training down, up to 7x on a shared machine "
-        f"(docs/performance.md); {remedy}"
+        f"by other work): threads that wait for a core slow training down (docs/performance.md, Threads); {remedy}"
     )
 
 
