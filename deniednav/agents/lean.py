@@ -72,6 +72,10 @@ def unchecked_distributions() -> Iterator[None]:
         th.distributions.Distribution.set_default_validate_args(before)
 
 
+LEAN_ATTRIBUTES = ("_reads_mode", "_critic_params", "_averaged", "_copied")
+"""What :class:`LeanTD3` adds to SB3's TD3; never saved."""
+
+
 class LeanTD3(TD3):
     """SB3's TD3, update for update (the same replay samples, target noise, losses, delays and Polyak averages),
     with foreach Polyak averages, frozen critics under the actor loss, and no walk over the modules per update
@@ -92,6 +96,10 @@ class LeanTD3(TD3):
             (self.critic_batch_norm_stats, self.critic_batch_norm_stats_target),
             (self.actor_batch_norm_stats, self.actor_batch_norm_stats_target),
         ]
+
+    def _excluded_save_params(self) -> list[str]:
+        """The lean attributes are rebuilt by :meth:`_setup_model`: a saved file holds what SB3's TD3 saves."""
+        return [*super()._excluded_save_params(), *LEAN_ATTRIBUTES]
 
     def train(self, gradient_steps: int, batch_size: int = 100) -> None:
         if self._reads_mode:

@@ -8,7 +8,8 @@ from stable_baselines3 import PPO, TD3
 from stable_baselines3.common.logger import configure
 
 from deniednav.agents.builders import algorithm_kwargs, build_model
-from deniednav.agents.lean import LeanPPO, LeanTD3, frozen, polyak
+from deniednav.agents.lean import LEAN_ATTRIBUTES, LeanPPO, LeanTD3, frozen, polyak
+from deniednav.agents.model_files import read_model_data
 from deniednav.agents.params import build_params
 from deniednav.agents.vec_env import DeniedNavSB3VecEnv
 from deniednav.envs.config import EnvConfig
@@ -81,8 +82,12 @@ def test_lean_ppo_restores_distribution_checks():
 
 
 def test_plain_sb3_loads_a_lean_model(tmp_path):
-    lean, _ = pair("td3", {"batch_size": 32, "buffer_size": 100, "learning_starts": 0})
+    lean, plain = pair("td3", {"batch_size": 32, "buffer_size": 100, "learning_starts": 0})
     lean.save(tmp_path / "model.zip")
+    plain.save(tmp_path / "plain.zip")
+    data = read_model_data(tmp_path / "model.zip")
+    assert data.keys() == read_model_data(tmp_path / "plain.zip").keys()  # nothing of the lean class is saved
+    assert not set(LEAN_ATTRIBUTES) & data.keys()
     loaded = TD3.load(tmp_path / "model.zip", device="cpu")
     assert type(loaded) is TD3
     obs = np.zeros((1, *lean.observation_space.shape), dtype=np.float32)
