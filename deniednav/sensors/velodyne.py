@@ -269,10 +269,7 @@ def cast_ranges(pose, boxes, circles, rays, mount, best, dir_x, dir_y):
     x, y, yaw = pose[0], pose[1], pose[2]
     cos_yaw, sin_yaw = math.cos(yaw), math.sin(yaw)
     ox, oy = x + offset * cos_yaw, y + offset * sin_yaw
-    floor = np.empty(n_el)  # the floor's hit per beam, the same for every azimuth
-    for e in range(n_el):
-        s_floor = height / -tan_el[e] if tan_el[e] < 0.0 else np.inf
-        floor[e] = s_floor if s_floor > s_lo[e] else np.inf
+    floor = floor_ranges(tan_el, s_lo, height)  # the same for every azimuth
     for a in range(n_az):  # cos and sin of yaw + azimuth by the angle-sum formulas
         dir_x[a] = cos_yaw * rays.cos_azimuth[a] - sin_yaw * rays.sin_azimuth[a]
         dir_y[a] = sin_yaw * rays.cos_azimuth[a] + cos_yaw * rays.sin_azimuth[a]
@@ -287,6 +284,17 @@ def cast_ranges(pose, boxes, circles, rays, mount, best, dir_x, dir_y):
         for e in range(n_el):
             if not best[a, e] < s_hi[e]:
                 best[a, e] = np.inf
+
+
+@kernel()
+def floor_ranges(tan_el, s_lo, height):
+    """Per beam, the horizontal distance of the floor's return [m], inf where the beam does not reach the floor
+    beyond its nearest range ``s_lo``."""
+    floor = np.empty(tan_el.shape[0])
+    for e in range(tan_el.shape[0]):
+        s_floor = height / -tan_el[e] if tan_el[e] < 0.0 else np.inf
+        floor[e] = s_floor if s_floor > s_lo[e] else np.inf
+    return floor
 
 
 @kernel()

@@ -16,7 +16,14 @@ from typing import NamedTuple
 import numpy as np
 
 from deniednav.jit import kernel
-from deniednav.sensors.velodyne import _TWO_PI, _azimuth_range, _height_window, _slab, _wrap
+from deniednav.sensors.velodyne import (
+    _TWO_PI,
+    _azimuth_range,
+    _height_window,
+    _slab,
+    _wrap,
+    floor_ranges,
+)
 
 
 class Beams(NamedTuple):
@@ -40,10 +47,7 @@ def beam_tables(boxes, circles, rays, mount):
     tan_el, cos_el = rays.tan_elevation, rays.cos_elevation
     n_el = tan_el.shape[0]
     s_lo = mount.min_range * cos_el
-    floor = np.empty(n_el)
-    for e in range(n_el):
-        s_floor = mount.height / -tan_el[e] if tan_el[e] < 0.0 else np.inf
-        floor[e] = s_floor if s_floor > s_lo[e] else np.inf
+    floor = floor_ranges(tan_el, s_lo, mount.height)
     z_lo = np.empty((boxes.shape[0] + circles.shape[0], n_el))
     z_hi = np.empty_like(z_lo)
     for b in range(boxes.shape[0]):
@@ -133,6 +137,8 @@ def cast_azimuth(a, heading, boxes, circles, rays, beams, frames, spans, out):
 
 @kernel(inline=True)
 def _update(s_in, s_out, beams, o, a, out):
+    # velodyne._update_beams with the obstacle's row indexed in place of a row view; the two were not merged:
+    # with views the fast kernel read 5.3-5.4x the reference against 5.6x, within this machine's noise, unsettled
     for e in range(out.shape[1]):  # branch-free, as the full caster's
         enter = max(s_in, beams.z_lo[o, e])
         ok = (enter <= min(s_out, beams.z_hi[o, e])) & (enter > beams.s_lo[e])

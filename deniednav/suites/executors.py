@@ -61,11 +61,12 @@ def make_executor(
     if name == "local":
         if address is not None:
             raise ValueError("--address is for --executor ray; the local executor runs on this machine")
-        workers = workers or usable_cores()
+        cores = usable_cores()
+        workers = workers or cores
         threads = max((j.cpus for j in jobs), default=1)
         side_by_side = max(1, min(workers, len(jobs)))
         remedy = "run fewer jobs at once (--workers)"
-        if (message := oversubscription(threads, side_by_side, Cores(usable_cores(), 0), remedy)) is not None:
+        if (message := oversubscription(threads, side_by_side, Cores(cores, 0), remedy)) is not None:
             warnings.warn(message, OversubscribedWarning, stacklevel=2)
         return LocalExecutor(root, workers, _local_gpus(jobs))
     if address is None:
