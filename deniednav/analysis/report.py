@@ -23,6 +23,7 @@ from deniednav.analysis.report_files import ReportFiles
 from deniednav.analysis.report_files import figures_dir as figures_dir  # where callers have always found it
 from deniednav.analysis.results import Results, load_results
 from deniednav.analysis.robustness import format_robustness, relative_success_curves
+from deniednav.analysis.seed_stats import add_seed_statistics
 from deniednav.analysis.seeds import seed_groups, seed_labels, seed_table, with_seed_means
 from deniednav.analysis.studies import DENIED_NAMES, effect_words, lr_studies, lr_title, study_groups
 from deniednav.analysis.tables import lr_table, overview_table, success_table
@@ -78,6 +79,7 @@ def write_report(
             page.table(jobs[1])
         _overview(page, results, Path(results_dir))
         _success_sections(page, results)
+        add_seed_statistics(page, results)
         _robustness_section(page, results)
         _training_section(page, results, window)
         _lr_section(page, results, window)

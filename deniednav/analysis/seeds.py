@@ -22,6 +22,9 @@ from deniednav.io import parse_json
 SEED_SUFFIX = re.compile(r"-s\d+(?=-cur|-o|$)")
 """The ``-s<seed>`` part of a suite's policy id (seeds other than 0), before any ``-cur...`` and ``-o...``."""
 MEAN_SUFFIX = " (mean of {n} seeds)"
+"""The policy id of a seed group's mean rows (:func:`with_seed_means`)."""
+MEAN_LABEL = "{label}, mean of {n} seeds ± sd"
+"""The label of a seed group's hatched bars: their error bar is the standard deviation across the seeds."""
 RATES = ("success", "collision", "timeout", "return", "steps", "spl")
 
 
@@ -80,18 +83,24 @@ def _complete_zones(
     summary: pd.DataFrame, groups: dict[str, list[str]]
 ) -> Iterator[tuple[str, list[str], float, pd.DataFrame]]:
     """``(group name, members, eval zone, rows)`` for every zone at which every seed of a group has one row."""
-    for name, members in groups.items():
+    for name, members in seeded_only(groups).items():
         rows = summary[summary["policy_id"].isin(members)]
         for zone, cond in rows.groupby("eval_zone", sort=True):
             if cond["policy_id"].nunique() == len(members) == len(cond):
                 yield name, members, float(zone), cond
 
 
+def seeded_only(groups: dict[str, list[str]]) -> dict[str, list[str]]:
+    """The groups of two or more seeds: a policy trained on one seed is never given a spread across seeds."""
+    return {name: members for name, members in groups.items() if len(members) >= 2}
+
+
 def seed_labels(summary: pd.DataFrame, groups: dict[str, list[str]]) -> dict[str, str]:
     """Bar labels for a summary from :func:`with_seed_means`, in the order the bars stand: a seed group's policies
-    as ``<label>, seed <k>`` followed by ``<label>, mean of <n> seeds``, where ``<label>`` is the algorithm unless a
-    panel holds two groups or policies of it (then the group's name), as :func:`success_bars` labels policies; other
-    policies by that label alone."""
+    as ``<label>, seed <k>`` followed by ``<label>, mean of <n> seeds ± sd`` (:data:`MEAN_LABEL`), where
+    ``<label>`` is the algorithm unless a panel holds two groups or policies of it (then the group's name), as
+    :func:`success_bars` labels policies; other policies by that label alone. Groups of one policy are none."""
+    groups = seeded_only(groups)
     member = {p: name for name, members in groups.items() for p in members}
     means = {name + MEAN_SUFFIX.format(n=len(members)): name for name, members in groups.items()}
     policies = summary.drop_duplicates("policy_id")
@@ -109,7 +118,7 @@ def seed_labels(summary: pd.DataFrame, groups: dict[str, list[str]]) -> dict[str
                     labels[m] = f"{base[p]}, seed {int(seeds[m])}"
             mean = p + MEAN_SUFFIX.format(n=len(groups[p]))
             if mean in seeds:
-                labels[mean] = f"{base[p]}, mean of {len(groups[p])} seeds"
+                labels[mean] = MEAN_LABEL.format(label=base[p], n=len(groups[p]))
         else:
             labels[p] = base[p]
     return labels

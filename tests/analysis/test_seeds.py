@@ -84,12 +84,12 @@ def test_the_bars_label_a_seed_group_by_seed_then_its_hatched_mean(results):
         "ppo-lidar-random-z0-500k, seed 0",
         "ppo-lidar-random-z0-500k, seed 1",
         "ppo-lidar-random-z0-500k, seed 2",
-        "ppo-lidar-random-z0-500k, mean of 3 seeds",
+        "ppo-lidar-random-z0-500k, mean of 3 seeds ± sd",
     ]
     fig = success_bars(seeded, labels=labels)
     bars = [c for c in fig.axes[0].containers if isinstance(c, BarContainer)]
     hatched = [c.get_label() for c in bars if c.patches[0].get_hatch()]
-    assert hatched == ["ppo-lidar-random-z0-500k, mean of 3 seeds"]
+    assert hatched == ["ppo-lidar-random-z0-500k, mean of 3 seeds ± sd"]
     assert [c.get_label() for c in bars][:4] == list(labels.values())[:4]  # in the labels' order
 
 
@@ -116,4 +116,15 @@ def test_unknown_seeds_curricula_and_clashing_names_are_not_seed_groups(tmp_path
         c.get_label(): bool(c.patches[0].get_hatch()) for c in fig.axes[0].containers if isinstance(c, BarContainer)
     }
     assert len(bars) == len(policies) + 1  # every policy is drawn, and the one group's mean
-    assert [label for label, hatched in bars.items() if hatched] == ["ppo-x-s1, mean of 2 seeds"]
+    assert [label for label, hatched in bars.items() if hatched] == ["ppo-x-s1, mean of 2 seeds ± sd"]
+
+
+def test_a_one_seed_group_is_never_given_a_spread(results):
+    """A group handed in with one policy gets no mean row, no seed-table row and a plain label: one seed is shown
+    as one seed, never with a spread across seeds."""
+    summary = study_groups(results.summary)[0].summary
+    one = {"td3": ["td3"]}
+    assert len(with_seed_means(summary, one)) == len(summary)
+    assert seed_table(summary, one) is None
+    labels = seed_labels(summary, one)
+    assert labels["td3"] == "td3" and not any("mean of" in label for label in labels.values())
