@@ -311,6 +311,7 @@ def _interval_panel(
                 color=colours[e.name],
                 alpha=0.75,
             )
+            ax.vlines(point, y - 0.4, y + 0.4, color="white", lw=3.5)  # the point shows on a dark bar too
             ax.vlines(point, y - 0.4, y + 0.4, color="black", lw=1.5)
 
 
