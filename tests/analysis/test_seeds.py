@@ -70,6 +70,9 @@ def test_the_report_draws_and_tabulates_the_seed_group(tmp_path):
     text = md.read_text()
     assert "(mean of 3 seeds)" not in text.split("## Success")[0]  # the overview lists real policies only
     assert "Across training seeds" in text and "ppo-lidar-random-z0-500k (3 seeds)" in text
+    across = text.split("## Results across seeds")[1].split("\n## ")[0]  # after the success section, its own
+    assert "| ppo-lidar-random-z0-500k | 3 | 0x0 |" in across and "| td3, trained clean | 1 | 0x0 |" in across
+    assert "(1 seed)" in across and "seeds_intervals_Lidar_noise_study.png" in across
 
 
 def test_the_bars_label_a_seed_group_by_seed_then_its_hatched_mean(results):
@@ -84,12 +87,12 @@ def test_the_bars_label_a_seed_group_by_seed_then_its_hatched_mean(results):
         "ppo-lidar-random-z0-500k, seed 0",
         "ppo-lidar-random-z0-500k, seed 1",
         "ppo-lidar-random-z0-500k, seed 2",
-        "ppo-lidar-random-z0-500k, mean of 3 seeds",
+        "ppo-lidar-random-z0-500k, mean of 3 seeds ± sd",
     ]
     fig = success_bars(seeded, labels=labels)
     bars = [c for c in fig.axes[0].containers if isinstance(c, BarContainer)]
     hatched = [c.get_label() for c in bars if c.patches[0].get_hatch()]
-    assert hatched == ["ppo-lidar-random-z0-500k, mean of 3 seeds"]
+    assert hatched == ["ppo-lidar-random-z0-500k, mean of 3 seeds ± sd"]
     assert [c.get_label() for c in bars][:4] == list(labels.values())[:4]  # in the labels' order
 
 
@@ -116,4 +119,15 @@ def test_unknown_seeds_curricula_and_clashing_names_are_not_seed_groups(tmp_path
         c.get_label(): bool(c.patches[0].get_hatch()) for c in fig.axes[0].containers if isinstance(c, BarContainer)
     }
     assert len(bars) == len(policies) + 1  # every policy is drawn, and the one group's mean
-    assert [label for label, hatched in bars.items() if hatched] == ["ppo-x-s1, mean of 2 seeds"]
+    assert [label for label, hatched in bars.items() if hatched] == ["ppo-x-s1, mean of 2 seeds ± sd"]
+
+
+def test_a_one_seed_group_is_never_given_a_spread(results):
+    """A group handed in with one policy gets no mean row, no seed-table row and a plain label: one seed is shown
+    as one seed, never with a spread across seeds."""
+    summary = study_groups(results.summary)[0].summary
+    one = {"td3": ["td3"]}
+    assert len(with_seed_means(summary, one)) == len(summary)
+    assert seed_table(summary, one) is None
+    labels = seed_labels(summary, one)
+    assert labels["td3"] == "td3" and not any("mean of" in label for label in labels.values())
