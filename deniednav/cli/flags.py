@@ -8,15 +8,58 @@ import ast
 import dataclasses
 import inspect
 import itertools
+import re
 import types
 import typing
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+ROLE = re.compile(r":[a-z]+:`(~?)([^`<]+?)(?:\s*<[^>]*>)?`")
+"""A Sphinx role (``:class:`~a.b.C```, ``:mod:`a.b```): its target, the last part only after a ``~``."""
+
+FIELD = re.compile(r"``([a-z_]+)``")
+"""A name in double backticks: a field's name, in a field's docstring."""
+
+DENIAL_FIELDS = (
+    "lidar_zone",
+    "camera_zone",
+    "goal_zone",
+    "zone_placement",
+    "zone_center",
+    "zone_falloff",
+    "lidar_effect",
+    "lidar_effect_std",
+    "camera_effect",
+    "goal_effect",
+    "denial_preset",
+    "zones",
+    "health_flags",
+)
+"""The fields of :class:`~deniednav.envs.config.EnvConfig` listed under "denial" in ``--help``; the others under
+"environment"."""
+
+GROUPS = {
+    "environment": "the task: observation, map, goal, episode length and sensors (every flag is a keyword "
+    "argument of the environments)",
+    "denial": "where sensors are denied and what a zone does to them (docs/denial.md)",
+    "evaluation": "the conditions (zone sizes) and the seeded episode sets the policy runs on",
+}
+"""The argument groups the dataclass flags are listed in, with their one-line description."""
+
+
+def plain_text(doc: str) -> str:
+    """A docstring as plain text for ``--help``: whitespace collapsed, ````x```` as x, ``:class:`~a.b.C``` as C
+    and ``:mod:`a.b``` as a.b."""
+    text = " ".join(doc.split())
+    text = ROLE.sub(lambda m: m.group(2).rsplit(".", 1)[-1] if m.group(1) else m.group(2), text)
+    return text.replace("``", "")
+
 
 def field_docs(cls: type) -> dict[str, str]:
-    """The one-line docstring under each field of a dataclass, read from its source."""
+    """The docstring under each field of a dataclass, read from its source, as plain text (:func:`plain_text`);
+    another field named in it (````zone_center````) is named by its flag (--zone-center)."""
+    flags = {f.name: "--" + f.name.replace("_", "-") for f in dataclasses.fields(cls) if "_" in f.name}
     tree = ast.parse(inspect.getsource(cls))
     body = tree.body[0].body  # type: ignore[attr-defined]
     docs: dict[str, str] = {}
@@ -28,38 +71,136 @@ def field_docs(cls: type) -> dict[str, str]:
             and isinstance(nxt.value, ast.Constant)
             and isinstance(nxt.value.value, str)
         ):
-            docs[node.target.id] = " ".join(nxt.value.value.split())
+            text = FIELD.sub(lambda m: flags.get(m.group(1), m.group(0)), nxt.value.value)
+            docs[node.target.id] = plain_text(text)
     return docs
 
 
+def closed_sets() -> dict[str, tuple[str, ...]]:
+    """The allowed values of the string fields that take one of a closed set, by field name, read from the code
+    that checks them (the same name means the same thing in every dataclass)."""
+    from deniednav.denial.effect_params import PRESETS
+    from deniednav.envs.config import GOAL_MODES, GOAL_REFERENCES, MODALITIES, ZONE_PLACEMENTS
+    from deniednav.envs.profiles import PROFILES
+    from deniednav.evaluation.spec import DENIED
+
+    return {
+        "modality": MODALITIES,
+        "goal": GOAL_MODES,
+        "goal_reference": GOAL_REFERENCES,
+        "zone_placement": ZONE_PLACEMENTS,
+        "denied": DENIED,
+        "denial_preset": tuple(sorted(PRESETS)),
+        "profile": tuple(sorted(PROFILES)),
+    }
+
+
+def effect_names(sensor: str) -> tuple[str, ...]:
+    """The names of ``sensor``'s effects in the registry."""
+    from deniednav.denial.registry import names
+
+    return names(sensor)
+
+
+def effect_type(sensor: str) -> Any:
+    """An argparse ``type`` for ``--<sensor>-effect``: one of the sensor's effects in the registry, as ``NAME`` or
+    ``NAME(key=value, ...)``; else argparse's error naming the allowed names (exit status 2, no traceback)."""
+    from deniednav.envs.config import parse_sensor_effect
+
+    allowed = effect_names(sensor)
+
+    def parse(text: str) -> str:
+        name = text.split("(", 1)[0].strip()
+        if name not in allowed:
+            raise argparse.ArgumentTypeError(
+                f"invalid choice: {name!r} (choose from {', '.join(allowed)}; parameters as NAME(key=value, ...))"
+            )
+        try:
+            parse_sensor_effect(sensor, text)
+        except ValueError as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from None
+        return text
+
+    parse.__name__ = f"{sensor} effect"
+    return parse
+
+
+def group_of(parser: argparse.ArgumentParser, cls: type, name: str) -> Any:
+    """The argument group a field's flag is listed in: "environment" or "denial" for the environment's fields,
+    "evaluation" for an evaluation's, the class's name for any other; made on first use."""
+    if cls.__name__ == "EnvConfig":
+        title = "denial" if name in DENIAL_FIELDS else "environment"
+    elif cls.__name__ == "EvalSpec":
+        title = "evaluation"
+    else:
+        title = cls.__name__
+    return argument_group(parser, title, GROUPS.get(title))
+
+
+def argument_group(parser: argparse.ArgumentParser, title: str, description: str | None = None) -> Any:
+    """The parser's argument group ``title``, made (with ``description``) if it has none yet."""
+    for group in parser._action_groups:
+        if group.title == title:
+            return group
+    return parser.add_argument_group(title, description)
+
+
 def add_dataclass_arguments(parser: argparse.ArgumentParser, cls: type, skip: Sequence[str] = ()) -> None:
-    """One ``--flag`` per dataclass field, typed from its annotation, defaulting to the field's default."""
-    docs = field_docs(cls)
+    """One ``--flag`` per dataclass field, typed from its annotation, defaulting to the field's default, in the
+    field's argument group (:func:`group_of`); a field with a closed set of values takes only those."""
+    docs, choices = field_docs(cls), closed_sets()
     hints = typing.get_type_hints(cls)
     for f in dataclasses.fields(cls):
         if f.name in skip:
             continue
+        group = group_of(parser, cls, f.name)
         flag = "--" + f.name.replace("_", "-")
         hint, default = hints[f.name], f.default
-        help_text = f"{docs.get(f.name, '')} (default: {default})".replace("%", "%%")
+        doc = docs.get(f.name, "")
+        if default is None:  # on the command line, None is a flag not given
+            doc = re.sub(r"\bNone\b", "not given", doc)
+        if f.name.endswith("_effect"):
+            doc += f" Choices: {', '.join(effect_names(f.name.removesuffix('_effect')))}."
+        help_text = f"{doc}{_default_text(default)}".replace("%", "%%")
         args = typing.get_args(hint)
         if isinstance(hint, types.UnionType) and type(None) in args and len(args) == 2:
             hint = next(a for a in args if a is not type(None))  # optional: unset means None
             args = typing.get_args(hint)
         if dataclasses.is_dataclass(next(iter(args), None)):  # a tuple of tables: read from a file
             tables_help = f"a TOML or YAML file of [[{f.name}]] tables: {docs.get(f.name, '')}"
-            parser.add_argument(f"{flag}-file", dest=f"{f.name}_file", metavar="FILE", default=None, help=tables_help)
+            group.add_argument(f"{flag}-file", dest=f"{f.name}_file", metavar="FILE", default=None, help=tables_help)
         elif hint is bool:
-            parser.add_argument(flag, action=argparse.BooleanOptionalAction, default=None, help=help_text)
+            group.add_argument(flag, action=argparse.BooleanOptionalAction, default=None, help=help_text)
         elif _is_tuple(hint, args):
             number = float if f.name != "image_size" else int
-            parser.add_argument(flag, nargs="+", type=number, default=None, metavar="N", help=help_text)
+            group.add_argument(flag, nargs="+", type=number, default=None, metavar="N", help=help_text)
+        elif hint is str and f.name.endswith("_effect"):
+            sensor = f.name.removesuffix("_effect")
+            group.add_argument(flag, type=effect_type(sensor), default=None, metavar="EFFECT", help=help_text)
+        elif hint is str and f.name in choices:
+            group.add_argument(flag, choices=choices[f.name], default=None, help=help_text)
         elif hint in (int, float, str):
-            parser.add_argument(flag, type=hint, default=None, help=help_text)
+            group.add_argument(flag, type=hint, default=None, help=help_text)
         else:
             raise TypeError(f"no command-line type for {cls.__name__}.{f.name}: {hint}")
     for name, help_text in getattr(cls, "CLI_EXTRAS", {}).items():  # keyword arguments of from_kwargs, not fields
-        parser.add_argument("--" + name.replace("_", "-"), default=None, help=help_text)
+        group = group_of(parser, cls, name)
+        text = plain_text(help_text).replace("%", "%%")
+        group.add_argument("--" + name.replace("_", "-"), choices=choices.get(name), default=None, help=text)
+
+
+def _default_text(default: Any) -> str:
+    """`` (default: ...)`` as the value would be typed on the command line; nothing for a field without a default
+    or whose docstring says what None means."""
+    if default is None or default is dataclasses.MISSING:
+        return ""
+    if isinstance(default, bool):
+        return " (default: on)" if default else " (default: off)"
+    if isinstance(default, tuple):
+        return f" (default: {' '.join(str(v) for v in default)})" if default else " (default: none)"
+    if default == "":
+        return " (default: none)"
+    return f" (default: {default:g})" if isinstance(default, float) else f" (default: {default})"
 
 
 def _is_tuple(hint: Any, args: tuple[Any, ...]) -> bool:

@@ -1,4 +1,4 @@
-"""The ``deniednav`` command: one entry point, subcommands that are plain typed functions.
+"""deniednav: reinforcement-learning navigation when sensors are denied; train, evaluate, record, report.
 
 :func:`build_parser` puts together the parser of every command (one module each); :func:`main` runs one and turns
 its errors into one line on stderr and an exit status.
@@ -22,13 +22,16 @@ from deniednav.viz.play import PlayUnavailable
 
 __all__ = ["build_parser", "describe_os_error", "main"]
 
-DESCRIPTION = __doc__.splitlines()[0]
+DESCRIPTION = __doc__.splitlines()[0].removeprefix("deniednav: ")
 """The first line of the ``deniednav --help`` page."""
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The parser of the ``deniednav`` command and its subcommands, in the order ``--help`` lists them."""
+    from deniednav.version import __version__
+
     parser = argparse.ArgumentParser(prog="deniednav", description=DESCRIPTION)
+    parser.add_argument("--version", action="version", version=f"deniednav {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     add_render_parser(sub)
     add_train_parser(sub)

@@ -40,8 +40,8 @@ def set_threads(threads: int | None) -> None:
     set_torch_threads(threads)
 
 
-def add_threads(p: argparse.ArgumentParser) -> None:
-    """``--threads``: PyTorch's CPU threads."""
+def add_threads(p: argparse._ActionsContainer) -> None:
+    """``--threads``: PyTorch's CPU threads (``p`` a parser or one of its argument groups)."""
     p.add_argument(
         "--threads",
         type=integer_in(1, MAX_THREADS),
@@ -51,7 +51,7 @@ def add_threads(p: argparse.ArgumentParser) -> None:
     )
 
 
-def add_trust_flag(p: argparse.ArgumentParser, what: str) -> None:
+def add_trust_flag(p: argparse._ActionsContainer, what: str) -> None:
     """``--trust-model``: the user trusts whoever wrote the files this command loads (docs/security.md)."""
     from deniednav.trust import TRUST_FLAG
 

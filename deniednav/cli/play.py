@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from deniednav.cli.flags import add_dataclass_arguments, dataclass_from_args
+from deniednav.cli.flags import add_dataclass_arguments, argument_group, dataclass_from_args
 from deniednav.cli.options import SEED
 from deniednav.envs.config import EnvConfig
 from deniednav.validation import MAX_SEED
@@ -27,7 +27,8 @@ def add_play_parser(sub: Any) -> None:
         description=f"Drive one robot yourself ({KEYS}). Every environment argument is a flag: "
         "drive into any zone and effect. Needs a display, and pygame.",
     )
-    p.add_argument("--seed", type=SEED, default=0, help=f"seed of the first episode, 0 to {MAX_SEED} (default: 0)")
-    p.add_argument("--speed", type=float, default=1.0, help="simulated time per real time (default: 1)")
+    g = argument_group(p, "driving")
+    g.add_argument("--seed", type=SEED, default=0, help=f"seed of the first episode, 0 to {MAX_SEED} (default: 0)")
+    g.add_argument("--speed", type=float, default=1.0, help="simulated time per real time (default: 1)")
     add_dataclass_arguments(p, EnvConfig)
     p.set_defaults(func=_play_command)

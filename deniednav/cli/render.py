@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from deniednav.cli.flags import add_dataclass_arguments, dataclass_from_args
+from deniednav.cli.flags import add_dataclass_arguments, argument_group, dataclass_from_args
 from deniednav.cli.options import SEED, integer_in
 from deniednav.envs.config import MAX_NUM_ENVS, EnvConfig
 from deniednav.validation import MAX_SEED, check_writable
@@ -43,20 +43,23 @@ def _render_command(ns: argparse.Namespace) -> None:
 
 def add_render_parser(sub: Any) -> None:
     p = sub.add_parser("render", help="write a PNG of the world from above beside the camera image")
-    p.add_argument("--out", default="render.png", help="PNG file to write (default: render.png)")
-    p.add_argument(
+    argument_group(p, "output").add_argument(
+        "--out", default="render.png", help="PNG file to write (default: render.png)"
+    )
+    g = argument_group(p, "picture", "which episode, and how far into it")
+    g.add_argument(
         "--seed",
         type=SEED,
         default=0,
         help=f"episode seed: spawn, goal and zones, 0 to {MAX_SEED} (default: 0)",
     )
-    p.add_argument(
+    g.add_argument(
         "--steps",
         type=integer_in(0, 1_000_000),
         default=0,
         help="steps of a forward drive before the picture, 0 to 1000000 (default: 0)",
     )
-    p.add_argument(
+    g.add_argument(
         "--env-index",
         type=integer_in(0, MAX_NUM_ENVS - 1),
         default=0,

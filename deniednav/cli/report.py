@@ -6,6 +6,8 @@ import argparse
 from pathlib import Path
 from typing import Any
 
+from deniednav.cli.flags import argument_group
+
 OUT_HELP = (
     "the HTML page to write (default: report.html, STORE/report.html for a store); the Markdown twin and a "
     "<name>_figures/ folder of SVG and PNG files go beside it; files of those names that no earlier report wrote "
@@ -33,12 +35,13 @@ def add_report_parser(sub: Any) -> None:
         "like the paper's studies, with the configs that produced them.",
     )
     p.add_argument("results_dir", help="a results directory, a folder holding several, or a suite's store")
-    p.add_argument("--out", help=OUT_HELP)
-    p.add_argument(
+    g = argument_group(p, "output")
+    g.add_argument("--out", help=OUT_HELP)
+    g.add_argument("--no-progress", action="store_true", help="no progress bar")
+    argument_group(p, "figures").add_argument(
         "--window",
         type=int,
         default=100,
         help="training episodes in the rolling mean of the training curves (default: 100)",
     )
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=_report_command)

@@ -1,9 +1,11 @@
-"""An animated GIF of a few evaluation episodes: the world from above with zones, path and Lidar rays, beside the
-camera image, as the agent sees them (``deniednav record``)."""
+"""A video of a few evaluation episodes, GIF or MP4: the world from above with zones, start, goal, path and Lidar
+rays, beside the camera image, as the agent sees them (``deniednav record``)."""
 
 from __future__ import annotations
 
 import io
+import os
+from collections.abc import Iterator
 from dataclasses import asdict
 from pathlib import Path
 
@@ -22,6 +24,25 @@ from deniednav.viz.frames import agent_frame
 
 END_MS = 1500
 """Display time of an episode's last frame, which names its outcome."""
+FORMATS = ("gif", "mp4")
+"""The video formats ``record`` writes."""
+MP4_CODEC = "libx264"
+"""The MP4's codec, in yuv420p: what browsers, slides and players show; it needs even frame sizes."""
+
+
+def video_format(out: Path | str, format: str | None = None) -> str:
+    """``gif`` or ``mp4``: ``format`` when given, else ``out``'s suffix, ``gif`` for a file without one. A format
+    other than :data:`FORMATS`, or a suffix that names another format, is a ``ValueError`` naming both."""
+    suffix = Path(out).suffix.lower().lstrip(".")
+    if format is None:
+        format = suffix or "gif"
+        if format not in FORMATS:
+            raise ValueError(f"--out {str(out)!r}: a .{format} file is no video format; name a .gif or .mp4 file")
+    if format not in FORMATS:
+        raise ValueError(f"format={format!r} is not allowed; choose one of {list(FORMATS)}")
+    if suffix and suffix != format:
+        raise ValueError(f"--out {str(out)!r} does not end in .{format}, the format asked for (--format {format})")
+    return format
 
 
 def record_episodes(
@@ -30,34 +51,56 @@ def record_episodes(
     spec: EvalSpec,
     out: Path | str,
     episodes: int = 3,
-    zone: float = 3.0,
     repeat: int = 0,
     progress: bool = True,
+    format: str | None = None,
 ) -> tuple[Path, int]:
-    """Drive episodes ``0 .. episodes-1`` of ``spec``'s repeat ``repeat`` at zone size ``zone`` and write them as
-    a GIF: one frame at the spawn and one after every step. Returns the file and its number of frames."""
+    """Drive episodes ``0 .. episodes-1`` of ``spec``'s repeat ``repeat`` at each zone size of ``spec.zones`` in
+    turn, and write them as a GIF or an MP4 (``format``, else ``out``'s suffix; :func:`video_format`): one frame at
+    the spawn and one after every step, in simulated real time, the last frame of each episode shown for 1.5 s.
+    Returns the file and its number of pictures (the MP4 repeats each last one to hold it)."""
     out = Path(out)
-    if out.suffix.lower() != ".gif":
-        raise ValueError(f"--out must be a .gif file, got {str(out)!r}")
+    kind = video_format(out, format)
     if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
         raise ValueError(f"episodes must be an integer >= 1, got {episodes!r}")
     check_policy_space(policy, info.env)
+    frame_s = info.env.dt  # one picture per control step: the video plays in simulated real time
+    pictures: list[np.ndarray] = []
+    ends: list[bool] = []
+    bar = tqdm(total=episodes * len(spec.zones), desc="record", unit="episode", disable=not progress)
+    for zone in spec.zones:
+        for j in range(episodes):
+            where = f"zone {zone:g} m" if zone else "clean"
+            title = f"{info.policy_id}, {where}: episode {j + 1}/{episodes}"
+            for picture, end in _episode(policy, info, spec, zone, episode_seed(spec.seed, repeat, j), title):
+                pictures.append(picture)
+                ends.append(end)
+            bar.update()
+    bar.close()
+    data = _gif_bytes(pictures, ends, frame_s) if kind == "gif" else None
+    if data is not None:
+        write_bytes_atomic(data, out)
+    else:
+        _write_mp4(pictures, ends, frame_s, out)
+    return out, len(pictures)
+
+
+def _episode(
+    policy: Policy, info: PolicyInfo, spec: EvalSpec, zone: float, seed: int, title: str
+) -> Iterator[tuple[np.ndarray, bool]]:
+    """The pictures of one episode at zone size ``zone``, each with whether it is the last (its outcome)."""
     config = spec.condition(info.env, float(zone))
     env = DeniedNavVectorEnv(1, autoreset_mode="Disabled", **asdict(config))
-    frames: list[Image.Image] = []
-    durations: list[int] = []
-    frame_ms = round(1000 * config.dt)  # one control step per frame: the GIF plays in simulated real time
-    for j in tqdm(range(episodes), desc="record", unit="episode", disable=not progress):
-        obs, _ = env.reset(seed=episode_seed(spec.seed, repeat, j))
+    try:
+        obs, _ = env.reset(seed=seed)
         path = [env.state.poses[0, :2].copy()]
         start, state, outcome = np.ones(1, dtype=np.bool_), None, Outcome.NONE
         while True:
             frame = env.frame(0)
-            title = f"{info.policy_id}: episode {j + 1}/{episodes}, step {frame.steps}"
-            frames.append(Image.fromarray(agent_frame(frame, obs, np.array(path), title, outcome)))
-            durations.append(END_MS if outcome != Outcome.NONE else frame_ms)
+            picture = agent_frame(frame, obs, np.array(path), f"{title}, step {frame.steps}", outcome)
+            yield picture, outcome != Outcome.NONE
             if outcome != Outcome.NONE:
-                break
+                return
             actions, state = policy.predict(
                 to_sb3_obs(obs), state=state, episode_start=start, deterministic=spec.deterministic
             )
@@ -66,12 +109,61 @@ def record_episodes(
             path.append(env.state.poses[0, :2].copy())
             if terminated[0] or truncated[0]:
                 outcome = Outcome(int(step_info["outcome"][0]))
-    env.close()
-    write_bytes_atomic(_gif_bytes(frames, durations), out)
-    return out, len(frames)
+    finally:
+        env.close()
 
 
-def _gif_bytes(frames: list[Image.Image], durations: list[int]) -> bytes:
+def _gif_bytes(pictures: list[np.ndarray], ends: list[bool], frame_s: float) -> bytes:
+    """The GIF: one frame per picture, each shown one control step, the last of an episode :data:`END_MS`."""
+    frames = [Image.fromarray(p) for p in pictures]
+    durations = [END_MS if end else round(1000 * frame_s) for end in ends]
     buffer = io.BytesIO()
     frames[0].save(buffer, format="GIF", save_all=True, append_images=frames[1:], duration=durations, loop=0)
     return buffer.getvalue()
+
+
+def hold_frames(frame_s: float) -> int:
+    """How many frames of the MP4 show an episode's last picture: :data:`END_MS` at one frame per control step."""
+    return max(1, round(END_MS / (1000 * frame_s)))
+
+
+def even_padded(picture: np.ndarray) -> np.ndarray:
+    """The picture with a white row or column added where its height or width is odd (yuv420p needs even sizes;
+    padding keeps every pixel as drawn, where scaling would blur it)."""
+    h, w = picture.shape[:2]
+    if h % 2 == 0 and w % 2 == 0:
+        return picture
+    return np.pad(picture, ((0, h % 2), (0, w % 2), (0, 0)), constant_values=255)
+
+
+def _write_mp4(pictures: list[np.ndarray], ends: list[bool], frame_s: float, out: Path) -> None:
+    """The MP4 (H.264, one frame per control step, each episode's last picture held :data:`END_MS`), written to
+    a temporary name beside ``out`` and renamed into place."""
+    import imageio_ffmpeg
+
+    first = even_padded(pictures[0])
+    h, w = first.shape[:2]
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_name(f".{out.name}.tmp{os.getpid()}.mp4")
+    try:
+        writer = imageio_ffmpeg.write_frames(
+            str(tmp),
+            (w, h),
+            fps=1.0 / frame_s,
+            codec=MP4_CODEC,
+            pix_fmt_out="yuv420p",
+            macro_block_size=1,  # the sizes are even already: never let the writer rescale
+            quality=7,
+            ffmpeg_log_level="error",
+        )
+        try:
+            writer.send(None)  # start ffmpeg
+            for picture, end in zip(pictures, ends, strict=True):
+                data = np.ascontiguousarray(even_padded(picture))
+                for _ in range(hold_frames(frame_s) if end else 1):
+                    writer.send(data)
+        finally:
+            writer.close()  # waits for ffmpeg to finish the file (or stops it)
+        os.replace(tmp, out)
+    finally:
+        tmp.unlink(missing_ok=True)

@@ -78,6 +78,15 @@ def run_suite(
     return SuiteRun(len(jobs), skipped, len(scheduler.done), failed, len(adopted))
 
 
+def done_jobs(jobs: list[Job], store_dir: Path | str) -> set[str] | None:
+    """The ids of the jobs the store holds done (as :func:`run_suite` would find them, before it takes over
+    directories without ``job.json``), or None where there is no store yet. Reads only: for ``run --dry-run``."""
+    root = Path(store_dir).absolute()
+    if not root.is_dir():
+        return None
+    return {i for i, complete in _complete(jobs, root).items() if complete}
+
+
 def _complete(jobs: list[Job], root: Path) -> dict[str, bool]:
     """Which jobs hold their finished output; an evaluation only if its training run does too (a run trained
     again after its directory was lost must be evaluated again)."""

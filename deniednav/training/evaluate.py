@@ -145,22 +145,49 @@ def _check_device(device: str) -> None:
 
 
 def record(
-    run_dir: Path | str,
+    source: Path | str | Policy,
     out: Path | str = "episodes.gif",
     *,
+    env: EnvConfig | None = None,
     episodes: int = 3,
-    zone: float = 3.0,
+    zones: float | tuple[float, ...] | list[float] = 3.0,
     spec: EvalSpec | None = None,
     model: str = "final",
+    modality: str | None = None,
+    policy_id: str | None = None,
     device: str = "auto",
+    format: str | None = None,
     progress: bool = True,
     trusted: bool = False,
+    zone: float | None = None,
 ) -> tuple[Path, int]:
-    """Write a GIF of the first ``episodes`` evaluation episodes of the run's model at zone size ``zone``."""
-    from deniednav.evaluation.recording import record_episodes
+    """Write a video of the first ``episodes`` evaluation episodes at each zone size of ``zones`` in turn.
 
+    ``source`` is what :func:`evaluate` takes: a run directory (its ``model`` loaded on ``device``) or any policy
+    object with SB3's ``predict`` and ``env``, the task it was trained on. ``spec`` sets everything else of the
+    episodes (map, effects, seed; its own zones and episode counts are not used). ``format`` is ``gif`` or
+    ``mp4``, else ``out``'s suffix (gif for none). ``zone`` is the former name of ``zones`` (deprecated). Returns
+    the file and its number of pictures: one at each spawn and one after every step.
+    """
+    import warnings
+
+    from deniednav.evaluation.recording import record_episodes, video_format
+
+    if zone is not None:
+        warnings.warn("record(zone=...) is deprecated; use zones=", DeprecationWarning, stacklevel=2)
+        zones = zone
     check_integer("episodes", episodes, 1)
+    video_format(out, format)
     _check_device(device)
+    sizes = list(zones) if isinstance(zones, (tuple, list)) else [zones]
+    spec = EvalSpec.from_kwargs(**{**(spec or EvalSpec()).to_dict(), "zones": sizes})  # checks the sizes
     check_writable(Path(out).parent, "--out", out)
-    policy, info, _ = load_run_policy(run_dir, model, device=device, trusted=trusted)
-    return record_episodes(policy, info, spec or EvalSpec(), out, episodes=episodes, zone=zone, progress=progress)
+    if isinstance(source, (str, Path)):
+        policy, info, _ = load_run_policy(source, model, modality, device, policy_id, trusted)
+    else:
+        if env is None:
+            raise ValueError("recording a policy object needs env=EnvConfig(...): the task it was trained on")
+        if modality is not None and modality != env.modality:
+            raise ValueError(f"env has modality {env.modality!r}, but {modality!r} was asked for")
+        policy, info = source, PolicyInfo(policy_id or "policy", env)
+    return record_episodes(policy, info, spec, out, episodes=episodes, progress=progress, format=format)
