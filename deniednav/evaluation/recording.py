@@ -37,7 +37,7 @@ def video_format(out: Path | str, format: str | None = None) -> str:
     if format is None:
         format = suffix or "gif"
         if format not in FORMATS:
-            raise ValueError(f"--out {str(out)!r}: a .{format} file is no video format; name a .gif or .mp4 file")
+            raise ValueError(f"--out {str(out)!r}: record writes no .{format} video; name a .gif or .mp4 file")
     if format not in FORMATS:
         raise ValueError(f"format={format!r} is not allowed; choose one of {list(FORMATS)}")
     if suffix and suffix != format:
