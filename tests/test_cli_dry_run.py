@@ -29,5 +29,5 @@ def test_an_existing_store_says_what_is_left_to_run(tmp_path, capsys):
     assert main(["run", "main", "--budget", "smoke", "--dry-run", "--store", str(store)]) == 0
     out = capsys.readouterr().out
     jobs = len(expand(load_suite("main"), "smoke"))
-    assert out.count("to run") == jobs and f", 0 of them done in the store," in out
+    assert out.count("to run") == jobs and ", 0 of them done in the store," in out
     assert list(store.iterdir()) == []  # a dry run writes nothing

@@ -7,7 +7,6 @@ from PIL import Image
 
 from deniednav.envs.config import EnvConfig
 from deniednav.evaluation.recording import even_padded, hold_frames, video_format
-from deniednav.evaluation.spec import EvalSpec
 from deniednav.training.evaluate import record
 
 from .policies import Straight, TurnToGoal
