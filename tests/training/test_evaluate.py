@@ -90,12 +90,12 @@ def test_recording_has_one_frame_per_step_and_one_at_each_spawn(run, tmp_path):
     spec = EvalSpec(zones=(3.0,), episodes=2, repeats=1)
     results = evaluate(run, spec, tmp_path / "res", progress=False)
     steps = pd.read_parquet(results / "episodes.parquet")["steps"].tolist()
-    path, frames = record(run, tmp_path / "ep.gif", episodes=2, zone=3.0, spec=spec, progress=False)
+    path, frames = record(run, tmp_path / "ep.gif", episodes=2, zones=3.0, spec=spec, progress=False)
     assert frames == sum(steps) + 2
     with Image.open(path) as gif:
         assert gif.n_frames == frames
-    with pytest.raises(ValueError, match=r"\.gif file"):
-        record(run, tmp_path / "ep.mp4", episodes=1, progress=False)
+    with pytest.raises(ValueError, match=r"writes no \.avi video"):
+        record(run, tmp_path / "ep.avi", episodes=1, progress=False)
 
 
 def test_cli_evaluates_and_reports_errors(run, tmp_path, capsys):
@@ -131,7 +131,7 @@ def test_other_algorithms_and_modalities_evaluate_identically_for_any_batch(algo
     pd.testing.assert_frame_equal(one, three)
     denied = {"lidar": "lidar", "camera": "camera", "fusion": "both"}[modality]
     assert set(one["denied"]) == {denied} and set(one["modality"]) == {modality}
-    _, frames = record(run, tmp_path / "ep.gif", episodes=1, zone=3.0, spec=spec, progress=False)
+    _, frames = record(run, tmp_path / "ep.gif", episodes=1, zones=3.0, spec=spec, progress=False)
     assert frames == one.loc[one["eval_zone"] == 3.0, "steps"].iloc[0] + 1
 
 
