@@ -1,5 +1,5 @@
-"""The top-down picture of a :class:`~deniednav.envs.frame.Frame`: what ``render()`` returns for
-``render_mode="rgb_array"``.
+"""The picture of a :class:`~deniednav.envs.frame.Frame`: what ``render()`` returns for ``render_mode="rgb_array"``,
+the map from above, beside the camera's image for the camera and fusion modalities.
 
 As in gymnasium's own environments, the env owns the code that draws it, so ``render()`` needs nothing above the
 envs layer; ``deniednav.viz`` reuses these drawing functions (they take a matplotlib ``Axes``) for its richer
@@ -126,10 +126,23 @@ def figure_to_array(fig: Figure) -> np.ndarray:
     return np.asarray(canvas.buffer_rgba())[..., :3].copy()
 
 
+def draw_camera(ax: Axes, image: np.ndarray, title: str | None = None, colour: str = "black") -> None:
+    """A camera image as it is (one screen pixel per image pixel at its size), without axes, under ``title``."""
+    ax.imshow(image, interpolation="nearest")
+    ax.set_axis_off()
+    if title is not None:
+        ax.set_title(title, color=colour)
+
+
 def render_frame(frame: Frame, size_px: int = 480) -> np.ndarray:
-    """The top-down view of a frame as an RGB array (size_px x size_px x 3, uint8)."""
-    fig = Figure(figsize=(size_px / 100, size_px / 100), dpi=100)
-    ax = fig.add_axes((0.0, 0.0, 1.0, 1.0))
+    """The frame as an RGB array (uint8): the map from above, ``size_px`` square, and beside it the camera's image
+    at the same height when the frame has one (``size_px x (size_px + size_px * W / H) x 3``)."""
+    camera_px = 0 if frame.image is None else round(size_px * frame.image.shape[1] / frame.image.shape[0])
+    width = size_px + camera_px
+    fig = Figure(figsize=(width / 100, size_px / 100), dpi=100)
+    ax = fig.add_axes((0.0, 0.0, size_px / width, 1.0))
     draw_frame(ax, frame)
     ax.set_axis_off()
+    if frame.image is not None:
+        draw_camera(fig.add_axes((size_px / width, 0.0, camera_px / width, 1.0)), frame.image)
     return figure_to_array(fig)

@@ -25,6 +25,14 @@ class Outcome(IntEnum):
     TIMEOUT = 3
     """``max_steps`` passed without either (truncated)."""
 
+    def __str__(self) -> str:
+        """``Outcome.SUCCESS``, as ``print(info["outcome"])`` shows it (an ``IntEnum`` would print ``1``)."""
+        return f"{type(self).__name__}.{self.name}"
+
+    def __format__(self, spec: str) -> str:
+        """``f"{outcome}"`` is :meth:`__str__`; a format spec formats the number: ``f"{outcome:d}"`` is ``1``."""
+        return str(self) if not spec else int(self).__format__(spec)
+
 
 class GoalRule(NamedTuple):
     """Where goals go: drawn at random, or the static ``position``."""

@@ -7,10 +7,12 @@ once from the config, a :class:`~deniednav.envs.state.BatchState` of per-environ
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 import numpy as np
 from gymnasium import spaces
+from gymnasium.envs.registration import EnvSpec
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
@@ -21,7 +23,8 @@ from deniednav.envs.docs import ENV_DOC
 from deniednav.envs.frame import Frame, make_frame
 from deniednav.envs.observations import Denied, observation_space
 from deniednav.envs.state import INFO_KEYS, BatchConstants, BatchState
-from deniednav.envs.task import GoalRule, Judged, goal_vector, judge_step, sample_episodes
+from deniednav.envs.task import GoalRule, Judged, Outcome, goal_vector, judge_step, sample_episodes
+from deniednav.envs.time_limit import episode_kwargs, with_limit
 from deniednav.envs.world import World
 from deniednav.sensors.kinds import SENSORS, Sensor
 from deniednav.sim.rng import seed_streams
@@ -39,6 +42,7 @@ class DeniedNavVectorEnv(VectorEnv):
     __doc__ = ENV_DOC
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 5, "autoreset_mode": AutoresetMode.NEXT_STEP}
+    _spec: EnvSpec | None = None
 
     def __init__(
         self,
@@ -46,12 +50,13 @@ class DeniedNavVectorEnv(VectorEnv):
         *,
         render_mode: str | None = None,
         autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
+        max_episode_steps: int | None = None,
         **kwargs: Any,
     ) -> None:
         check_integer("num_envs", num_envs, 1, MAX_NUM_ENVS)
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode={render_mode!r} is not allowed; choose None or 'rgb_array'")
-        self.config = EnvConfig.from_kwargs(**kwargs)
+        self.config = EnvConfig.from_kwargs(**episode_kwargs(kwargs, max_episode_steps))
         self.world = World.build(self.config)
         """The map, robot, sensors and zones: built once, replaced only by :meth:`set_zone_scale`."""
         self.num_envs = int(num_envs)
@@ -80,6 +85,22 @@ class DeniedNavVectorEnv(VectorEnv):
         if isinstance(scale, bool) or not isinstance(scale, (int, float)) or not 0.0 <= scale <= 1.0:
             raise ValueError(f"scale must be a number in [0, 1], got {scale!r}")
         self.world = self.world.scaled(scale)
+
+    def set_max_steps(self, max_steps: int) -> None:
+        """Change the episode limit (``max_steps``, 1 to 1000000), and with it the step penalty ``-1 / max_steps``.
+        Episodes under way end at the new limit."""
+        self.config = dataclasses.replace(self.config, max_steps=max_steps)
+        self.world = dataclasses.replace(self.world, config=self.config)
+
+    @property
+    def spec(self) -> EnvSpec | None:  # type: ignore[override]
+        """gymnasium's spec of the environment (``gymnasium.make_vec`` sets it), its ``max_episode_steps`` the
+        episode limit ``max_steps``."""
+        return with_limit(self._spec, self.config.max_steps)
+
+    @spec.setter
+    def spec(self, value: EnvSpec | None) -> None:
+        self._spec = value
 
     # ------------------------------------------------------------------ reset
 
@@ -192,7 +213,7 @@ class DeniedNavVectorEnv(VectorEnv):
         done = terminated | truncated
         coverage = cover(w, s, k)
         obs = self._observe(s, coverage, k.index, record=k.all, fresh=fresh)
-        info = self._info(coverage)
+        info = self._info(coverage, done)
         if self.autoreset_mode == AutoresetMode.SAME_STEP and done.any():
             obs, info = self._autoreset_same_step(obs, info, done)
         elif self.autoreset_mode == AutoresetMode.NEXT_STEP:
@@ -253,7 +274,9 @@ class DeniedNavVectorEnv(VectorEnv):
             p.poses, p.goals, p.prev_actions, p.dist, p.angle, denied, p.sensor_stream, memory
         )
 
-    def _info(self, coverage: Coverage) -> dict[str, Any]:
+    def _info(self, coverage: Coverage, done: np.ndarray | None = None) -> dict[str, Any]:
+        """A step's ``info``: every key of ``INFO_KEYS`` for every environment, and ``is_success`` for those whose
+        episode ended this step (``done``; its ``_is_success`` mask marks them), as SB3 and gymnasium read it."""
         s = self.state
         info: dict[str, Any] = {
             "outcome": s.outcome.copy(),
@@ -273,6 +296,9 @@ class DeniedNavVectorEnv(VectorEnv):
             else:
                 info[f"{sensor}_denied_by"] = self.world.zones[sensor].denied_names[inside.view(np.uint8)]
         info.update(self.constants.info_masks)
+        if done is not None and done.any():
+            info["is_success"] = (s.outcome == Outcome.SUCCESS) & done
+            info["_is_success"] = done.copy()
         return info
 
     # ----------------------------------------------------------------- render
@@ -284,12 +310,14 @@ class DeniedNavVectorEnv(VectorEnv):
         return make_frame(self.world, self.state, coverage, i, camera)
 
     def render(self) -> tuple[np.ndarray, ...] | None:
-        """Top-down RGB views, one per environment (``render_mode="rgb_array"``)."""
+        """RGB views, one per environment (``render_mode="rgb_array"``): the map from above, beside the camera's
+        image for the camera and fusion modalities."""
         if self.render_mode is None:
             return None
         from deniednav.envs.render import render_frame  # matplotlib loads only for a picture
 
-        return tuple(render_frame(self.frame(i, camera=False)) for i in range(self.num_envs))
+        camera = self.config.modality != "lidar"
+        return tuple(render_frame(self.frame(i, camera=camera)) for i in range(self.num_envs))
 
 
 def _rows(coverage: Coverage, rows: np.ndarray) -> Coverage:

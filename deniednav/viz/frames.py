@@ -8,7 +8,7 @@ from matplotlib.figure import Figure
 
 from deniednav.envs.frame import Frame
 from deniednav.envs.observations import GOAL_SCALE, IMAGE_KEY, VECTOR_KEY, VECTOR_SIZE
-from deniednav.envs.render import draw_frame, figure_to_array
+from deniednav.envs.render import draw_camera, draw_frame, figure_to_array
 from deniednav.envs.task import Outcome
 from deniednav.sensors.kinds import Sensor
 
@@ -30,9 +30,7 @@ def agent_frame(frame: Frame, obs: object, path: np.ndarray, title: str, outcome
     top.set_axis_off()
     in_lidar, in_camera = frame.inside[Sensor.LIDAR], frame.inside[Sensor.CAMERA]
     top.set_title("Lidar denied" if in_lidar else "from above", color=DENIED if in_lidar else "black")
-    cam.imshow(_image(frame, obs), interpolation="nearest")
-    cam.set_axis_off()
-    cam.set_title("camera denied" if in_camera else "camera", color=DENIED if in_camera else "black")
+    draw_camera(cam, _image(frame, obs), "camera denied" if in_camera else "camera", DENIED if in_camera else "black")
     fig.suptitle(title)
     if outcome != Outcome.NONE:
         text, colour = OUTCOME_TEXT[outcome]

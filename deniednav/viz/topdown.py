@@ -20,7 +20,14 @@ matplotlib.use("Agg")  # headless by construction; a viewer that wants a window 
 import matplotlib.patches as mpatches
 from matplotlib.figure import Figure
 
-from deniednav.envs.render import CAMERA_ZONE_COLOUR, GOAL_COLOUR, LIDAR_ZONE_COLOUR, RAY_COLOUR, draw_frame
+from deniednav.envs.render import (
+    CAMERA_ZONE_COLOUR,
+    GOAL_COLOUR,
+    LIDAR_ZONE_COLOUR,
+    RAY_COLOUR,
+    draw_camera,
+    draw_frame,
+)
 from deniednav.io import write_bytes_atomic
 from deniednav.sensors.kinds import Sensor
 
@@ -49,10 +56,10 @@ def render_overview(env: DeniedNavVectorEnv, path: str | Path, i: int = 0, title
     ]
     top.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=3, fontsize=8, frameon=False)
     assert frame.image is not None
-    cam.imshow(frame.image, interpolation="nearest")
     h, w = frame.image.shape[:2]
-    cam.set_title(f"camera {w}x{h} (RGB)" + ("  [inside camera zone]" if frame.inside[Sensor.CAMERA] else ""))
-    cam.set_axis_off()
+    draw_camera(
+        cam, frame.image, f"camera {w}x{h} (RGB)" + ("  [inside camera zone]" if frame.inside[Sensor.CAMERA] else "")
+    )
     x, y, yaw = frame.pose
     fig.suptitle(
         title
