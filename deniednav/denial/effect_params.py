@@ -152,11 +152,13 @@ class Blur:
 
 @dataclass(frozen=True)
 class BrightnessContrast:
-    """``out = (in / 255 - 0.5) * contrast + 0.5 + brightness``, clipped to [0, 1], times 255."""
+    """``out = (in / 255 - 0.5) * contrast + 0.5 + brightness``, clipped to [0, 1], times 255. The defaults are a
+    glare: a bright, washed-out image in which the walls still show faintly (``brightness=0, contrast=1`` is the
+    image unchanged)."""
 
-    brightness: float = 0.0
+    brightness: float = 0.4
     """Added brightness, -1 (black) to 1 (white)."""
-    contrast: float = 1.0
+    contrast: float = 0.4
     """Contrast factor: 1 unchanged, 0 flat grey."""
 
     def __post_init__(self) -> None:

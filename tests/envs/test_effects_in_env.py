@@ -1,9 +1,12 @@
 """The effect library inside the environment: each effect acts only inside its zone, freeze and delay return the
 right earlier readings, and the goal zone perturbs only the goal vector."""
 
+import functools
+
 import numpy as np
 import pytest
 
+from deniednav.denial.registry import EFFECTS
 from deniednav.envs.vector_env import DeniedNavVectorEnv
 
 ACTIONS = np.random.default_rng(5).uniform([0.2, -0.5], [0.8, 0.5], (30, 4, 2))
@@ -176,3 +179,23 @@ def test_a_denial_preset_sets_the_effects_it_names():
     assert {str(v) for info in infos for v in info["lidar_denied_by"]} == {"", "dropout"}
     with pytest.raises(ValueError, match="denial_preset='smog' is not allowed: unknown denial preset 'smog'"):
         EnvConfig(denial_preset="smog")
+
+
+@functools.cache
+def clean_run(modality):
+    return run(modality=modality)
+
+
+@pytest.mark.parametrize("sensor, name", [(e.sensor.value, e.name) for e in EFFECTS])
+def test_every_effect_named_without_parameters_acts_inside_its_zone(sensor, name):
+    """A bare effect name is a real denial: no default is the identity (issue 19: brightness_contrast was)."""
+    modality = "camera" if sensor == "camera" else "lidar"
+    clean, _ = clean_run(modality)
+    denied, infos = run(modality=modality, **{f"{sensor}_zone": 7.0, f"{sensor}_effect": name})
+    changed = inside = 0
+    for c, d, info in zip(clean, denied, infos, strict=True):
+        rows = info[f"in_{sensor}_zone"]
+        inside += rows.sum()
+        part = slice(0, 2) if sensor == "goal" else slice(4, None) if sensor == "lidar" else slice(None)
+        changed += (c[rows][:, part] != d[rows][:, part]).reshape(rows.sum(), -1).any(axis=1).sum()
+    assert inside > 10 and changed > inside / 2, (inside, changed)
