@@ -100,7 +100,8 @@ class EnvConfig:
     image_size: int | tuple[int, int] = 160
     """Camera image ``size`` or ``(height, width)`` [px], 8 to 1024 on each side."""
     max_steps: int = 50
-    """Steps after which an episode is truncated (TIMEOUT), 1 to 1000000."""
+    """Steps after which an episode is truncated (TIMEOUT), 1 to 1000000; gymnasium's ``max_episode_steps`` sets
+    it too (:mod:`deniednav.envs.time_limit`)."""
     dt: float = PROFILES[DEFAULT_PROFILE]["dt"]
     """Simulated time of one control step [s], in (0, 1] (the ``reference`` profile's is calibrated from the
     reference's episode lengths; docs/fidelity.md)."""

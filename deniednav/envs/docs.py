@@ -52,7 +52,10 @@ Random zones: centre uniform in [-5 + s/2, 5 - s/2]^2, independent of robot and 
 Terminated with ``info["outcome"] == Outcome.SUCCESS`` when the reference point is within ``goal_radius``
 (0.5 m) of the goal (checked first), with ``Outcome.COLLISION`` when the body disk (radius 0.25 m, 0.045 m
 behind the reference point) touches an obstacle anywhere along the step's motion. Truncated with
-``Outcome.TIMEOUT`` after ``max_steps`` (50) steps. ``info`` also carries ``position``, ``yaw``, ``goal``,
+``Outcome.TIMEOUT`` after ``max_steps`` (50) steps: gymnasium's ``max_episode_steps`` (``gymnasium.make(id,
+max_episode_steps=N)``, ``make_vec``, or a ``TimeLimit`` around the env) sets that limit, and
+``env.spec.max_episode_steps`` reports it. At an episode's end ``info["is_success"]`` says whether the goal was
+reached (SB3's ``rollout/success_rate``). ``info`` also carries ``position``, ``yaw``, ``goal``,
 ``dist_to_goal``, ``angle_to_goal``, ``in_lidar_zone``, ``in_camera_zone``, ``in_goal_zone``, ``steps``, and
 the ground truth of denial: ``lidar_denied_by``, ``camera_denied_by`` and ``goal_denied_by``, the name of the
 effect acting on each environment's sensor this step (``""`` when none).
@@ -72,7 +75,8 @@ goal distance and angle, GNSS-denied), ``zone_placement`` (``"random"`` / ``"sta
 (the default: ``dt=0.4``, ``goal_reference="previous_pose"``) or ``"strict"`` (``dt=0.2``, ``"spawn"``), which
 sets those fields, any given beside it winning (docs/fidelity.md). The vector env also
 takes ``num_envs`` and ``autoreset_mode`` (gymnasium's ``NEXT_STEP`` by default, or ``SAME_STEP``);
-both take ``render_mode="rgb_array"`` for a top-down view.
+both take ``render_mode="rgb_array"`` for a picture: the map from above, beside the camera's image for the
+camera and fusion modalities.
 
 ## Version History
 

@@ -64,7 +64,7 @@ class DeniedNavEnv(gym.Env):
         return None if frames is None else frames[0]
 
     @property
-    def spec(self) -> EnvSpec | None:  # type: ignore[override]
+    def spec(self) -> EnvSpec | None:
         """gymnasium's spec (``gymnasium.make`` sets it), its ``max_episode_steps`` the episode limit ``max_steps``."""
         return with_limit(self._spec, self.config.max_steps)
 

@@ -93,7 +93,7 @@ class DeniedNavVectorEnv(VectorEnv):
         self.world = dataclasses.replace(self.world, config=self.config)
 
     @property
-    def spec(self) -> EnvSpec | None:  # type: ignore[override]
+    def spec(self) -> EnvSpec | None:
         """gymnasium's spec of the environment (``gymnasium.make_vec`` sets it), its ``max_episode_steps`` the
         episode limit ``max_steps``."""
         return with_limit(self._spec, self.config.max_steps)

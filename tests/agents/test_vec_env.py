@@ -83,3 +83,18 @@ def test_seed_reaches_the_environments():
 
     np.testing.assert_array_equal(first(5), first(5))
     assert not np.array_equal(first(5), first(6))
+
+
+def test_plain_sb3_reads_the_success_rate():
+    """SB3 fills ``rollout/success_rate`` from ``info["is_success"]`` of the environments that are done
+    (``_update_info_buffer``): the adapter's infos feed it, with no Monitor."""
+    from stable_baselines3 import PPO
+
+    config = EnvConfig(map="empty", goal="static", goal_position=GOAL, spawn_pose=(0.0, 0.0, 0.0), wheel_ramp=False)
+    env = DeniedNavSB3VecEnv(config, num_envs=2)
+    model = PPO("MlpPolicy", env, n_steps=8, batch_size=8, policy_kwargs={"net_arch": [8]}, device="cpu")
+    model._setup_learn(total_timesteps=8)  # SB3's start of learn(): its episode buffers, and a reset
+    _, _, done, infos = env.step(np.tile([1.0, 0.0], (2, 1)))
+    model._update_info_buffer(infos, done)
+    assert done.all() and list(model.ep_success_buffer) == [True, True]
+    assert [episode["l"] for episode in model.ep_info_buffer] == [1, 1]
