@@ -1,4 +1,5 @@
-"""Build the SB3 models of TD3, PPO and RecurrentPPO on any modality (SPEC 5)."""
+"""Build the SB3 models of TD3, PPO and RecurrentPPO on any modality, from their typed hyper-parameters and any
+further SB3 keywords they hold (``sb3_kwargs``)."""
 
 from __future__ import annotations
 
@@ -20,6 +21,7 @@ from deniednav.agents.params import (
     TD3Params,
     params_class,
 )
+from deniednav.agents.sb3_kwargs import resolve
 
 POLICIES = {
     "lidar": ("MlpPolicy", "MlpLstmPolicy"),
@@ -43,7 +45,8 @@ def algorithm_class(algo: str) -> type[BaseAlgorithm]:
 
 
 def policy_kwargs(params: SB3Params, modality: str) -> dict[str, Any]:
-    """Network shapes and, for images, the paper's CNN as the features extractor."""
+    """Network shapes and, for images, the paper's CNN as the features extractor; then the policy keywords of
+    ``params.sb3_kwargs`` (their ``optimizer_kwargs`` over deniednav's fused Adam)."""
     arch = list(params.net_arch)
     kwargs: dict[str, Any] = {
         "net_arch": {"pi": arch, "qf": arch} if isinstance(params, TD3Params) else {"pi": arch, "vf": arch}
@@ -62,11 +65,22 @@ def policy_kwargs(params: SB3Params, modality: str) -> dict[str, Any]:
             n_lstm_layers=params.n_lstm_layers,
             enable_critic_lstm=params.enable_critic_lstm,
         )
-    return kwargs
+    extra = resolve(params.sb3_kwargs)[1]  # features_extractor_kwargs on the Lidar: refused by TrainConfig
+    if "optimizer_kwargs" in extra:
+        extra["optimizer_kwargs"] = {**kwargs.get("optimizer_kwargs", {}), **extra["optimizer_kwargs"]}
+    return {**kwargs, **extra}
 
 
 def algorithm_kwargs(params: AlgoParams) -> dict[str, Any]:
-    """The constructor arguments of the SB3 class that the hyper-parameters map to one to one."""
+    """The constructor arguments of the SB3 class that the hyper-parameters map to one to one, then the
+    algorithm keywords of ``params.sb3_kwargs``."""
+    if not isinstance(params, SB3Params):
+        raise TypeError(f"no SB3 mapping for {type(params).__name__}")
+    return {**_typed_kwargs(params), **resolve(params.sb3_kwargs)[0]}
+
+
+def _typed_kwargs(params: SB3Params) -> dict[str, Any]:
+    """The constructor arguments of the typed fields."""
     common = {"learning_rate": params.learning_rate, "gamma": params.gamma, "device": params.device}
     if isinstance(params, PPOParams):
         return {

@@ -1,15 +1,17 @@
 """Hyper-parameters of each algorithm as typed, frozen dataclasses. Defaults are the libraries' own.
 
 A preset (:mod:`deniednav.training.presets`) is a named overlay on these; any field can then be overridden
-by name, and an unknown name is an error that lists the allowed ones.
+by name. For the Stable-Baselines3 algorithms, any other keyword of the SB3 class or of its policy is taken too
+and kept, as plain data, in ``sb3_kwargs`` (checked against their signatures, :mod:`deniednav.agents.sb3_kwargs`);
+an unknown name is an error that lists the close matches and the allowed ones.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import importlib.util
-from dataclasses import dataclass
-from typing import Any
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
 
 from deniednav.envs.config import MAX_NUM_ENVS
 from deniednav.validation import check_fields, check_integer, is_integer, is_number, plain_scalar
@@ -60,12 +62,23 @@ class AlgoParams:
 class SB3Params(AlgoParams):
     """What the Stable-Baselines3 algorithms have."""
 
+    algo: ClassVar[str] = ""
+    """The algorithm's name in :data:`ALGORITHMS`, whose SB3 class and policy say what ``sb3_kwargs`` takes."""
+
     net_arch: tuple[int, ...] = (64, 64)
     """Hidden layer widths of the actor and of the critic MLPs (after the CNN for images): 1 to 16 layers of 1 to
     16384 units."""
+    sb3_kwargs: dict[str, Any] = field(default_factory=dict, hash=False)
+    """Any other keyword of the SB3 algorithm (``use_sde``, ``target_kl``, ...) and, under ``policy_kwargs``, of its
+    policy (``log_std_init``, ``activation_fn`` by name, ...), as plain data; ``--hp KEY=VALUE`` puts them here."""
 
     def __post_init__(self) -> None:
         super().__post_init__()
+        if self.sb3_kwargs or not isinstance(self.sb3_kwargs, dict):
+            from deniednav.agents.sb3_kwargs import normalize  # imports SB3: only when there is something to check
+
+            fields = {f.name for f in dataclasses.fields(self)}
+            object.__setattr__(self, "sb3_kwargs", normalize(self.algo, self.sb3_kwargs, fields, type(self).__name__))
         arch = self.net_arch
         if (
             not isinstance(arch, tuple)
@@ -80,6 +93,8 @@ class SB3Params(AlgoParams):
 @dataclass(frozen=True)
 class PPOParams(SB3Params):
     """Stable-Baselines3 ``PPO``."""
+
+    algo: ClassVar[str] = "ppo"
 
     n_steps: int = 2048
     """Steps per environment in each rollout, up to 1000000; a rollout is ``n_steps * n_envs`` transitions."""
@@ -112,6 +127,8 @@ class PPOParams(SB3Params):
 class RecurrentPPOParams(PPOParams):
     """sb3-contrib ``RecurrentPPO``: PPO with an LSTM before the actor-critic MLP."""
 
+    algo: ClassVar[str] = "recurrent_ppo"
+
     lstm_hidden_size: int = 256
     """Units of each LSTM layer, up to 16384."""
     n_lstm_layers: int = 1
@@ -128,6 +145,8 @@ class RecurrentPPOParams(PPOParams):
 @dataclass(frozen=True)
 class TD3Params(SB3Params):
     """Stable-Baselines3 ``TD3``."""
+
+    algo: ClassVar[str] = "td3"
 
     learning_rate: float = 1e-3
     """Adam step size of actor and critics, constant over training."""
@@ -241,10 +260,20 @@ def params_class(algo: str) -> type[AlgoParams]:
 
 
 def build_params(algo: str, values: dict[str, Any]) -> AlgoParams:
-    """The algorithm's hyper-parameters from a mapping, naming any key the algorithm does not have."""
+    """The algorithm's hyper-parameters from a mapping. For the SB3 algorithms a key that is not a field goes to
+    ``sb3_kwargs`` (over the ones ``values`` gives there), where it is checked against SB3's signatures; for
+    DreamerV3 (whose sheeprl options go in ``sheeprl``) it is an error naming the allowed fields."""
     cls = params_class(algo)
-    check_fields(cls, values, f"{algo} hyper-parameter(s)")
-    values = {k: tuple(v) if isinstance(v, list) else v for k, v in values.items()}
+    names = {f.name for f in dataclasses.fields(cls)}
+    extra = {k: v for k, v in values.items() if k not in names}
+    if algo not in SB3_ALGORITHMS:
+        check_fields(cls, values, f"{algo} hyper-parameter(s)")
+    values = {k: tuple(v) if isinstance(v, list) else v for k, v in values.items() if k in names}
+    if extra:
+        given = values.get("sb3_kwargs") or {}
+        if not isinstance(given, dict):
+            raise ValueError(f"sb3_kwargs must be a mapping of keyword: value, got {given!r}")
+        values["sb3_kwargs"] = {**given, **extra}
     return cls(**values)
 
 
