@@ -1,19 +1,23 @@
-"""Named presets: overlays of hyper-parameters (and the image size) per algorithm and sensor kind, as data.
+"""Named presets: overlays of hyper-parameters (and the image size) per algorithm and sensor kind, and a default
+length, as data.
 
-``paper`` is SPEC 5: the reference's settings, one environment, 160 x 160 images, with PPO's Lidar rollout of
+``paper`` is the paper's reference settings, one environment, 160 x 160 images, with PPO's Lidar rollout of
 2048 steps that the paper's runs used (docs/fidelity.md). They were run on a
 GPU. ``cpu`` is not the paper's: the same algorithms with batched environments, smaller batches and fewer
 gradient steps, and 64 x 64 images, so that a run trains in minutes on a laptop CPU. ``smoke`` is tiny networks
 and 32 x 32 images, to check that a pipeline runs end to end in seconds; it learns nothing.
 
 DreamerV3's ``paper`` is sheeprl's default recipe, ``exp=dreamer_v3``, untouched (size S, replay ratio 1,
-16 sequences of 64 steps, 4 environments) with 64 x 64 images, as SPEC 5 asks ("the library's default model and
-hyper-parameters, no tuning"), and the random goal of the paper's DreamerV3 camera runs. Its ``cpu`` is the
+16 sequences of 64 steps, 4 environments) with 64 x 64 images, as the paper asks ("the library's default model
+and hyper-parameters, no tuning"), and the random goal of the paper's DreamerV3 camera runs. Its ``cpu`` is the
 smallest size, XS, with a replay ratio of 0.1 and 8 sequences of 32 steps.
 
 Keys are ``(algorithm, sensor kind)``, where the kind is ``vector`` for the Lidar modality and ``image`` for
 the camera and fusion modalities (both go through the paper's CNN). Every value is validated against the
 algorithm's dataclass in :mod:`deniednav.agents.params` when a config is built.
+
+Each preset also says how long a run trains when no length is given (:data:`PRESET_STEPS`): ``smoke`` 512 steps,
+``paper`` the paper's 500k, ``cpu`` what each algorithm needed to learn in deniednav's measurements.
 """
 
 from __future__ import annotations
@@ -185,12 +189,50 @@ PRESETS: dict[str, dict[tuple[str, str], Overlay]] = {
     },
 }
 
-PRESET_NOTES = {
-    "paper": "the reference's hyper-parameters (SPEC 5, PPO's Lidar rollout as the paper's runs), one environment, "
-    "160 x 160 images (meant for a GPU)",
-    "cpu": "NOT the paper's: batched environments, smaller batches, 64 x 64 images, to train in minutes on a CPU",
-    "smoke": "tiny networks and 32 x 32 images, to check a pipeline end to end in seconds (learns nothing)",
+SMOKE_STEPS = 512
+"""The ``smoke`` preset's length: four PPO rollouts of its 4 x 32 steps, past TD3's 64 random steps and
+DreamerV3's 32, then the final evaluation; seconds for every algorithm but DreamerV3."""
+PAPER_STEPS = 500_000
+"""The ``paper`` preset's length: the paper's budget of its clean baselines and its algorithm comparison."""
+
+PRESET_STEPS: dict[str, dict[tuple[str, str], int]] = {
+    "paper": {(algo, kind): PAPER_STEPS for algo, kind in PRESETS["paper"]},
+    "cpu": {
+        ("td3", "vector"): 100_000,  # 98.8 % clean success over 3 seeds (docs/training.md, reference profile)
+        ("td3", "image"): 100_000,  # 93 % on the camera, static goal
+        ("ppo", "vector"): 500_000,  # its plateau: 94.8 % over 3 seeds
+        ("ppo", "image"): 150_000,  # 92 % on the camera, static goal
+        ("recurrent_ppo", "vector"): 500_000,  # PPO's
+        ("recurrent_ppo", "image"): 150_000,  # 90 % on the camera, static goal
+        ("dreamerv3", "vector"): 20_000,  # docs/dreamerv3.md's CPU run, about 10 steps/s once it trains
+        ("dreamerv3", "image"): 20_000,
+    },
+    "smoke": {(algo, kind): SMOKE_STEPS for algo, kind in PRESETS["smoke"]},
 }
+"""Steps a run of each preset trains when none are given (``--steps``, ``make_train_config(steps=...)``)."""
+
+
+def _lengths(preset: str) -> str:
+    """The default lengths of a preset in words: ``512 steps``, or ``td3 100k, ppo 500k or 150k on images steps``."""
+    table = PRESET_STEPS[preset]
+    if len(set(table.values())) == 1:
+        return f"{next(iter(table.values())):,} steps"
+    parts = []
+    for algo in dict.fromkeys(a for a, _ in table):
+        vector, image = table[(algo, "vector")], table[(algo, "image")]
+        parts.append(f"{algo} {vector // 1000}k" + ("" if image == vector else f" or {image // 1000}k on images"))
+    return ", ".join(parts) + " steps"
+
+
+PRESET_NOTES = {
+    "paper": "the paper's reference hyper-parameters (PPO's Lidar rollout as in the paper's runs), one environment, "
+    f"160 x 160 images, meant for a GPU ({_lengths('paper')} unless --steps)",
+    "cpu": "NOT the paper's: batched environments, smaller batches, 64 x 64 images, to train on a CPU "
+    f"({_lengths('cpu')} unless --steps)",
+    "smoke": "tiny networks and 32 x 32 images, to check a pipeline end to end in seconds; learns nothing "
+    f"({_lengths('smoke')} unless --steps)",
+}
+"""One line per preset, for ``deniednav train --help``."""
 
 
 def sensor_kind(modality: str) -> str:
@@ -207,3 +249,9 @@ def preset_overlay(preset: str, algo: str, modality: str) -> Overlay:
         known = sorted({a for a, _ in PRESETS[preset]})
         raise ValueError(f"preset {preset!r} has no settings for algorithm {algo!r}; it has {known}")
     return PRESETS[preset][key]
+
+
+def preset_steps(preset: str, algo: str, modality: str) -> int:
+    """How many steps a run of ``algo`` on ``modality`` trains with ``preset`` when no length is given."""
+    preset_overlay(preset, algo, modality)  # names the known presets and algorithms
+    return PRESET_STEPS[preset][(algo, sensor_kind(modality))]

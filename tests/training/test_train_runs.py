@@ -175,8 +175,9 @@ def test_cli_trains_resumes_and_reports_errors(tmp_path, capsys):
     assert main(["train", "--resume", str(out), "--steps", "10"]) == 2
     assert "drop ['steps']" in capsys.readouterr().err
     assert main(["train", "--algo", "ppo", "--hp", "nope=1", "--out", str(tmp_path / "x")]) == 2
-    assert "unknown ppo hyper-parameter(s) ['nope']" in capsys.readouterr().err
-    assert main(["train", "--algo", "ppo", "--preset", "gpu", "--out", str(tmp_path / "x")]) == 2
+    assert "unknown ppo hyper-parameter 'nope'" in capsys.readouterr().err
+    with pytest.raises(SystemExit, match="2"):  # argparse: --preset has choices
+        main(["train", "--algo", "ppo", "--preset", "gpu", "--out", str(tmp_path / "x")])
     assert not (tmp_path / "x").exists()
 
 
