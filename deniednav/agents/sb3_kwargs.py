@@ -100,7 +100,7 @@ def keywords(cls: type) -> dict[str, Any]:
     kinds = (inspect.Parameter.POSITIONAL_OR_KEYWORD, inspect.Parameter.KEYWORD_ONLY)
     return {
         p.name: Any if p.annotation is inspect.Parameter.empty or isinstance(p.annotation, str) else p.annotation
-        for p in inspect.signature(cls.__init__).parameters.values()
+        for p in inspect.signature(cls).parameters.values()  # the __init__ parameters, less self
         if p.name != "self" and p.kind in kinds
     }
 
