@@ -13,7 +13,7 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import EngFormatter, PercentFormatter
 
 from deniednav.analysis.studies import clean_success, lr_title
-from deniednav.analysis.style import new_figure, series_style, styled
+from deniednav.analysis.style import LEGEND_WRAP, new_figure, policy_style, series_style, styled, wrap_label
 
 MAX_POINTS = 2000
 """A curve is thinned to about this many points: 20k episodes drawn one by one only make the SVG heavy."""
@@ -37,19 +37,35 @@ def rolling_return(log: pd.DataFrame, window: int) -> tuple[np.ndarray, np.ndarr
     return log["step"].to_numpy()[keep], mean[keep], std[keep]
 
 
-def draw_runs(ax: Axes, runs: Logs, window: int, styles: Mapping[str, dict[str, str]] | None = None) -> int:
+def draw_runs(
+    ax: Axes,
+    runs: Logs,
+    window: int,
+    styles: Mapping[str, Mapping[str, str | None]] | None = None,
+    colors: Mapping[str, str] | None = None,
+) -> int:
     """One rolling-mean line per run with rows (gid ``curve``), over a faint +- one std band; returns the count.
 
-    Runs with an empty log are left out. ``styles`` (label -> colour / linestyle) overrides the palette order.
+    Runs with an empty log are left out. ``styles`` (label -> colour / linestyle) overrides the palette order;
+    else ``colors`` (label -> colour, the page's :func:`~deniednav.analysis.style.policy_colors`) does. Legend
+    labels are wrapped (:func:`~deniednav.analysis.style.wrap_label`).
     """
     drawn = 0
     for i, (label, log) in enumerate(runs.items()):
         if log.empty:
             continue
-        style = dict(styles[label]) if styles and label in styles else series_style(i)
+        style = dict(styles[label]) if styles and label in styles else policy_style(label, colors, i)
         step, mean, std = rolling_return(log, window)
         ax.fill_between(step, mean - std, mean + std, color=style["color"], alpha=0.12, lw=0)
-        ax.plot(step, mean, label=label, lw=1.3, gid="curve", color=style["color"], linestyle=style["linestyle"])
+        ax.plot(
+            step,
+            mean,
+            label=wrap_label(label),
+            lw=1.3,
+            gid="curve",
+            color=style["color"],
+            linestyle=style["linestyle"],
+        )
         drawn += 1
     ax.set_xlabel("training steps")
     ax.set_ylabel(f"episode return (mean of {window})")
@@ -59,11 +75,17 @@ def draw_runs(ax: Axes, runs: Logs, window: int, styles: Mapping[str, dict[str, 
 
 @styled
 def training_curves(
-    logs: Logs | Mapping[str, Logs], window: int = 100, title: str | None = None, columns: int = 3
+    logs: Logs | Mapping[str, Logs],
+    window: int = 100,
+    title: str | None = None,
+    columns: int = 3,
+    colors: Mapping[str, str] | None = None,
 ) -> Figure:
     """Episode return vs training steps: ``{label: log}`` in one panel, or ``{panel title: {label: log}}``.
 
-    Panels are laid out ``columns`` to a row in the mapping's order; each has one line per run that has rows.
+    Panels are laid out ``columns`` to a row in the mapping's order; each has one line per run that has rows,
+    coloured by ``colors`` (label -> colour; the report's labels are policy ids) or the figure's own order, and
+    its legend below it, long labels wrapped.
     """
     panels = _as_panels(logs)
     if not panels:
@@ -72,12 +94,14 @@ def training_curves(
     rows = math.ceil(len(panels) / cols)
     longest = max((len(str(label)) for runs in panels.values() for label in runs), default=0)
     ncols = 1 if longest > LONG_LABEL else 2  # long run names (a suite's policy ids) one per line
-    legend_rows = max(math.ceil(len(runs) / ncols) for runs in panels.values())
-    width = max(4.0, 0.5 + 0.075 * longest * ncols)  # [in]: room for the legend's text under each panel
-    fig = new_figure(0.4 + width * cols, 0.4 + (3.2 + 0.18 * legend_rows) * rows)
+    lines = max(
+        sum(wrap_label(str(label)).count("\n") + 1 for label in runs) / ncols for runs in panels.values()
+    )
+    width = max(4.0, 0.5 + 0.075 * min(longest, LEGEND_WRAP) * ncols)  # [in]: room for the legend under a panel
+    fig = new_figure(0.4 + width * cols, 0.4 + (3.2 + 0.14 * math.ceil(lines)) * rows)
     axes = fig.subplots(rows, cols, squeeze=False).ravel()
     for ax, (panel, runs) in zip(axes, panels.items(), strict=False):
-        draw_runs(ax, runs, window)
+        draw_runs(ax, runs, window, colors=colors)
         ax.set_title(panel)
         ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.2), ncols=ncols)
     for ax in axes[len(panels) :]:
@@ -110,14 +134,20 @@ def rate_label(rate: float) -> str:
 
 @styled
 def lr_curves(
-    studies: Sequence[pd.DataFrame], logs: Logs, summary: pd.DataFrame | None = None, window: int = 100
+    studies: Sequence[pd.DataFrame],
+    logs: Logs,
+    summary: pd.DataFrame | None = None,
+    window: int = 100,
+    colors: Mapping[str, str] | None = None,
 ) -> Figure:
     """The learning-rate study: one column per study (policies that differ only in learning rate).
 
     Top row: their training curves coloured by learning rate (the same rate, the same colour everywhere).
     Bottom row, when ``summary`` has clean (eval zone 0) rows for them: success vs learning rate, log x axis,
     with standard-error bars. ``studies`` are policy-table rows, as :func:`~deniednav.analysis.studies.lr_studies`
-    gives them; ``logs`` is keyed by policy_id.
+    gives them; ``logs`` is keyed by policy_id. With ``colors`` (policy_id -> colour, the page's
+    :func:`~deniednav.analysis.style.policy_colors`) each curve takes its policy's colour instead (the legend
+    names the rate), so that a policy looks the same in every figure of the report.
     """
     if not studies:
         raise ValueError("no learning-rate study to plot")
@@ -128,12 +158,14 @@ def lr_curves(
     fig = _grid_figure(rows, len(studies))
     axes = fig.subplots(rows, len(studies), squeeze=False)
     for j, study in enumerate(studies):
-        runs, run_styles = {}, {}
+        runs: dict[str, pd.DataFrame] = {}
+        run_styles: dict[str, Mapping[str, str | None]] = {}
         for policy_id, rate in zip(study["policy_id"], study["learning_rate"], strict=True):
             shared = (study["learning_rate"] == rate).sum() > 1  # several seeds at one rate: name each run
             label = f"{rate_label(rate)} {policy_id}" if shared else rate_label(rate)
             runs[label] = logs.get(str(policy_id), pd.DataFrame())
-            run_styles[label] = styles[float(rate)]
+            own = policy_style(str(policy_id), colors, 0) if colors and str(policy_id) in colors else None
+            run_styles[label] = own if own is not None else styles[float(rate)]
         draw_runs(axes[0, j], runs, window, run_styles)
         axes[0, j].set_title(lr_title(study, list(studies)))
         axes[0, j].legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.2), ncols=2)

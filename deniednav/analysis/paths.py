@@ -11,7 +11,7 @@ from matplotlib.axes import Axes
 from matplotlib.collections import LineCollection, PolyCollection
 from matplotlib.figure import Figure
 
-from deniednav.analysis.style import OUTCOME_COLOURS, OUTCOME_NAMES, new_figure, side_label, styled
+from deniednav.analysis.style import OUTCOME_COLOURS, OUTCOME_NAMES, new_figure, styled, zone_text
 from deniednav.envs.render import (
     CAMERA_ZONE_COLOUR,
     GOAL_COLOUR,
@@ -24,6 +24,9 @@ from deniednav.evaluation.records import SOURCE, steps_of
 from deniednav.sim.maps import MapError, load_map
 
 PATH_COLOUR = "#3a3a3a"
+"""Paths of a policy without a page colour."""
+START_STYLE: dict[str, Any] = {"marker": "o", "ms": 4.5, "mfc": "white", "mec": "black", "mew": 0.8}
+"""Spawns: small hollow circles, apart from the filled outcome dots and the goal stars."""
 OUTCOME_MARKERS = {"SUCCESS": "o", "COLLISION": "o", "TIMEOUT": "X"}
 ZONES = (
     ("lidar", LIDAR_ZONE_COLOUR, "Lidar zone"),
@@ -73,15 +76,17 @@ def path_plot(
     repeat: int = 0,
     condition: Mapping[str, Any] | None = None,
     title: str | None = None,
+    colors: Mapping[str, str] | None = None,
 ) -> Figure:
-    """One panel: the paths of one policy's episodes at one evaluation zone and repeat (see :func:`draw_paths`)."""
+    """One panel: the paths of one policy's episodes at one evaluation zone and repeat (see :func:`draw_paths`),
+    in the policy's colour of ``colors`` (the page's :func:`~deniednav.analysis.style.policy_colors`) if given."""
     chosen = select_episodes(episodes, policy_id, eval_zone, repeat, condition)
-    fig = new_figure(5.0, 5.4)
+    fig = new_figure(5.0, 5.6)
     ax = fig.add_subplot()
-    counts = draw_paths(ax, chosen, steps)
-    where = f"{policy_id}, eval {side_label(eval_zone)} m on {chosen['eval_map'].iloc[0]}"
+    counts = draw_paths(ax, chosen, steps, colour=_colour(policy_id, colors))
+    where = f"{policy_id}, eval {zone_text(eval_zone)} on {chosen['eval_map'].iloc[0]}"
     ax.set_title(title or f"{where}\n{_counts_text(counts)}")
-    _legend(ax)
+    _legend(fig, ax)
     return fig
 
 
@@ -94,8 +99,10 @@ def path_panels(
     repeat: int = 0,
     condition: Mapping[str, Any] | None = None,
     title: str | None = None,
+    colors: Mapping[str, str] | None = None,
 ) -> Figure:
-    """One panel per evaluation zone (default: every zone the policy has under ``condition``), as :func:`path_plot`."""
+    """One panel per evaluation zone (default: every zone the policy has under ``condition``), as :func:`path_plot`;
+    one legend below the panels."""
     if eval_zones is None:
         own = episodes[episodes["policy_id"] == policy_id]
         for column, value in (condition or {}).items():
@@ -111,29 +118,34 @@ def path_panels(
         ax.set_visible(False)
     for ax, zone in zip(axes, eval_zones, strict=False):
         chosen = select_episodes(episodes, policy_id, zone, repeat, condition)
-        counts = draw_paths(ax, chosen, steps)
-        ax.set_title(f"eval {side_label(zone)} m: {_counts_text(counts)}")
-    _legend(axes[len(eval_zones) - 1])
+        counts = draw_paths(ax, chosen, steps, colour=_colour(policy_id, colors))
+        ax.set_title(f"eval {zone_text(zone)}: {_counts_text(counts)}")
+    _legend(fig, axes[len(eval_zones) - 1])
     fig.suptitle(title or f"{policy_id}: paths of repeat {repeat}")
     return fig
 
 
-def draw_paths(ax: Axes, episodes: pd.DataFrame, steps: pd.DataFrame) -> dict[str, int]:
-    """Draw the map, zones, goals and paths of ``episodes`` (one map); return the count of each outcome.
+def draw_paths(
+    ax: Axes, episodes: pd.DataFrame, steps: pd.DataFrame, colour: str = PATH_COLOUR
+) -> dict[str, int]:
+    """Draw the map, zones, goals, spawns and paths of ``episodes`` (one map); return the count of each outcome.
 
-    Artists are tagged for readers and tests: the paths are one ``LineCollection`` (gid ``paths``) holding one
-    polyline per episode, in episode order, from the spawn through every step; one marker line per outcome
-    present (gid ``end-SUCCESS``, ``end-COLLISION``, ``end-TIMEOUT``) holds one marker per episode at its last
+    Artists are tagged for readers and tests: the paths are one ``LineCollection`` (gid ``paths``, in ``colour``)
+    holding one polyline per episode, in episode order, from the spawn through every step; the spawns are one
+    marker line (gid ``start``, hollow circles, one per distinct spawn); one marker line per outcome present
+    (gid ``end-SUCCESS``, ``end-COLLISION``, ``end-TIMEOUT``) holds one marker per episode at its last
     position; the goals are gid ``goal``.
     """
     _draw_world(ax, str(episodes["eval_map"].iloc[0]))
-    for sensor, colour, label in ZONES:
-        _draw_zones(ax, episodes, sensor, colour, label)
+    for sensor, zone_colour, label in ZONES:
+        _draw_zones(ax, episodes, sensor, zone_colour, label)
     _draw_goals(ax, episodes)
     tracks = episode_tracks(episodes, steps)
     # one collection, not a Line2D per episode: 100 episodes x 4 panels would make layout and saving slow
-    ax.add_collection(LineCollection(tracks, colors=PATH_COLOUR, linewidths=0.8, alpha=0.5, zorder=6, gid="paths"))
+    ax.add_collection(LineCollection(tracks, colors=colour, linewidths=1.0, alpha=0.6, zorder=6, gid="paths"))
     ax.autoscale_view()  # only moves limits that no map fixed
+    starts = episodes[["start_x", "start_y"]].round(6).drop_duplicates()
+    ax.plot(starts["start_x"], starts["start_y"], ls="none", zorder=7, gid="start", label="start", **START_STYLE)
     counts = {}
     for outcome in [*OUTCOME_COLOURS, *sorted(set(episodes["outcome"]) - set(OUTCOME_COLOURS))]:
         ends = np.array([t[-1] for t, o in zip(tracks, episodes["outcome"], strict=True) if o == outcome])
@@ -225,5 +237,11 @@ def _counts_text(counts: dict[str, int]) -> str:
     return ", ".join(f"{counts.get(o, 0)} {OUTCOME_NAMES[o]}" for o in OUTCOME_COLOURS)
 
 
-def _legend(ax: Axes) -> None:
-    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.12), ncols=3, fontsize=8)
+def _colour(policy_id: str, colors: Mapping[str, str] | None) -> str:
+    return colors[policy_id] if colors is not None and policy_id in colors else PATH_COLOUR
+
+
+def _legend(fig: Figure, ax: Axes) -> None:
+    """The figure's legend, from ``ax`` (the panel drawn last), below the panels."""
+    handles, labels = ax.get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncols=min(len(labels), 4), fontsize=8)

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import os
 import shutil
-from collections.abc import Collection, Sequence
+from collections.abc import Collection, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -23,8 +23,9 @@ from deniednav.analysis.report_files import ReportFiles
 from deniednav.analysis.report_files import figures_dir as figures_dir  # where callers have always found it
 from deniednav.analysis.results import Results, load_results
 from deniednav.analysis.robustness import format_robustness, relative_success_curves
-from deniednav.analysis.seeds import seed_groups, seed_labels, seed_table, with_seed_means
-from deniednav.analysis.studies import DENIED_NAMES, effect_words, lr_studies, lr_title, study_groups
+from deniednav.analysis.seeds import MEAN_SUFFIX, seed_groups, seed_labels, seed_table, with_seed_means
+from deniednav.analysis.studies import DENIED_NAMES, UserStudy, effect_words, lr_studies, lr_title, study_groups
+from deniednav.analysis.style import policy_colors
 from deniednav.analysis.tables import lr_table, overview_table, success_table
 from deniednav.evaluation.robustness import RECOVERY_M, robustness_table
 from deniednav.io import parse_json
@@ -42,6 +43,7 @@ def write_report(
     sources: Sequence[Path] | None = None,
     path_policies: Collection[str] | None = None,
     jobs: tuple[str, Table] | None = None,
+    studies: Sequence[UserStudy] = (),
 ) -> tuple[Path, Path]:
     """Write the report of every results directory at or under ``results_dir``; return ``(html, markdown)``.
 
@@ -54,7 +56,11 @@ def write_report(
     results come from :func:`~deniednav.analysis.results.load_results`. ``progress`` shows a bar over the path
     figures, the slow part (about a second each). ``sources`` limits the report to those results directories;
     ``path_policies`` limits the path plots to those policy ids (None = every policy). ``jobs``, a caption and a
-    table (an experiment suite's studies and the state of their jobs), opens the report when given.
+    table (an experiment suite's studies and the state of their jobs), opens the report when given. ``studies``
+    (a suite's, :func:`~deniednav.analysis.studies.suite_studies`) title the evaluations of their policies by
+    their own titles (:func:`~deniednav.analysis.studies.study_groups`).
+
+    Every figure colours a policy (and a seed group's mean) the same: :func:`report_colors`.
     """
     out = Path(out)
     if out.suffix != ".html":
@@ -76,12 +82,13 @@ def write_report(
             page.heading(2, "Studies")
             page.text(jobs[0])
             page.table(jobs[1])
+        colors = report_colors(results)
         _overview(page, results, Path(results_dir))
-        _success_sections(page, results)
-        _robustness_section(page, results)
-        _training_section(page, results, window)
-        _lr_section(page, results, window)
-        _paths_section(page, results, progress, path_policies)
+        _success_sections(page, results, colors, studies)
+        _robustness_section(page, results, colors, studies)
+        _training_section(page, results, window, colors)
+        _lr_section(page, results, window, colors)
+        _paths_section(page, results, progress, path_policies, colors)
         _configurations(page, results)
         title = "deniednav report"
         files.replace(page.render_html(title), page.render_markdown(title), page.written)
@@ -90,6 +97,14 @@ def write_report(
         if created and files.folder.is_dir() and not any(files.folder.iterdir()):
             files.folder.rmdir()
     return files.html, files.markdown
+
+
+def report_colors(results: Results) -> dict[str, str]:
+    """The page-wide colour of every policy id and every seed group's mean (``<group> (mean of N seeds)``), from
+    :func:`~deniednav.analysis.style.policy_colors`: one colour per policy in every figure."""
+    ids = [str(p) for p in results.policies["policy_id"]]
+    ids += [name + MEAN_SUFFIX.format(n=len(members)) for name, members in seed_groups(results.policies).items()]
+    return policy_colors(ids)
 
 
 def _overview(page: Page, results: Results, root: Path) -> None:
@@ -101,16 +116,21 @@ def _overview(page: Page, results: Results, root: Path) -> None:
     page.table(overview_table(results.policies))
 
 
-def _success_sections(page: Page, results: Results) -> None:
+def _success_sections(
+    page: Page, results: Results, colors: Mapping[str, str], studies: Sequence[UserStudy] = ()
+) -> None:
     page.heading(2, "Success vs evaluation zone size")
     seeds = seed_groups(results.policies)
-    for group in study_groups(results.summary):
+    for group in study_groups(results.summary, studies):
         s = group.summary
         page.heading(3, group.title)
+        if group.about:
+            page.text(f"Evaluations: {group.about}.")
         page.text(
             f"Mean over {_span(s['repeats'])} repeats of {_span(s['episodes'] // s['repeats'])} episodes per "
             "condition; error bars and ± are the standard error across repeats. One panel per training regime "
-            "(the training zone of the sensor the evaluation denies)."
+            "(the training zone of the sensor the evaluation denies). Each bar is labelled with its value; a "
+            "thin stub at the baseline marks 0 %."
         )
         seeded = with_seed_means(s, seeds)
         labels = None
@@ -121,7 +141,7 @@ def _success_sections(page: Page, results: Results) -> None:
                 "'mean of N seeds': the mean over the seeds, its error bar the standard deviation across seeds "
                 "(not the standard error across repeats)."
             )
-        fig = success_bars(seeded, title=group.title, labels=labels)
+        fig = success_bars(seeded, title=group.title, labels=labels, colors=colors)
         page.figure(f"success_{group.title}", fig, f"Success rate: {group.title}")
         page.table(success_table(s))
         table = seed_table(s, seeds)
@@ -132,7 +152,9 @@ def _success_sections(page: Page, results: Results) -> None:
             page.table(table)
 
 
-def _robustness_section(page: Page, results: Results) -> None:
+def _robustness_section(
+    page: Page, results: Results, colors: Mapping[str, str], studies: Sequence[UserStudy] = ()
+) -> None:
     """Only when some condition was evaluated both clean (eval zone 0) and under denial (eval zone > 0)."""
     frame = robustness_table(results.episodes, results.steps)
     if frame.empty:
@@ -153,9 +175,9 @@ def _robustness_section(page: Page, results: Results) -> None:
         "below its value at the exit, over the exits that recovered before the episode ended; exits recovered "
         "is their share. These are pooled over all episodes."
     )
-    for group in study_groups(frame):
+    for group in study_groups(frame, studies):
         page.heading(3, f"Robustness: {group.title}")
-        fig = relative_success_curves(group.summary, title=group.title)
+        fig = relative_success_curves(group.summary, title=group.title, colors=colors)
         page.figure(f"robustness_{group.title}", fig, f"Relative success: {group.title}")
         page.table(format_robustness(group.summary))
 
@@ -165,7 +187,7 @@ def _span(values: pd.Series) -> str:
     return str(low) if low == high else f"{low} to {high}"
 
 
-def _training_section(page: Page, results: Results, window: int) -> None:
+def _training_section(page: Page, results: Results, window: int, colors: Mapping[str, str]) -> None:
     page.heading(2, "Training curves")
     panels = training_panels(results)
     if not panels:
@@ -175,7 +197,7 @@ def _training_section(page: Page, results: Results, window: int) -> None:
         f"Episode return against training steps, rolling mean over {window} episodes (band: ± one standard "
         "deviation over the same window). One panel per modality and training goal."
     )
-    page.figure("training_curves", training_curves(panels, window=window), "Training curves")
+    page.figure("training_curves", training_curves(panels, window=window, colors=colors), "Training curves")
 
 
 def training_panels(results: Results) -> dict[str, dict[str, pd.DataFrame]]:
@@ -188,7 +210,7 @@ def training_panels(results: Results) -> dict[str, dict[str, pd.DataFrame]]:
     return panels
 
 
-def _lr_section(page: Page, results: Results, window: int) -> None:
+def _lr_section(page: Page, results: Results, window: int, colors: Mapping[str, str]) -> None:
     """Only when some policies differ in nothing but their learning rate."""
     studies = lr_studies(results.policies)
     if not studies:
@@ -196,21 +218,28 @@ def _lr_section(page: Page, results: Results, window: int) -> None:
     page.heading(2, "Learning-rate study")
     page.text(
         "Policies that differ only in learning rate (same algorithm, modality, training environment, other "
-        "hyper-parameters, steps and preset): training curves coloured by rate and, where evaluated, "
-        "success on the clean evaluation against the rate."
+        "hyper-parameters, steps and preset): training curves, each in its policy's colour and labelled by its "
+        "rate, and, where evaluated, success on the clean evaluation against the rate."
     )
-    fig = lr_curves(studies, results.training_logs, results.summary, window=window)
+    fig = lr_curves(studies, results.training_logs, results.summary, window=window, colors=colors)
     page.figure("learning_rate_study", fig, "Learning-rate study")
     for study in studies:
         page.heading(3, lr_title(study, studies))
         page.table(lr_table(study, results.summary))
 
 
-def _paths_section(page: Page, results: Results, progress: bool, policies: Collection[str] | None) -> None:
+def _paths_section(
+    page: Page,
+    results: Results,
+    progress: bool,
+    policies: Collection[str] | None,
+    colors: Mapping[str, str],
+) -> None:
     page.heading(2, "Paths")
     page.text(
-        "Every episode of the first repeat: green dot success, red dot crash, grey cross timeout; denial "
-        "zones shaded (one static zone, or every episode's random zone faintly); stars mark goals."
+        "Every episode of the first repeat, in the policy's colour: hollow circles mark spawns, stars goals; "
+        "green dot success, red dot crash, grey cross timeout; denial zones shaded (one static zone, or every "
+        "episode's random zone faintly)."
     )
     episodes = results.episodes
     if policies is not None:
@@ -232,6 +261,7 @@ def _paths_section(page: Page, results: Results, progress: bool, policies: Colle
             repeat=repeat,
             condition=condition,
             title=f"{policy_id}: {where}, repeat {repeat}",
+            colors=colors,
         )
         name = f"paths_{policy_id}_{condition['eval_map']}_{condition['zone_placement']}_{condition['denied']}"
         page.figure(name, fig, f"Paths of {policy_id}, {where}")

@@ -7,13 +7,13 @@ from __future__ import annotations
 
 import dataclasses
 import json
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import pandas as pd
 
-from deniednav.analysis.style import side_label
+from deniednav.analysis.style import side_label, zone_text
 from deniednav.denial.effect_params import PRESETS
 from deniednav.envs.config import EnvConfig
 from deniednav.io import parse_json
@@ -70,12 +70,46 @@ class StudyGroup:
     """The values of :data:`STUDY_KEYS`."""
     summary: pd.DataFrame
     """Its summary rows, sorted by policy and zone."""
+    about: str = ""
+    """What it evaluates in the paper's words (``Lidar noise study — empty map``) when ``title`` is a suite
+    study's own; empty when the title says it."""
 
 
-def study_groups(summary: pd.DataFrame) -> list[StudyGroup]:
+@dataclass(frozen=True)
+class UserStudy:
+    """A study as a suite file names it: the report titles the evaluations of its policies by its title."""
+
+    name: str
+    title: str
+    """Its ``title``; an empty one leaves the paper's titles."""
+    policies: frozenset[str]
+    """The ids of the policies it trains (a suite's training job names)."""
+
+
+def suite_studies(studies: Sequence[Mapping[str, Any]], jobs: pd.DataFrame) -> list[UserStudy]:
+    """The studies of a suite definition (``store.yaml``'s ``definition.studies``: ``name``, ``title``) with the
+    policies each trains, read off a store index (``jobs.parquet``: ``kind``, ``name``, ``studies`` as
+    comma-separated names)."""
+    train = jobs[jobs["kind"] == "train"]
+    names = train["studies"].astype(str).str.split(",")
+    out = []
+    for study in studies:
+        mine = names.apply(lambda n, s=str(study["name"]): s in n)
+        policies = frozenset(str(p) for p in train.loc[mine, "name"])
+        out.append(UserStudy(str(study["name"]), str(study.get("title") or ""), policies))
+    return out
+
+
+def study_groups(summary: pd.DataFrame, studies: Sequence[UserStudy] = ()) -> list[StudyGroup]:
     """The summary split by :data:`STUDY_KEYS`: Lidar-denied groups first, then camera, both and goal; of each,
     those with the paper's effects first; then sorted by key. Titles are unique among the groups: groups that
-    would share one get, in brackets, the values that tell them apart (:func:`_details`)."""
+    would share one get, in brackets, the values that tell them apart (:func:`_details`).
+
+    With ``studies`` (a suite's, :func:`suite_studies`), a group's policies of a study with a title form a group
+    of their own, titled by that title (followed by the paper's title when the study spans several groups), the
+    paper's title kept as its ``about``; a policy of two studies is shown in both; policies of no titled study
+    keep the paper's titles.
+    """
     parts = [(tuple(key), rows) for key, rows in summary.groupby(list(STUDY_KEYS), sort=True, dropna=False)]
     parts.sort(key=lambda part: _rank(dict(zip(STUDY_KEYS, part[0], strict=True))))  # the paper's order
     plain = [_base_title(dict(zip(STUDY_KEYS, key, strict=True))) for key, _ in parts]
@@ -83,15 +117,36 @@ def study_groups(summary: pd.DataFrame) -> list[StudyGroup]:
     for (key, rows), base in zip(parts, plain, strict=True):
         values = dict(zip(STUDY_KEYS, key, strict=True))
         title = base + _suffix(values, alone=plain.count(base) == 1)
-        groups.append(StudyGroup(title, key, rows.sort_values(["policy_id", "eval_zone"]).reset_index(drop=True)))
+        rows = rows.sort_values(["policy_id", "eval_zone"]).reset_index(drop=True)
+        groups += _by_study(title, key, rows, [s for s in studies if s.title])
+    own = [g.title for g in groups if g.about]
+    groups = [
+        StudyGroup(f"{g.title} — {g.about}", g.key, g.summary, g.about) if g.about and own.count(g.title) > 1 else g
+        for g in groups
+    ]
     titles = [g.title for g in groups]
     unique = []
     for g in groups:
         if titles.count(g.title) > 1:
             details = _details(g.key, [h.key for h in groups if h.title == g.title])
-            g = StudyGroup(f"{g.title} ({details})", g.key, g.summary)
+            g = StudyGroup(f"{g.title} ({details})", g.key, g.summary, g.about)
         unique.append(g)
     return unique
+
+
+def _by_study(title: str, key: tuple[Any, ...], rows: pd.DataFrame, studies: Sequence[UserStudy]) -> list[StudyGroup]:
+    """One group's rows as the groups of the titled ``studies`` holding its policies (in their order), then the
+    rows of no such study under the paper's ``title``."""
+    ids = rows["policy_id"].astype(str)
+    out, claimed = [], pd.Series(False, index=rows.index)
+    for study in studies:
+        mine = ids.isin(study.policies)
+        if mine.any():
+            out.append(StudyGroup(study.title, key, rows[mine].reset_index(drop=True), about=title))
+            claimed |= mine
+    if not claimed.all():
+        out.append(StudyGroup(title, key, rows[~claimed].reset_index(drop=True)))
+    return out
 
 
 def _rank(values: dict[str, Any]) -> tuple[int, bool]:
@@ -161,13 +216,14 @@ def regime(row: pd.Series | dict[str, Any]) -> tuple[float, ...]:
 
 
 def regime_title(sides: tuple[float, ...]) -> str:
-    """``trained clean``, ``trained on 3x3 m zones`` or, for two different sides, both named."""
+    """``trained clean``, ``trained on 3x3 m zones`` or, for two different sides, those that are zones named
+    (``trained on 3x3 m camera zones`` when the Lidar trained clean)."""
     if all(s == 0 for s in sides):
         return "trained clean"
     if len(set(sides)) == 1:
         return f"trained on {side_label(sides[0])} m zones"
-    lidar, camera = sides
-    return f"trained on {side_label(lidar)} m Lidar and {side_label(camera)} m camera zones"
+    parts = [f"{side_label(side)} m {name}" for side, name in zip(sides, ("Lidar", "camera"), strict=False) if side > 0]
+    return f"trained on {' and '.join(parts)} zones"
 
 
 def regime_label(row: pd.Series | dict[str, Any]) -> str:
@@ -196,6 +252,7 @@ def regime_label(row: pd.Series | dict[str, Any]) -> str:
         parts = [
             f"{side_label(side)} m {effect + ' ' if effect else ''}{DENIED_NAMES[sensor]}"
             for sensor, side, effect in zip(sensors, sides, effects, strict=True)
+            if side > 0
         ]
         label = f"trained on {' and '.join(parts)} zones"
     return label + _curriculum(config)
@@ -300,7 +357,7 @@ def lr_title(study: pd.DataFrame, others: list[pd.DataFrame]) -> str:
     clash = sum(1 for o in others if (o["algo"].iloc[0], o["modality"].iloc[0]) == (first["algo"], first["modality"]))
     if clash <= 1:
         return title
-    zones = f"{side_label(first['train_lidar_zone'])} / {side_label(first['train_camera_zone'])} m zones"
+    zones = f"{zone_text(first['train_lidar_zone'])} / {zone_text(first['train_camera_zone'])} zones"
     return f"{title}, {first['train_goal']} goal, {zones}, {int(first['train_steps'])} steps"
 
 

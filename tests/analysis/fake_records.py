@@ -47,6 +47,8 @@ class FakePolicy:
     curriculum_steps: int = 0
     training_log: bool = True
     params: dict[str, object] = field(default_factory=lambda: {"n_steps": 64})
+    always: str | None = None
+    """Every episode ends so (``COLLISION``: a 0 % success policy); None = OUTCOME_CYCLE."""
 
     @property
     def train_config(self) -> dict[str, object]:
@@ -81,7 +83,7 @@ def episode_frames(p: FakePolicy) -> tuple[pd.DataFrame, pd.DataFrame]:
     for zi, zone in enumerate(p.zones):
         for repeat in range(p.repeats):
             for e in range(p.episodes):
-                row = _episode_row(p, zone, repeat, e, outcome(e, repeat, zi), rng)
+                row = _episode_row(p, zone, repeat, e, p.always or outcome(e, repeat, zi), rng)
                 episodes.append(row)
                 xs = np.linspace(row["start_x"], row["goal_x"], p.steps + 1)[1:]
                 ys = np.linspace(row["start_y"], row["goal_y"], p.steps + 1)[1:]

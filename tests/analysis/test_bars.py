@@ -41,7 +41,7 @@ def test_heights_and_error_bars_are_the_summary_means_and_standard_errors(summar
     fig = success_bars(summary)
     for ax, container in bars(fig):
         trained = 0.0 if ax.get_title() == "trained clean" else 3.0
-        rows = summary[(summary["algo"] == container.get_label()) & (summary["train_lidar_zone"] == trained)]
+        rows = summary[(summary["policy_id"] == container.get_label()) & (summary["train_lidar_zone"] == trained)]
         rows = rows.sort_values("eval_zone")
         heights = [p.get_height() for p in sorted(container.patches, key=lambda p: p.get_x())]
         np.testing.assert_allclose(heights, rows["success_mean"])
@@ -53,10 +53,16 @@ def test_heights_and_error_bars_are_the_summary_means_and_standard_errors(summar
 def test_panels_are_titled_by_training_regime_and_ticks_by_eval_zone(summary):
     fig = success_bars(summary, title="Lidar noise study")
     assert [ax.get_title() for ax in fig.axes] == ["trained clean", "trained on 3x3 m zones"]
-    assert [t.get_text() for t in fig.axes[0].get_xticklabels()] == ["0x0", "3x3", "7x7"]
-    assert fig.axes[0].get_ylim() == (0.0, 1.05)
+    assert [t.get_text() for t in fig.axes[0].get_xticklabels()] == ["clean", "3x3", "7x7"]
+    assert fig.axes[0].get_ylim() == (0.0, 1.14)  # room above 100 % for the value labels
     assert fig.get_suptitle() == "Lidar noise study"
-    assert sorted(t.get_text() for t in fig.legends[0].get_texts()) == ["ppo", "td3"]
+    # one legend entry (and colour) per policy: "ppo" would stand for two policies of two colours
+    assert sorted(t.get_text() for t in fig.legends[0].get_texts()) == ["ppo-z0", "ppo-z3", "td3-z0", "td3-z3"]
+
+
+def test_an_algorithm_with_one_policy_is_labelled_by_it(summary):
+    clean = summary[summary["train_lidar_zone"] == 0]
+    assert sorted(t.get_text() for t in success_bars(clean).legends[0].get_texts()) == ["ppo", "td3"]
 
 
 def test_policies_sharing_an_algorithm_in_a_panel_are_labelled_by_id(summary):
@@ -97,3 +103,27 @@ def test_a_label_means_one_policy_set_in_the_whole_figure(tmp_path):
     )
     fig = success_bars(load_results(write_study(tmp_path, grid)).summary)
     assert sorted(t.get_text() for t in fig.legends[0].get_texts()) == ["ppo-a", "ppo-b", "ppo-z3", "td3"]
+
+
+def test_a_zero_bar_is_drawn_as_a_stub_with_its_value(tmp_path):
+    grid = (
+        FakePolicy("crasher", algo="ppo", zones=(0.0, 3.0), always="COLLISION"),
+        FakePolicy("learner", algo="td3", zones=(0.0, 3.0)),
+    )
+    summary = load_results(write_study(tmp_path, grid)).summary
+    fig = success_bars(summary)
+    ax = fig.axes[0]
+    fig.canvas.draw()
+    zero = [c for c in ax.containers if isinstance(c, BarContainer) and c.get_label() == "ppo"][0]
+    assert [p.get_height() for p in zero.patches] == [0.0, 0.0]
+    stubs = [p for p in ax.patches if p.get_gid() == "zero-bar"]
+    assert len(stubs) == 2
+    colour = zero.patches[0].get_facecolor()
+    for stub in stubs:
+        assert stub.get_visible() and stub.get_facecolor() == colour
+        assert stub.get_window_extent().height >= 2  # pixels: a visible stub, not a hairline
+    values = [t.get_text() for t in ax.texts if t.get_gid() == "bar-value"]
+    learned = [f"{100 * v:.0f} %" for v in summary.loc[summary["algo"] == "td3", "success_mean"]]
+    assert sorted(values) == sorted(["0 %", "0 %", *learned])
+    # the stubs stand where the zero bars stand, none under the learner's bars
+    np.testing.assert_allclose(sorted(s.get_x() for s in stubs), sorted(p.get_x() for p in zero.patches))

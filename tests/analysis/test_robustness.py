@@ -266,8 +266,13 @@ def test_the_table_joins_the_measures_and_formats_them():
     assert named["success AUC"] == "0.625 ± 0.000"  # both repeats: (clean + denied) / 2 = (3/4 + 1/2) / 2
     assert named["failures: crash / timeout [%]"] == "25 / 75"  # repeat 0: one crash of two failures; 1: none of one
     assert named["blind distance [m]"] == "1.50" and named["steps to recover"] == "1.0"
-    assert named["exits recovered [%]"] == "100 of 16" and named["episodes"] == "8 (2 repeats)"
+    assert named["exits recovered"] == "16 of 16 (100 %)" and named["episodes"] == "8 (2 repeats)"
     assert named["training regime"] == "trained clean" and named["eval zone [m]"] == "3x3"
+    # the cell counts exits, never "<percent> of <count>"
+    cells = [dict(zip(ROBUSTNESS_HEADER, r, strict=True))["exits recovered"] for r in format_robustness(
+        pd.concat([table.assign(exits=7, recovered_share=3 / 7), table.assign(exits=0, recovered_share=np.nan)])
+    ).rows]
+    assert cells == ["3 of 7 (43 %)", "no exits"]
 
 
 def test_the_figure_draws_one_relative_success_line_per_policy():

@@ -2,7 +2,7 @@
 
 import matplotlib
 
-from deniednav.analysis.style import RC, new_figure, save_figure, side_label, styled
+from deniednav.analysis.style import RC, new_figure, save_figure, side_label, styled, zone_text
 
 
 def test_save_figure_writes_svg_and_png_and_creates_folders(tmp_path):
@@ -36,4 +36,5 @@ def test_styled_applies_the_rc_settings_and_restores_them():
 
 
 def test_side_labels():
-    assert [side_label(s) for s in (0, 3.0, 2.5)] == ["0x0", "3x3", "2.5x2.5"]
+    assert [side_label(s) for s in (0, 3.0, 2.5)] == ["clean", "3x3", "2.5x2.5"]
+    assert [zone_text(s) for s in (0.0, 3)] == ["clean", "3x3 m"]
