@@ -33,6 +33,12 @@ GROUP_WIDTH = 0.8
 ZERO_STUB = 0.012
 """Height (in rate units, 1.2 %) of the stub drawn where a bar is (nearly) 0, so that an untrained policy shows."""
 
+AXES_WIDTH = 2.6
+"""About the width of one panel's axes [in], for sizing the value labels."""
+
+UPRIGHT_BELOW = 0.3
+"""Bars narrower than this [in] carry their value labels upright."""
+
 TOP = 1.14
 """The rate axis' upper limit: room above 100 % for the value labels."""
 
@@ -76,9 +82,11 @@ def success_bars(
     colors = policy_colors(list(summary["policy_id"].astype(str))) if colors is None else colors
     most = int(summary.groupby(regimes)["policy_id"].nunique().max())
     width = GROUP_WIDTH / most  # one bar width on every panel
-    upright = most * len(zones) > 12  # narrow bars: value labels turned upright
+    upright = AXES_WIDTH * width / len(zones) < UPRIGHT_BELOW  # narrow bars: value labels turned upright
     for ax, panel in zip(axes, panels, strict=True):
-        _panel(ax, summary[regimes == panel], zones, width, (mean, se), labels, colors, ordered=ordered, upright=upright)
+        _panel(
+            ax, summary[regimes == panel], zones, width, (mean, se), labels, colors, ordered=ordered, upright=upright
+        )
         ax.set_title(regime_title(panel))
         ax.set_xlabel("evaluation zone size [m]")
     axes[0].set_ylabel(f"{metric} rate")

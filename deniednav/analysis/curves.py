@@ -94,9 +94,7 @@ def training_curves(
     rows = math.ceil(len(panels) / cols)
     longest = max((len(str(label)) for runs in panels.values() for label in runs), default=0)
     ncols = 1 if longest > LONG_LABEL else 2  # long run names (a suite's policy ids) one per line
-    lines = max(
-        sum(wrap_label(str(label)).count("\n") + 1 for label in runs) / ncols for runs in panels.values()
-    )
+    lines = max(sum(wrap_label(str(label)).count("\n") + 1 for label in runs) / ncols for runs in panels.values())
     width = max(4.0, 0.5 + 0.075 * min(longest, LEGEND_WRAP) * ncols)  # [in]: room for the legend under a panel
     fig = new_figure(0.4 + width * cols, 0.4 + (3.2 + 0.14 * math.ceil(lines)) * rows)
     axes = fig.subplots(rows, cols, squeeze=False).ravel()

@@ -22,6 +22,7 @@ CSS = """
 body { font-family: system-ui, -apple-system, "Segoe UI", sans-serif; max-width: 1200px; margin: 2em auto;
        padding: 0 1em; color: #222; line-height: 1.45; }
 h1, h2, h3 { line-height: 1.2; }
+.table { overflow-x: auto; max-width: 100%; }
 table { border-collapse: collapse; margin: 0.8em 0; font-size: 0.9em; }
 th, td { border: 1px solid #ccc; padding: 0.25em 0.6em; text-align: left; }
 th { background: #f0f0f0; }
@@ -87,7 +88,9 @@ class Page:
         body = "".join(
             "<tr>" + "".join(_cell(c) for c in row) + "</tr>" for row in table.rows
         )  # one row per line would bloat big tables for no reader
-        self.html_parts.append(f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>")
+        self.html_parts.append(  # a wide table scrolls in its own box instead of running off the page
+            f'<div class="table"><table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table></div>'
+        )
         lines = ["| " + " | ".join(md_escape(h) for h in table.header) + " |", "|" + "---|" * len(table.header)]
         lines += ["| " + " | ".join(md_escape(c) for c in row) + " |" for row in table.rows]
         self.md_parts.append("\n".join(lines))

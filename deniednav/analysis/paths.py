@@ -125,9 +125,7 @@ def path_panels(
     return fig
 
 
-def draw_paths(
-    ax: Axes, episodes: pd.DataFrame, steps: pd.DataFrame, colour: str = PATH_COLOUR
-) -> dict[str, int]:
+def draw_paths(ax: Axes, episodes: pd.DataFrame, steps: pd.DataFrame, colour: str = PATH_COLOUR) -> dict[str, int]:
     """Draw the map, zones, goals, spawns and paths of ``episodes`` (one map); return the count of each outcome.
 
     Artists are tagged for readers and tests: the paths are one ``LineCollection`` (gid ``paths``, in ``colour``)

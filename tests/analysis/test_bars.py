@@ -114,7 +114,7 @@ def test_a_zero_bar_is_drawn_as_a_stub_with_its_value(tmp_path):
     fig = success_bars(summary)
     ax = fig.axes[0]
     fig.canvas.draw()
-    zero = [c for c in ax.containers if isinstance(c, BarContainer) and c.get_label() == "ppo"][0]
+    (zero,) = [c for c in ax.containers if isinstance(c, BarContainer) and c.get_label() == "ppo"]
     assert [p.get_height() for p in zero.patches] == [0.0, 0.0]
     stubs = [p for p in ax.patches if p.get_gid() == "zero-bar"]
     assert len(stubs) == 2

@@ -26,9 +26,9 @@ from .fake_records import FakePolicy, write_study
 LONG = "ppo-lidar-l{zone}-s{seed}-cur50000-o7f3a9c2e1d4b8a6f"
 """A suite-generated policy id: 40 characters and no spaces."""
 POLICIES = (
-    *(FakePolicy(LONG.format(zone=3, seed=s), seed=s, train_lidar_zone=3.0, zones=(0.0, 3.0, 7.0)) for s in (0, 1)),
-    FakePolicy(LONG.format(zone=0, seed=0), zones=(0.0, 3.0, 7.0), always="COLLISION"),
-    FakePolicy("td3-lidar-l0-s0-steps2000-lr3e-4-o99aa88bb77cc", algo="td3", zones=(0.0, 3.0, 7.0)),
+    *(FakePolicy(LONG.format(zone=3, seed=s), seed=s, train_lidar_zone=3.0, zones=(0.0, 3.0)) for s in (0, 1)),
+    FakePolicy(LONG.format(zone=0, seed=0), zones=(0.0, 3.0), always="COLLISION"),
+    FakePolicy("td3-lidar-l0-s0-steps2000-lr3e-4-o99aa88bb77cc", algo="td3", zones=(0.0, 3.0)),
 )
 
 
@@ -106,7 +106,11 @@ def test_policy_colours_are_deterministic_and_cycle_with_another_style():
     assert colors["p00"] == POLICY_PALETTE[0] and colors[ids[len(POLICY_PALETTE)]] == POLICY_PALETTE[0]
     first, again = policy_style("p00", colors, 0), policy_style(ids[len(POLICY_PALETTE)], colors, 0)
     assert first["color"] == again["color"]
-    assert (first["hatch"], first["linestyle"], first["marker"]) != (again["hatch"], again["linestyle"], again["marker"])
+    assert (first["hatch"], first["linestyle"], first["marker"]) != (
+        again["hatch"],
+        again["linestyle"],
+        again["marker"],
+    )
 
 
 def test_long_labels_wrap_at_dashes():
@@ -125,7 +129,9 @@ def test_a_suite_study_keeps_its_title(results):
     assert set(groups[0].summary["policy_id"]) == set(mine.policies)
     assert set(groups[1].summary["policy_id"]) == {POLICIES[3].policy_id}
     # without a title, the paper's
-    assert [g.title for g in study_groups(results.summary, [UserStudy("x", "", mine.policies)])] == ["Lidar noise study"]
+    assert [g.title for g in study_groups(results.summary, [UserStudy("x", "", mine.policies)])] == [
+        "Lidar noise study"
+    ]
 
 
 def test_suite_studies_read_the_policies_of_each_study_off_the_index():
@@ -143,7 +149,7 @@ def test_suite_studies_read_the_policies_of_each_study_off_the_index():
 def test_the_report_titles_a_suite_study_by_its_title_and_labels_clean(results, tmp_path):
     mine = UserStudy("curriculum", "My curriculum sweep", frozenset(p.policy_id for p in POLICIES[:3]))
     root = Path(results.sources[0]).parent
-    html, md = write_report(root, tmp_path / "report.html", window=10, studies=[mine])
+    _, md = write_report(root, tmp_path / "report.html", window=10, studies=[mine], path_policies=())
     text = md.read_text()
     assert "### My curriculum sweep" in text and "Evaluations: Lidar noise study." in text
     assert "### Robustness: My curriculum sweep" in text

@@ -110,3 +110,19 @@ def test_goal_zones_are_drawn_for_a_goal_denied_evaluation(tmp_path):
     ax = path_plot(r.episodes, r.steps, "ppo-gnss", 3.0).axes[0]
     (zones,) = [c for c in ax.collections if c.get_gid() == "goal-zones"]
     assert len(zones.get_paths()) == 5 and not [c for c in ax.collections if c.get_gid() == "lidar-zones"]
+
+
+def test_every_spawn_and_goal_is_marked(results):
+    fig = path_plot(results.episodes, results.steps, "ppo-lidar-z3", 3.0)
+    (ax,) = fig.axes
+    eps = results.episodes
+    chosen = eps[(eps["policy_id"] == "ppo-lidar-z3") & (eps["eval_zone"] == 3.0) & (eps["repeat"] == 0)]
+    (start,) = tagged(ax, "start")
+    np.testing.assert_allclose(sorted(start.get_xdata()), sorted(chosen["start_x"]))
+    np.testing.assert_allclose(sorted(start.get_ydata()), sorted(chosen["start_y"]))
+    (goal,) = tagged(ax, "goal")
+    assert len(goal.get_xdata()) == len(chosen[["goal_x", "goal_y"]].drop_duplicates())
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert "start" in labels and "goal" in labels
+    # each path starts at its spawn marker
+    np.testing.assert_allclose(sorted(p[0][0] for p in paths(ax)), sorted(start.get_xdata()))

@@ -269,9 +269,12 @@ def test_the_table_joins_the_measures_and_formats_them():
     assert named["exits recovered"] == "16 of 16 (100 %)" and named["episodes"] == "8 (2 repeats)"
     assert named["training regime"] == "trained clean" and named["eval zone [m]"] == "3x3"
     # the cell counts exits, never "<percent> of <count>"
-    cells = [dict(zip(ROBUSTNESS_HEADER, r, strict=True))["exits recovered"] for r in format_robustness(
-        pd.concat([table.assign(exits=7, recovered_share=3 / 7), table.assign(exits=0, recovered_share=np.nan)])
-    ).rows]
+    cells = [
+        dict(zip(ROBUSTNESS_HEADER, r, strict=True))["exits recovered"]
+        for r in format_robustness(
+            pd.concat([table.assign(exits=7, recovered_share=3 / 7), table.assign(exits=0, recovered_share=np.nan)])
+        ).rows
+    ]
     assert cells == ["3 of 7 (43 %)", "no exits"]
 
 
