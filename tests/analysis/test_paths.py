@@ -118,11 +118,11 @@ def test_every_spawn_and_goal_is_marked(results):
     eps = results.episodes
     chosen = eps[(eps["policy_id"] == "ppo-lidar-z3") & (eps["eval_zone"] == 3.0) & (eps["repeat"] == 0)]
     (start,) = tagged(ax, "start")
-    np.testing.assert_allclose(sorted(start.get_xdata()), sorted(chosen["start_x"]))
-    np.testing.assert_allclose(sorted(start.get_ydata()), sorted(chosen["start_y"]))
+    np.testing.assert_allclose(sorted(start.get_xdata()), sorted(chosen["start_x"]), atol=1e-6)  # rounded to um
+    np.testing.assert_allclose(sorted(start.get_ydata()), sorted(chosen["start_y"]), atol=1e-6)
     (goal,) = tagged(ax, "goal")
     assert len(goal.get_xdata()) == len(chosen[["goal_x", "goal_y"]].drop_duplicates())
     labels = [t.get_text() for t in fig.legends[0].get_texts()]
     assert "start" in labels and "goal" in labels
     # each path starts at its spawn marker
-    np.testing.assert_allclose(sorted(p[0][0] for p in paths(ax)), sorted(start.get_xdata()))
+    np.testing.assert_allclose(sorted(p[0][0] for p in paths(ax)), sorted(start.get_xdata()), atol=1e-6)
