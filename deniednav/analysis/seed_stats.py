@@ -29,7 +29,7 @@ from deniednav.analysis.aggregate import (
 from deniednav.analysis.page import Page, Table
 from deniednav.analysis.results import Results
 from deniednav.analysis.seeds import MEAN_SUFFIX, seed_groups
-from deniednav.analysis.studies import regime, regime_title, study_groups
+from deniednav.analysis.studies import UserStudy, regime, regime_title, study_groups
 from deniednav.analysis.style import new_figure, series_style, side_label, styled
 
 REPORT_REPS = 10_000
@@ -66,18 +66,23 @@ class SeedEntry:
 
 
 def add_seed_statistics(
-    page: Page, results: Results, colors: Mapping[str, str] | None = None, reps: int = REPORT_REPS
+    page: Page,
+    results: Results,
+    colors: Mapping[str, str] | None = None,
+    reps: int = REPORT_REPS,
+    studies: Sequence[UserStudy] = (),
 ) -> None:
     """Add the section when the results hold a seed group: per study group that has one, the table and figure of
     mean and IQM with 95 % intervals, the probability of improvement of zone-trained over clean-trained seed groups
     of the same algorithm, and a performance profile when a seed group was evaluated at two or more zones.
-    ``colors`` (policy id or seed-group name -> colour) keeps each policy's colour of the rest of the page."""
+    ``colors`` (policy id or seed-group name -> colour) keeps each policy's colour of the rest of the page;
+    ``studies`` (a suite's) group and title the evaluations as the rest of the page does."""
     groups = seed_groups(results.policies)
     if not groups:
         return
-    studies = [(s, seed_entries(s.summary, groups)) for s in study_groups(results.summary)]
-    studies = [(s, e) for s, e in studies if any(x.seeds >= 2 for x in e)]
-    if not studies:
+    found = [(s, seed_entries(s.summary, groups)) for s in study_groups(results.summary, studies)]
+    found = [(s, e) for s, e in found if any(x.seeds >= 2 for x in e)]
+    if not found:
         return
     page.heading(2, "Results across seeds")
     page.text(
@@ -95,7 +100,7 @@ def add_seed_statistics(
         "With fewer than 4 runs a 25 % trim removes nothing, so at one zone the IQM equals the mean. A policy "
         "trained on one seed is listed with its value as '1 seed' and never gets an interval."
     )
-    for study, entries in studies:
+    for study, entries in found:
         _study_section(page, study.title, entries, colors or {}, reps)
 
 

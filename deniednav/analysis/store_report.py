@@ -15,6 +15,7 @@ import pandas as pd
 from deniednav.analysis.page import Table
 from deniednav.analysis.report import DEFAULT_WINDOW, write_report
 from deniednav.analysis.report_files import ReportFiles
+from deniednav.analysis.studies import suite_studies
 from deniednav.suites.identity import stored_id
 from deniednav.suites.store import IDENTITY_FILE, ResultsStore
 
@@ -62,6 +63,7 @@ def write_store_report(
         sources=[store / p for p in done["output"]],
         path_policies=paths,
         jobs=(caption, studies_table(studies, jobs)),
+        studies=suite_studies(studies, jobs),
     )
 
 
