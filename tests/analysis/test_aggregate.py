@@ -232,12 +232,12 @@ def test_the_section_shows_the_groups_numbers_and_one_seed_as_one_seed(seeded, t
     cell = f"{100 * est.mean:.1f} [{100 * est.mean_ci[0]:.1f}, {100 * est.mean_ci[1]:.1f}]"
     assert f"| ppo, trained clean | 3 | 3x3 | {cell} | {cell} |" in md  # 3 seeds: the IQM trims nothing
     td3 = scores_of(summary, "td3-z0")
-    assert f"| td3, trained clean | 1 | 0x0 | {100 * td3[0]:.1f} (1 seed) |" in md
+    assert f"| td3, trained clean | 1 | clean | {100 * td3[0]:.1f} (1 seed) |" in md
     assert "95 % stratified-bootstrap CI across 2 or 3 training seeds, 2000 resamples" in md
     zoned, _ = group_scores(summary, seed_groups(seeded.policies)["ppo-z3"])
     p = probability_of_improvement(zoned, scores, reps=2000)
     assert "ppo, trained on 3x3 m zones (2 seeds) vs ppo, trained clean (3 seeds)" in md
-    assert f"| all zones (0x0, 3x3) | {p.probability:.2f} [{p.ci[0]:.2f}, {p.ci[1]:.2f}] |" in md
+    assert f"| all zones (clean, 3x3) | {p.probability:.2f} [{p.ci[0]:.2f}, {p.ci[1]:.2f}] |" in md
     assert {"seeds_intervals_Lidar_noise_study.png", "seeds_profile_Lidar_noise_study.png"} <= {
         f.name for f in page.written
     }

@@ -71,7 +71,7 @@ def test_the_report_draws_and_tabulates_the_seed_group(tmp_path):
     assert "(mean of 3 seeds)" not in text.split("## Success")[0]  # the overview lists real policies only
     assert "Across training seeds" in text and "ppo-lidar-random-z0-500k (3 seeds)" in text
     across = text.split("## Results across seeds")[1].split("\n## ")[0]  # after the success section, its own
-    assert "| ppo-lidar-random-z0-500k | 3 | 0x0 |" in across and "| td3, trained clean | 1 | 0x0 |" in across
+    assert "| ppo-lidar-random-z0-500k | 3 | clean |" in across and "| td3, trained clean | 1 | clean |" in across
     assert "(1 seed)" in across and "seeds_intervals_Lidar_noise_study.png" in across
 
 
