@@ -13,7 +13,6 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
-from tqdm.auto import tqdm
 
 from deniednav.envs.config import EnvConfig
 from deniednav.envs.layout import channels_first
@@ -24,6 +23,7 @@ from deniednav.evaluation.metrics import spl
 from deniednav.evaluation.records import EPISODE_COLUMNS, STEP_COLUMNS
 from deniednav.evaluation.rollout import EpisodeResults, Policy, rollout
 from deniednav.evaluation.spec import EvalSpec, episode_seed
+from deniednav.progress import Progress
 
 
 @dataclass(frozen=True)
@@ -101,7 +101,7 @@ def evaluate_policy(
     configs = conditions(spec, info.env)
     total = len(configs) * spec.repeats * spec.episodes
     episode_frames, step_frames = [], []
-    with tqdm(total=total, desc=f"evaluate {info.policy_id}", unit="ep", disable=not progress) as bar:
+    with Progress(total, desc=f"evaluate {info.policy_id}", unit="episode", enabled=progress) as bar:
         for zone, config in zip(spec.zones, configs, strict=True):
             for repeat in range(spec.repeats):
                 seeds = [episode_seed(spec.seed, repeat, j) for j in range(spec.episodes)]
@@ -112,7 +112,7 @@ def evaluate_policy(
                     num_envs=num_envs,
                     deterministic=spec.deterministic,
                     record_steps=record_steps,
-                    progress=bar.update,
+                    progress=bar.advance,
                 )
                 episode_frames.append(episode_frame(res, info, spec, config, float(zone), repeat))
                 if res.trajectory is not None:

@@ -18,37 +18,36 @@ import logging
 import os
 import shutil
 import time
-from collections import deque
 from dataclasses import replace
 from pathlib import Path
 from typing import Any, ClassVar
 
 import gymnasium as gym
-import numpy as np
 import yaml
 from lightning import Fabric
 from sheeprl.utils.callback import CheckpointCallback
-from tqdm.auto import tqdm
 
 from deniednav.agents.dreamer.env import decode_env, make_env
 from deniednav.agents.dreamer.files import load_buffer, load_checkpoint, save_buffer
 from deniednav.agents.dreamer.policy import LAYOUT_KEY, observation_layout, policy_from_state
 from deniednav.envs.task import Outcome
+from deniednav.progress import EpisodeStats, Progress
 from deniednav.training.config import TrainConfig
-from deniednav.training.periodic import EVAL_KEYS, RECENT_EPISODES, evaluation_message, periodic_evaluation
+from deniednav.training.periodic import EVAL_KEYS, evaluation_message, periodic_evaluation
 from deniednav.training.run_dir import EPISODE_COLUMNS, RunDir
 
 log = logging.getLogger("deniednav.sheeprl")
 
 
 class Monitor:
-    """The progress bar of a run and its recent training outcomes, shared by the environments of the run."""
+    """The progress bar of a run and its recent training episodes, shared by the environments of the run."""
 
     _open: ClassVar[dict[str, Monitor]] = {}
 
     def __init__(self, total: int, initial: int, desc: str, enabled: bool) -> None:
-        self.bar = tqdm(total=total, initial=initial, unit="step", desc=desc, disable=not enabled, dynamic_ncols=True)
-        self.recent: deque[bool] = deque(maxlen=RECENT_EPISODES)
+        self.bar = Progress(total, initial=initial, desc=desc, enabled=enabled)
+        self.stats = EpisodeStats()
+        self.bar.note(self.stats.summary())
         self.steps: dict[int, int] = {}
         """Steps of each environment in this session (kept here: sheeprl may rebuild an environment that raised)."""
 
@@ -66,7 +65,7 @@ class Monitor:
             monitor.bar.close()
 
     def write(self, line: str) -> None:
-        self.bar.write(line) if not self.bar.disable else log.info(line)
+        self.bar.write(line) if self.bar.enabled else log.info(line)
 
 
 class EpisodeLog(gym.Wrapper):
@@ -101,11 +100,10 @@ class EpisodeLog(gym.Wrapper):
                 "outcome": outcome.name,
             }
             self.run.append_rows(self.run.episodes, EPISODE_COLUMNS, [row])
-            self.monitor.recent.append(outcome == Outcome.SUCCESS)
+            self.monitor.stats.add(self._return, outcome == Outcome.SUCCESS)
+            self.monitor.bar.note(self.monitor.stats.summary())
         if self.index == 0:
-            self.monitor.bar.update(step - self.monitor.bar.n)
-            if self.monitor.recent and self.monitor.steps[0] % 50 == 0:
-                self.monitor.bar.set_postfix(success=f"{np.mean(self.monitor.recent):.0%}", refresh=False)
+            self.monitor.bar.goto(step)
         return obs, reward, terminated, truncated, info
 
 

@@ -11,12 +11,12 @@ from deniednav.evaluation.protocol import PolicyInfo, evaluate_policy
 from deniednav.evaluation.results_dir import check_out, write_results
 from deniednav.evaluation.rollout import Policy
 from deniednav.evaluation.spec import EvalSpec
+from deniednav.provenance import provenance
 from deniednav.training.backends import backend_for
 from deniednav.training.config import TrainConfig
 from deniednav.training.prepare import check_device
 from deniednav.training.run_dir import RunDir
 from deniednav.validation import check_integer, check_writable
-from deniednav.version import __version__
 
 MODELS = ("final", "best")
 """Which model of a run directory to evaluate, besides a path to a checkpoint's ``model.zip`` (``model.ckpt``)."""
@@ -131,7 +131,7 @@ def evaluate(
         "spec": spec.to_dict(),
         "num_envs": num_envs,
         "wall_s": round(time.perf_counter() - start, 2),
-        "version": __version__,
+        **provenance(),  # version, git commit, uncommitted changes
     }
     return write_results(out_path, records.episodes, records.steps, meta, None if run is None else run.episodes)
 

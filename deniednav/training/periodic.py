@@ -17,8 +17,6 @@ from deniednav.training.run_dir import EVALUATION_COLUMNS, RunDir, RunState
 
 EVAL_SEED = 10_000
 """Seed offset of the periodic evaluation's episode set (fixed for the run, distinct from training)."""
-RECENT_EPISODES = 100
-"""The progress bar's success rate is over this many recent training episodes."""
 EVAL_KEYS = ("success", "collision", "timeout", "mean_return")
 """What each evaluation logs to TensorBoard, under ``eval/``."""
 Saver = Callable[[Path], None]

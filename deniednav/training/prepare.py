@@ -21,6 +21,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from types import TracebackType
 
+import yaml
+
+from deniednav.io import write_text_atomic
+from deniednav.provenance import provenance_comment
 from deniednav.training.config import TrainConfig
 from deniednav.training.locks import exclusive_lock
 from deniednav.training.manifest import (
@@ -155,7 +159,7 @@ class RunSession:
         folders = tuple(f for f in FOLDERS if f in kept or not (run.path / f).exists())
         self.started = RunManifest(run.own_files(), folders)
         write_manifest(run.path, self.started)  # before any file it lists
-        config.save(run.config)
+        write_config(config, run.config)
         run.write_state(start.state)
         return start.state
 
@@ -176,6 +180,12 @@ class RunSession:
         for folder in reversed(self.created):
             if folder.is_dir() and not any(folder.iterdir()):
                 folder.rmdir()
+
+
+def write_config(config: TrainConfig, path: Path) -> None:
+    """``config.yaml``: the config's YAML after a comment line with deniednav's version and git commit
+    (:mod:`deniednav.provenance`; a comment, so that ``TrainConfig.load`` reads the file as it is)."""
+    write_text_atomic(provenance_comment() + yaml.safe_dump(config.to_dict(), sort_keys=False), path)
 
 
 def check_device(device: str) -> None:

@@ -5,7 +5,7 @@
     backend.check(config, run)                             # what the backend can refuse before the directory
     start = session.check(config, ...)                     # the run directory's refusals
     with backend.learner(config, run, start.state, trusted) as learner:  # built, or resumed from a checkpoint
-        learner.learn(session.begin(config, start), progress)            # checkpoints, evaluations, final model
+        learner.learn(session.begin(config, start), progress, callbacks) # checkpoints, evaluations, final model
 
 Both write the same run directory (:mod:`deniednav.training.run_dir`); the backend decides how its learner saves
 checkpoints and the final model there, and how a saved model loads again as a policy for evaluation.
@@ -14,9 +14,10 @@ checkpoints and the final model there, and how a saved model loads again as a po
 from __future__ import annotations
 
 import importlib
+from collections.abc import Sequence
 from contextlib import AbstractContextManager
 from pathlib import Path
-from typing import TYPE_CHECKING, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 from deniednav.agents.params import ALGORITHMS, SB3_ALGORITHMS
 
@@ -29,9 +30,10 @@ if TYPE_CHECKING:
 class Learner(Protocol):
     """A run's model, built or resumed, on its training environments."""
 
-    def learn(self, state: RunState, progress: bool) -> None:
+    def learn(self, state: RunState, progress: bool, callbacks: Sequence[Any] = ()) -> None:
         """Train from ``state`` to the run's total, writing checkpoints, evaluations, logs and the final model, and
-        ``state.json`` done at the end."""
+        ``state.json`` done at the end; ``callbacks`` (SB3 ``BaseCallback`` objects, SB3 backend only) run
+        beside the run's own."""
 
 
 class Backend(Protocol):

@@ -3,12 +3,13 @@ run directory written by :class:`~deniednav.training.backends.sb3_callback.RunCa
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import replace
 from pathlib import Path
 
 from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
 from deniednav.agents.builders import build_model
@@ -30,16 +31,19 @@ class SB3Learner:
     def __init__(self, config: TrainConfig, run: RunDir, model: BaseAlgorithm, env: DeniedNavSB3VecEnv) -> None:
         self.config, self.run, self.model, self.env = config, run, model, env
 
-    def learn(self, state: RunState, progress: bool) -> None:
-        """Train to the run's total, writing the run directory as it goes; ``state.json`` says done at the end."""
+    def learn(self, state: RunState, progress: bool, callbacks: Sequence[BaseCallback] = ()) -> None:
+        """Train to the run's total, writing the run directory as it goes; ``state.json`` says done at the end.
+        ``callbacks`` run after the run's own callback at every step; one that returns False ends training there
+        (the run is then done at that step)."""
         config, run, model = self.config, self.run, self.model
         if config.curriculum_steps:  # the zones' size from the first reset on, which learn() does before callbacks
             self.env.env_method("set_zone_scale", config.zone_scale(state.steps))
         run.truncate_logs(state.steps)
         callback = RunCallback(config, run, state, progress=progress)
+        every: BaseCallback = CallbackList([callback, *callbacks]) if callbacks else callback
         remaining = config.steps - model.num_timesteps
         try:
-            model.learn(remaining, callback=callback, tb_log_name=TB_NAME, reset_num_timesteps=not state.checkpoint)
+            model.learn(remaining, callback=every, tb_log_name=TB_NAME, reset_num_timesteps=not state.checkpoint)
         except KeyboardInterrupt:
             callback.flush()
             raise

@@ -3,19 +3,19 @@
 from __future__ import annotations
 
 import time
-from collections import deque
 from dataclasses import replace
 from typing import Any
 
-import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
-from tqdm.auto import tqdm
 
 from deniednav.envs.task import Outcome
+from deniednav.progress import EpisodeStats, Progress
 from deniednav.training.backends.sb3_models import write_checkpoint
 from deniednav.training.config import TrainConfig
-from deniednav.training.periodic import EVAL_KEYS, RECENT_EPISODES, evaluation_message, periodic_evaluation
+from deniednav.training.periodic import EVAL_KEYS, evaluation_message, periodic_evaluation
 from deniednav.training.run_dir import EPISODE_COLUMNS, RunDir, RunState
+from deniednav.training.steps import trained_steps
+from deniednav.training.tracking import start_values, write_tensorboard
 
 FLUSH_EVERY_S = 5.0
 """The episode log is written to disk at least this often [s]."""
@@ -23,15 +23,19 @@ FLUSH_EVERY_S = 5.0
 
 class RunCallback(BaseCallback):
     """Writes everything of a run to its directory while SB3 trains. Checkpoints and evaluations happen at the
-    end of a rollout, so that a resumed PPO run restarts on a rollout boundary and reaches the same total."""
+    end of a rollout, so that a resumed PPO run restarts on a rollout boundary and reaches the same total.
+
+    A new run writes its hyper-parameters and ``config.yaml`` to TensorBoard when it starts; each evaluation is
+    written to TensorBoard at the step it was made (``eval/*``), not held for SB3's next dump."""
 
     def __init__(self, config: TrainConfig, run: RunDir, state: RunState, progress: bool = True) -> None:
         super().__init__(verbose=0)
         self.config, self.run, self.state = config, run, state
         self.progress = progress
         self._rows: list[dict[str, Any]] = []
-        self._recent: deque[bool] = deque(maxlen=RECENT_EPISODES)
-        self._bar: Any = None
+        self.stats = EpisodeStats()
+        """The rolling return and success rate of the recent training episodes."""
+        self._bar: Progress | None = None
         self._flushed = time.perf_counter()
         self._session_start = time.perf_counter()
         self._wall_before = state.wall_s  # training time of earlier sessions of this run
@@ -44,18 +48,20 @@ class RunCallback(BaseCallback):
 
     def _on_training_start(self) -> None:
         self._zone_scale = self.config.zone_scale(self.num_timesteps)  # train() sized the zones before learn()
-        self._bar = tqdm(
-            total=self.config.steps,
+        if not self.state.checkpoint:  # a new TensorBoard run (a resumed one continues the first session's)
+            write_tensorboard(self.logger, start_values(self.config, self.run.config.read_text()), self.num_timesteps)
+        self._bar = Progress(
+            trained_steps(self.config),
             initial=self.num_timesteps,
-            unit="step",
-            disable=not self.progress,
-            dynamic_ncols=True,
             desc=f"{self.config.algo} {self.config.env.modality}",
+            enabled=self.progress,
         )
+        self._bar.note(self.stats.summary())
 
     def _on_step(self) -> bool:
         if self.config.curriculum_steps:
             self._grow_zones()
+        ended = False
         for i, info in enumerate(self.locals["infos"]):
             episode = info.get("episode")
             if episode is None:
@@ -63,11 +69,12 @@ class RunCallback(BaseCallback):
             outcome = Outcome(info["outcome"])
             row = {"step": self.num_timesteps, "env": i, "return": round(episode["r"], 6), "length": episode["l"]}
             self._rows.append({**row, "outcome": outcome.name})
-            self._recent.append(outcome == Outcome.SUCCESS)
+            self.stats.add(episode["r"], outcome == Outcome.SUCCESS)
+            ended = True
         if self._bar is not None:
-            self._bar.update(self.num_timesteps - self._bar.n)
-            if self._recent and self._bar.n % 2048 < self.training_env.num_envs:
-                self._bar.set_postfix(success=f"{np.mean(self._recent):.0%}", refresh=False)
+            if ended:
+                self._bar.note(self.stats.summary())
+            self._bar.goto(self.num_timesteps)
         if time.perf_counter() - self._flushed > FLUSH_EVERY_S:
             self.flush()
         return True
@@ -99,8 +106,9 @@ class RunCallback(BaseCallback):
         if self._rows:
             self.run.append_rows(self.run.episodes, EPISODE_COLUMNS, self._rows)
             self._rows = []
-        if self._recent:
-            self.logger.record("rollout/success_rate_recent", float(np.mean(self._recent)))
+        rate = self.stats.success_rate()
+        if rate is not None:
+            self.logger.record("rollout/success_rate_recent", rate)
         self._flushed = time.perf_counter()
 
     def wall_s(self) -> float:
@@ -126,7 +134,6 @@ class RunCallback(BaseCallback):
             save_best=lambda path: self.run.save_file(self.model.save, path),
         )
         self.last_eval_step = self.num_timesteps
-        for key in EVAL_KEYS:
-            self.logger.record(f"eval/{key}", row[key])
+        write_tensorboard(self.logger, {f"eval/{key}": float(row[key]) for key in EVAL_KEYS}, self.num_timesteps)
         if self._bar is not None:
             self._bar.write(evaluation_message(row, self.state))

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import logging
 import math
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
@@ -84,8 +84,11 @@ class SheeprlLearner:
     def __init__(self, config: TrainConfig, run: RunDir, resume_from: str, trusted: bool) -> None:
         self.config, self.run, self.resume_from, self.trusted = config, run, resume_from, trusted
 
-    def learn(self, state: RunState, progress: bool) -> None:
-        """Compose the session's sheeprl configuration and run sheeprl's DreamerV3; its hooks write the run."""
+    def learn(self, state: RunState, progress: bool, callbacks: Sequence[Any] = ()) -> None:
+        """Compose the session's sheeprl configuration and run sheeprl's DreamerV3; its hooks write the run. sheeprl
+        runs no SB3 callbacks: ``callbacks`` must be empty."""
+        if callbacks:
+            raise ValueError("DreamerV3 trains with sheeprl, which runs no Stable-Baselines3 callbacks")
         run = self.run
         cfg = sheeprl_config(
             self.config,
