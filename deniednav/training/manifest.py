@@ -5,7 +5,7 @@ and names:
 
 * ``files``: the run's files at the top of its directory (config.yaml, state.json, the logs, the model files and,
   for DreamerV3, sheeprl.yaml);
-* ``folders``: those of ``tb/`` and ``checkpoints/`` that the run created.
+* ``folders``: those of ``tb/``, ``checkpoints/`` and ``wandb/`` (a tracked run's) that the run created.
 
 Clearing a run deletes the listed files (and their temporaries, left by a kill mid-write), then inside each listed
 folder the entries deniednav, SB3 and sheeprl write there (:data:`FOLDER_ENTRIES`), then the folder if that left it
@@ -27,13 +27,15 @@ from deniednav.io import write_text_atomic
 MANIFEST_FILE = "manifest.json"
 LOCK_FILE = ".lock"
 """Held by the process that trains the run; never listed, never deleted while a run lives there."""
-FOLDERS = ("tb", "checkpoints")
+FOLDERS = ("tb", "checkpoints", "wandb")
 FOLDER_ENTRIES = {
     "tb": re.compile(r"train_\d+|dreamer_v3"),
     "checkpoints": re.compile(r"step_\d+|\.step_\d+\.tmp|checkpoint_buffers"),
+    "wandb": re.compile(r"(offline-)?run-\d{8}_\d{6}-[a-z0-9]+|latest-run|debug(-internal|-core)?\.log"),
 }
 """Per folder, the names of what a run writes inside it: SB3's TensorBoard runs (``train_N``), sheeprl's logs
-(``dreamer_v3/``), checkpoints (``step_N/``, ``.step_N.tmp/`` mid-write) and DreamerV3's replay buffers."""
+(``dreamer_v3/``), checkpoints (``step_N/``, ``.step_N.tmp/`` mid-write), DreamerV3's replay buffers, and the W&B
+files of a tracked run (``wandb/run-*``, ``wandb/offline-run-*`` and the links W&B puts beside them)."""
 KIND = "deniednav run manifest"
 VERSION = 1
 

@@ -5,11 +5,12 @@
     RUN/
       manifest.json       what the run writes: its files and the folders it created, all that --force deletes
       .lock               locked by the process that trains the run
-      config.yaml         the resolved TrainConfig
+      config.yaml         the resolved TrainConfig, after a comment with deniednav's version and git commit
       state.json          running | done, steps at the last checkpoint, best evaluation, wall time
       episodes.csv        one row per finished training episode: step, env, return, length, outcome
       evaluations.csv     one row per periodic deterministic evaluation (with the training wall time so far)
       tb/                 TensorBoard logs (SB3's logger; sheeprl's for DreamerV3)
+      wandb/              a tracked run's W&B files (train(..., track=...), deniednav train --track)
       checkpoints/step_000050000/model.zip (+ replay_buffer.npz for TD3, kept at the latest checkpoint only)
       best_model.zip      the model of the best periodic evaluation
       final_model.zip     the model at the end of training

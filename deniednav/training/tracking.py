@@ -97,6 +97,8 @@ def start_tracking(track: Tracking | None, config: TrainConfig, run_dir: Path) -
         failed = False
     finally:
         run.finish(exit_code=1 if failed else 0)
+        if wandb.patched.get("tensorboard"):  # finish() leaves TensorBoard patched: later writers are not synced
+            wandb.tensorboard.unpatch()
 
 
 def hparam_values(config: TrainConfig) -> dict[str, bool | int | float | str]:
@@ -125,7 +127,7 @@ def write_tensorboard(logger: Any, values: dict[str, Any], step: int) -> None:
 
     for output in getattr(logger, "output_formats", ()):
         if isinstance(output, TensorBoardOutputFormat):
-            output.write(values, dict.fromkeys(values), step)
+            output.write(values, dict.fromkeys(values, ()), step)
 
 
 def start_values(config: TrainConfig, config_text: str) -> dict[str, Any]:

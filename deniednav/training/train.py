@@ -82,9 +82,10 @@ def _check_callbacks(config: TrainConfig, callbacks: Sequence[Any]) -> None:
         )
     from stable_baselines3.common.callbacks import BaseCallback
 
-    bad = [type(c).__name__ for c in callbacks if not isinstance(c, BaseCallback)]
+    bad = [repr(c)[:80] for c in callbacks if not isinstance(c, BaseCallback)]
     if bad:
         raise TypeError(
-            f"callbacks must be Stable-Baselines3 BaseCallback objects; got {', '.join(bad)} "
-            "(wrap a function in stable_baselines3.common.callbacks.EveryNTimesteps or subclass BaseCallback)"
+            f"callbacks must be Stable-Baselines3 BaseCallback objects; got {', '.join(bad)} (subclass "
+            "stable_baselines3.common.callbacks.BaseCallback, or wrap a function f(locals, globals) -> bool in its "
+            "ConvertCallback)"
         )

@@ -55,7 +55,7 @@ def test_force_deletes_only_what_the_manifest_lists(tmp_path):
         "evaluations.csv",
         "best_model.zip",
         "final_model.zip",
-    ] and manifest["folders"] == ["tb", "checkpoints"]
+    ] and manifest["folders"] == ["tb", "checkpoints", "wandb"]
     foreign = ["notes.txt", "tb/mine.txt", "checkpoints/mine.txt", "plots/a.png"]
     write_foreign(run.path, foreign)
     with pytest.raises(
@@ -178,7 +178,7 @@ def test_force_over_a_dreamer_run_deletes_only_what_its_manifest_lists(tmp_path)
     train(dreamer, progress=False)
     manifest = json.loads((out / "manifest.json").read_text())
     assert {"sheeprl.yaml", "final_model.ckpt", "best_model.ckpt"} <= set(manifest["files"])
-    assert manifest["folders"] == ["tb", "checkpoints"]
+    assert manifest["folders"] == ["tb", "checkpoints", "wandb"]
     foreign = ["tb/mine.txt", "checkpoints/mine.txt", "notes.txt"]
     write_foreign(out, foreign)
     train(tiny_config("ppo", steps=128, out=out), force=True, progress=False)  # another run in its place

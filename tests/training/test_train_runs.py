@@ -1,17 +1,20 @@
 """Run directories: determinism, stop and resume, refusing to overwrite, broken checkpoints, the CLI."""
 
 import dataclasses
+import json
 import sys
 import time
 
 import pandas as pd
 import pytest
 import torch
+from stable_baselines3.common.callbacks import BaseCallback
 
 from deniednav.agents.builders import build_model
 from deniednav.agents.vec_env import DeniedNavSB3VecEnv
 from deniednav.cli import main
 from deniednav.training.backends import sb3_callback as callback_module
+from deniednav.training.config import make_train_config
 from deniednav.training.run_dir import RunDir
 from deniednav.training.train import train
 
@@ -224,3 +227,80 @@ def test_cuda_without_a_gpu_is_refused_before_writing(tmp_path):
     with pytest.raises(ValueError, match="PyTorch sees no CUDA GPU"):
         train(config, progress=False)
     assert not (tmp_path / "gpu").exists()
+
+
+class CountSteps(BaseCallback):
+    """A user's callback: counts the steps it sees."""
+
+    def __init__(self):
+        super().__init__()
+        self.calls, self.started = 0, False
+
+    def _on_training_start(self):
+        self.started = True
+
+    def _on_step(self):
+        self.calls += 1
+        return True
+
+
+def test_tensorboard_and_wandb_get_every_evaluation_at_its_step_the_hparams_and_the_config(
+    tmp_path, monkeypatch, capsys
+):
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+    from tensorboard.plugins.hparams import plugin_data_pb2
+    from wandb.proto import wandb_internal_pb2
+    from wandb.sdk.internal import datastore
+
+    from deniednav.training.tracking import Tracking
+
+    monkeypatch.setenv("WANDB_MODE", "offline")
+    monkeypatch.setenv("WANDB_DIR", str(tmp_path / "wandb-home"))
+    monkeypatch.setenv("WANDB_SILENT", "true")
+    out = tmp_path / "run"
+    config = make_train_config(
+        "ppo", "lidar", steps=300, preset="smoke", out=str(out), eval_every=128, eval_episodes=2, checkpoint_every=10**6
+    )
+    counter = CountSteps()
+    run = RunDir(train(config, callbacks=[counter], track=Tracking("deniednav-test", mode="offline")))
+    state = run.read_state()
+    assert state.steps == 384  # 300 rounded up to whole rollouts of 32 x 4, said before it started:
+    err = capsys.readouterr().err
+    assert "it trains 384 steps, not the 300 asked for" in err.splitlines()[0]
+    bar = [line for line in err.splitlines() if line.startswith("ppo lidar: ")]  # stderr is no terminal here
+    assert bar[-1].startswith("ppo lidar: 384/384 steps (100%), ") and all("/384 steps" in line for line in bar)
+    assert counter.started and counter.calls == 384 // 4  # the user's callback ran at every step
+
+    evaluations = pd.read_csv(run.evaluations)["step"].tolist()
+    assert evaluations == [128, 256, 384]  # the last at the final step
+    events = EventAccumulator(str(run.tensorboard / "train_1"), size_guidance={"scalars": 0, "tensors": 0})
+    events.Reload()
+    evals = [tag for tag in events.Tags()["scalars"] if tag.startswith("eval/")]
+    assert sorted(evals) == ["eval/collision", "eval/mean_return", "eval/success", "eval/timeout"]
+    for tag in evals:
+        assert [e.step for e in events.Scalars(tag)] == evaluations, tag
+    assert [e.step for e in events.Scalars("train/loss")] == [256, 384]  # SB3's own keys at its own dumps
+    hparams = plugin_data_pb2.HParamsPluginData.FromString(
+        events.PluginTagToContent("hparams")["_hparams_/session_start_info"]
+    ).session_start_info.hparams
+    assert hparams["params.n_steps"].number_value == 32 and hparams["algo"].string_value == "ppo"
+    text = events.Tensors("config/text_summary")[0].tensor_proto.string_val[0].decode()
+    assert "    # written by deniednav " in text and "    algo: ppo" in text  # config.yaml, provenance first
+
+    (wandb_file,) = (run.path / "wandb").glob("offline-run-*/run-*.wandb")
+    store = datastore.DataStore()
+    store.open_for_scan(str(wandb_file))
+    records, wandb_config, history = [], {}, []
+    while (data := store.scan_data()) is not None:
+        record = wandb_internal_pb2.Record()
+        record.ParseFromString(data)
+        records.append(record)
+    for record in records:
+        if record.WhichOneof("record_type") == "run":
+            wandb_config.update({item.key: item.value_json for item in record.run.config.update})
+        elif record.WhichOneof("record_type") == "history":
+            history.append({item.key or "/".join(item.nested_key): item.value_json for item in record.history.item})
+    assert wandb_config["algo"] == '"ppo"' and '"commit"' in wandb_config["provenance"]
+    synced = sorted(int(h["global_step"]) for h in history if "eval/success" in h)
+    assert synced == evaluations  # the TensorBoard sync saw every evaluation, the last included
+    assert json.loads(run.manifest.read_text())["folders"] == ["tb", "checkpoints", "wandb"]
