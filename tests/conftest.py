@@ -50,6 +50,7 @@ SLOW_TESTS: dict[str, tuple[str, ...]] = {
         "test_run_exits_non_zero_when_its_report_cannot_be_written",
     ),
     "agents/test_dreamer_config.py": ("test_resume_of_a_config_yaml_with_an_option_that_runs_code_is_refused",),
+    "training/test_hp_kwargs.py": ("test_ppo_with_gsde_trains_saves_and_reloads",),
 }
 """Single tests that train (or run a suite) in modules of otherwise fast tests."""
 

@@ -19,7 +19,7 @@ ROOT = Path(__file__).resolve().parents[1] / PACKAGE
 MAX_LINES = 500
 
 LAYERS: tuple[tuple[str, ...], ...] = (
-    ("validation", "trust", "io", "jit", "version", "cores"),
+    ("validation", "trust", "io", "jit", "version", "cores", "progress", "provenance"),
     ("sim",),
     ("sensors",),
     ("denial",),

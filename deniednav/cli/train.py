@@ -57,6 +57,7 @@ def _train_command(ns: argparse.Namespace) -> None:
         force=ns.force,
         progress=not ns.no_progress,
         trusted=ns.trust_model,
+        track=ns.track,
     )
     print(f"run directory: {path}")
 
@@ -229,5 +230,11 @@ def add_train_parser(sub: Any) -> None:
         help=f"episodes of each evaluation (default: {default['eval_episodes']})",
     )
     output.add_argument("--no-progress", action="store_true", help="no progress bar")
+    output.add_argument(
+        "--track",
+        metavar="PROJECT",
+        help="also log the run to this Weights & Biases project, syncing its TensorBoard curves (needs "
+        "pip install deniednav[track]; with WANDB_MODE=offline the W&B files stay in the run directory)",
+    )
     add_dataclass_arguments(p, EnvConfig)
     p.set_defaults(func=_train_command)

@@ -85,7 +85,6 @@ def test_the_cli_hp_flags_build_the_same_config():
     }
 
 
-@pytest.mark.slow
 def test_ppo_with_gsde_trains_saves_and_reloads(tmp_path):
     params = {"use_sde": True, "sde_sample_freq": 4, "policy_kwargs": {"log_std_init": -1.0}}
     config = make_train_config(
