@@ -13,7 +13,6 @@ from typing import Any
 
 import pandas as pd
 import yaml
-from tqdm.auto import tqdm
 
 from deniednav.analysis.bars import success_bars
 from deniednav.analysis.curves import lr_curves, training_curves
@@ -30,8 +29,11 @@ from deniednav.analysis.style import policy_colors
 from deniednav.analysis.tables import lr_table, overview_table, success_table
 from deniednav.evaluation.robustness import RECOVERY_M, robustness_table
 from deniednav.io import parse_json
+from deniednav.progress import Progress
 from deniednav.validation import check_writable
 
+EVALUATION_KEYS = ("spec", "num_envs", "wall_s", "version", "commit", "run_dir", "model")
+"""What the configurations section shows of each evaluation's ``evaluation.yaml``."""
 DEFAULT_WINDOW = 100
 """Episodes in the rolling mean of the training curves."""
 
@@ -248,7 +250,8 @@ def _paths_section(
         page.text(f"Drawn for {', '.join(sorted(policies))}.")
         episodes = episodes[episodes["policy_id"].isin(list(policies))]
     groups = episodes.groupby(["policy_id", *CONDITION], sort=True)
-    for (policy_id, *values), rows in tqdm(groups, desc="report: path plots", unit="fig", disable=not progress):
+    bar = Progress(groups.ngroups, desc="report: path plots", unit="fig", enabled=progress)
+    for (policy_id, *values), rows in groups:
         condition = dict(zip(CONDITION, values, strict=True))
         repeat = int(rows["repeat"].min())
         denied = DENIED_NAMES.get(str(condition["denied"]), str(condition["denied"]))
@@ -267,6 +270,8 @@ def _paths_section(
         )
         name = f"paths_{policy_id}_{condition['eval_map']}_{condition['zone_placement']}_{condition['denied']}"
         page.figure(name, fig, f"Paths of {policy_id}, {where}")
+        bar.advance()
+    bar.close()
 
 
 def _configurations(page: Page, results: Results) -> None:
@@ -278,7 +283,9 @@ def _configurations(page: Page, results: Results) -> None:
             config = parse_json(str(p.train_config))
         blocks = [("training config", _yaml(config) if config else "unknown\n")]
         for i, evaluation in enumerate(evaluations):
-            spec = {k: evaluation.get(k) for k in ("spec", "num_envs", "wall_s", "version", "run_dir", "model")}
+            spec = {
+                k: evaluation.get(k) for k in ("spec", "num_envs", "wall_s", "version", "commit", "run_dir", "model")
+            }
             blocks.append((f"evaluation {i + 1} of {len(evaluations)}", _yaml(spec)))
         page.details(str(p.policy_id), blocks)
 

@@ -11,7 +11,6 @@ from pathlib import Path
 
 import numpy as np
 from PIL import Image
-from tqdm.auto import tqdm
 
 from deniednav.envs.layout import to_sb3_obs
 from deniednav.envs.task import Outcome
@@ -20,6 +19,7 @@ from deniednav.evaluation.protocol import PolicyInfo, check_policy_space
 from deniednav.evaluation.rollout import Policy
 from deniednav.evaluation.spec import EvalSpec, episode_seed
 from deniednav.io import write_bytes_atomic
+from deniednav.progress import Progress
 from deniednav.viz.frames import agent_frame
 
 END_MS = 1500
@@ -67,7 +67,7 @@ def record_episodes(
     frame_s = info.env.dt  # one picture per control step: the video plays in simulated real time
     pictures: list[np.ndarray] = []
     ends: list[bool] = []
-    bar = tqdm(total=episodes * len(spec.zones), desc="record", unit="episode", disable=not progress)
+    bar = Progress(episodes * len(spec.zones), desc="record", unit="episode", enabled=progress)
     for zone in spec.zones:
         for j in range(episodes):
             where = f"zone {zone:g} m" if zone else "clean"
@@ -75,7 +75,7 @@ def record_episodes(
             for picture, end in _episode(policy, info, spec, zone, episode_seed(spec.seed, repeat, j), title):
                 pictures.append(picture)
                 ends.append(end)
-            bar.update()
+            bar.advance()
     bar.close()
     data = _gif_bytes(pictures, ends, frame_s) if kind == "gif" else None
     if data is not None:

@@ -12,8 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from tqdm.auto import tqdm
-
+from deniednav.progress import Progress
 from deniednav.suites.executors import Executor, make_executor
 from deniednav.suites.jobs import Job, JobResult, expand
 from deniednav.suites.migrate import adopt
@@ -105,21 +104,14 @@ class _Scheduler:
         self.names = {j.id: j.name for j in jobs}
 
     def run(self, title: str, progress: bool) -> None:
-        bar = tqdm(
-            total=len(self.jobs),
-            initial=len(self.done),
-            desc=f"suite {title}",
-            unit="job",
-            disable=not progress,
-            dynamic_ncols=True,
-        )
+        bar = Progress(len(self.jobs), initial=len(self.done), desc=f"suite {title}", unit="job", enabled=progress)
         try:  # on an exception (Ctrl-C included) run_suite closes the executor: no job is left behind
             while self.todo or self.executor.running:
                 self._start_ready()
                 for result in self.executor.wait(POLL_S):
                     self._record(result)
-                bar.n = len(self.done) + len(self.failed)
-                bar.set_postfix(done=len(self.done), running=self.executor.running, failed=len(self.failed))
+                bar.note(f"done {len(self.done)}, running {self.executor.running}, failed {len(self.failed)}")
+                bar.goto(len(self.done) + len(self.failed))
         finally:
             bar.close()
 
