@@ -188,10 +188,13 @@ def add_train_parser(sub: Any) -> None:
         "--sheeprl fabric.precision=bf16-mixed; docs/dreamerv3.md lists the allowed ones)",
     )
     training.add_argument(
+        "--num-envs",
         "--n-envs",
+        dest="n_envs",
         type=integer_in(1, MAX_NUM_ENVS),
         metavar="N",
-        help=f"environments simulated side by side, 1 to {MAX_NUM_ENVS}, overriding the preset's",
+        help=f"environments simulated side by side, 1 to {MAX_NUM_ENVS}, overriding the preset's (the name "
+        "evaluate and record use; --n-envs, SB3's name, works too)",
     )
     training.add_argument(
         "--device", type=device_name, metavar="DEVICE", help=f"PyTorch device: {DEVICE_WORDS} (default: auto)"
