@@ -50,6 +50,13 @@ class EpisodeStats:
         return f"return {sum(self.returns) / len(self.returns):.2f}, success {rate:.0%}"
 
 
+def _rate(per_second: float, unit: str) -> str:
+    """``812 steps/s``; below one a second, the seconds each takes (``3.2 s/fig``), as tqdm shows it."""
+    if 0 < per_second < 1:
+        return f"{1 / per_second:.1f} s/{unit}"
+    return f"{per_second:.0f} {unit}s/s"
+
+
 def _clock(seconds: float) -> str:
     return str(timedelta(seconds=round(seconds)))
 
@@ -133,7 +140,7 @@ class Progress:
         parts = [f"{self.position}/{self.total} {self.unit}s ({percent:.0%})"]
         if self.text:
             parts.append(self.text)
-        parts.append(f"{rate:.0f} {self.unit}s/s")
+        parts.append(_rate(rate, self.unit))
         eta = (self.total - self.position) / rate if rate > 0 else None
         parts.append(f"elapsed {_clock(elapsed)}" + ("" if eta is None else f", ETA {_clock(eta)}"))
         return f"{self.desc}: " * bool(self.desc) + ", ".join(parts)

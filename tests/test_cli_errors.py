@@ -158,7 +158,10 @@ def test_ctrl_c_on_run_names_the_store(tmp_path, capsys, monkeypatch):
         (["render", "--seed", "-1"], r"argument --seed: must be an integer in \[0, 4294967295\]"),
         (["play", "--seed", str(2**32)], r"argument --seed: must be an integer in \[0, 4294967295\]"),
         (["evaluate", "RUN", "--num-envs", "0"], r"argument --num-envs: must be an integer in \[1, 10000\], got 0"),
-        (["train", "--algo", "td3", "--n-envs", "0"], r"argument --num-envs/--n-envs: must be an integer in \[1, 10000\]"),
+        (
+            ["train", "--algo", "td3", "--n-envs", "0"],
+            r"argument --num-envs/--n-envs: must be an integer in \[1, 10000\]",
+        ),
         (["record", "RUN", "--episodes", "0"], r"argument --episodes: must be an integer in \[1, 1000\]"),
         (["train", "--algo", "td3", "--steps", "x"], r"argument --steps: must be an integer in \[1, "),
     ],

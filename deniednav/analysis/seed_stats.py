@@ -135,7 +135,7 @@ def _study_section(page: Page, title: str, entries: list[SeedEntry], colors: Map
     estimates = {e.name: _estimates(e, reps) for e in entries}
     page.table(interval_table(entries, estimates))
     span = _span_words(entries, reps)
-    fig = interval_figure(entries, estimates, _colours(entries, colors), title)
+    fig = interval_figure(entries, estimates, entry_colours(entries, colors), title)
     page.figure(
         f"seeds_intervals_{title}",
         fig,
@@ -145,7 +145,7 @@ def _study_section(page: Page, title: str, entries: list[SeedEntry], colors: Map
     _improvement_part(page, entries, reps)
     profiled = [e for e in entries if len(e.zones) >= 2]
     if any(e.seeds >= 2 for e in profiled):
-        fig = profile_figure(profiled, _colours(entries, colors), title, reps)
+        fig = profile_figure(profiled, entry_colours(entries, colors), title, reps)
         page.figure(
             f"seeds_profile_{title}",
             fig,
@@ -241,12 +241,13 @@ def _percent(fraction: float) -> str:
     return f"{100 * fraction:g} %"
 
 
-def _colours(entries: Sequence[SeedEntry], colors: Mapping[str, str]) -> dict[str, str]:
-    """Entry name -> colour: the page's colour of the group, of its mean bars or of its first seed; else the
-    palette in order."""
+def entry_colours(entries: Sequence[SeedEntry], colors: Mapping[str, str]) -> dict[str, str]:
+    """Entry name -> colour: the page's colour of the group's mean bars (a group's name is also its lowest seed's
+    policy id, whose own bars have another colour), else of the entry, else of its first seed; else the palette in
+    order."""
     out: dict[str, str] = {}
     for i, e in enumerate(entries):
-        keys = (e.name, e.name + MEAN_SUFFIX.format(n=e.seeds), *e.members)
+        keys = (e.name + MEAN_SUFFIX.format(n=e.seeds), e.name, *e.members)
         out[e.name] = next((colors[k] for k in keys if k in colors), series_style(i)["color"])
     return out
 

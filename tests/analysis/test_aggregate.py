@@ -18,7 +18,7 @@ from deniednav.analysis.aggregate import (
 )
 from deniednav.analysis.page import Page
 from deniednav.analysis.results import load_results
-from deniednav.analysis.seed_stats import add_seed_statistics, seed_entries
+from deniednav.analysis.seed_stats import add_seed_statistics, entry_colours, seed_entries
 from deniednav.analysis.seeds import seed_groups
 from deniednav.analysis.studies import study_groups
 
@@ -260,3 +260,13 @@ def test_no_section_without_a_seed_group(lidar_root, tmp_path):
     page = Page(tmp_path, "figs")
     add_seed_statistics(page, load_results(lidar_root))
     assert page.md_parts == [] and page.written == []
+
+
+def test_a_seed_group_takes_the_colour_of_its_mean_bars_not_of_its_lowest_seed(seeded):
+    summary = study_groups(seeded.summary)[0].summary
+    entries = seed_entries(summary, seed_groups(seeded.policies))
+    group = next(e for e in entries if e.seeds == 3)
+    single = next(e for e in entries if e.seeds == 1)
+    page = {group.name: "#000001", f"{group.name} (mean of 3 seeds)": "#000002", single.name: "#000003"}
+    colours = entry_colours(entries, page)
+    assert colours[group.name] == "#000002" and colours[single.name] == "#000003"

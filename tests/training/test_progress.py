@@ -60,3 +60,11 @@ def test_episode_stats_say_so_until_an_episode_ends():
     stats.add(3.0, True)
     stats.add(5.0, True)  # the oldest drops out
     assert stats.summary() == "return 4.00, success 100%" and stats.success_rate() == 1.0
+
+
+def test_a_slow_rate_is_given_as_seconds_per_unit(monkeypatch):
+    monkeypatch.setattr("deniednav.progress.time.perf_counter", lambda: 100.0)
+    bar = Progress(8, unit="fig", stream=io.StringIO())  # started at 100 s
+    monkeypatch.setattr("deniednav.progress.time.perf_counter", lambda: 112.0)
+    bar.position = 4  # 4 figures in 12 s
+    assert "3.0 s/fig" in bar.line() and "figs/s" not in bar.line()
