@@ -56,7 +56,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         error = describe_os_error(exc, output_of(ns), getattr(ns, "interrupted", ""))
         print(f"deniednav {ns.command}: error: {error}", file=sys.stderr)
         return 2
-    except (ValueError, TypeError, SheeprlMissing, PlayUnavailable) as exc:
+    except (ValueError, TypeError, SheeprlMissing, PlayUnavailable, ImportError) as exc:  # an extra not installed
         print(f"deniednav {ns.command}: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

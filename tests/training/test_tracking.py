@@ -132,3 +132,14 @@ def test_the_rollout_of_the_20000_step_example():
     unit = config.params.n_steps * config.params.n_envs  # type: ignore[attr-defined]
     assert trained_steps(config) == -(-20_000 // unit) * unit > 20_000
     assert f"it trains {trained_steps(config)} steps, not the 20000 asked for" in (rounding_message(config) or "")
+
+
+def test_the_cli_says_in_one_line_how_to_install_the_track_extra(tmp_path, monkeypatch, capsys):
+    from deniednav.cli.main import main
+
+    monkeypatch.setitem(sys.modules, "wandb", None)
+    out = tmp_path / "run"
+    code = main(["train", "--algo", "ppo", "--preset", "smoke", "--track", "my-project", "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and "pip install deniednav[track]" in err
+    assert not out.exists()
