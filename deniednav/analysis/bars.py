@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections import Counter
 from collections.abc import Mapping, Sequence
 
 import pandas as pd
@@ -113,9 +114,7 @@ def legend_columns(fig: Figure, handles: Sequence[Artist], names: Sequence[str],
 def _distinct(labels: dict[str, str]) -> dict[str, str]:
     """``labels`` with every label that names several policies replaced by their policy ids (the legend has one
     entry, and one colour, per policy)."""
-    counts: dict[str, int] = {}
-    for label in labels.values():
-        counts[label] = counts.get(label, 0) + 1
+    counts = Counter(labels.values())
     return {p: (p if counts[label] > 1 else label) for p, label in labels.items()}
 
 

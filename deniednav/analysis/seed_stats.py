@@ -135,7 +135,8 @@ def _study_section(page: Page, title: str, entries: list[SeedEntry], colors: Map
     estimates = {e.name: _estimates(e, reps) for e in entries}
     page.table(interval_table(entries, estimates))
     span = _span_words(entries, reps)
-    fig = interval_figure(entries, estimates, entry_colours(entries, colors), title)
+    colours = entry_colours(entries, colors)
+    fig = interval_figure(entries, estimates, colours, title)
     page.figure(
         f"seeds_intervals_{title}",
         fig,
@@ -145,7 +146,7 @@ def _study_section(page: Page, title: str, entries: list[SeedEntry], colors: Map
     _improvement_part(page, entries, reps)
     profiled = [e for e in entries if len(e.zones) >= 2]
     if any(e.seeds >= 2 for e in profiled):
-        fig = profile_figure(profiled, entry_colours(entries, colors), title, reps)
+        fig = profile_figure(profiled, colours, title, reps)
         page.figure(
             f"seeds_profile_{title}",
             fig,

@@ -69,48 +69,48 @@ def record_episodes(
     ends: list[bool] = []
     bar = Progress(episodes * len(spec.zones), desc="record", unit="episode", enabled=progress)
     for zone in spec.zones:
-        for j in range(episodes):
-            where = f"zone {zone:g} m" if zone else "clean"
-            title = f"{info.policy_id}, {where}: episode {j + 1}/{episodes}"
-            for picture, end in _episode(policy, info, spec, zone, episode_seed(spec.seed, repeat, j), title):
-                pictures.append(picture)
-                ends.append(end)
-            bar.advance()
+        config = spec.condition(info.env, float(zone))
+        env = DeniedNavVectorEnv(1, autoreset_mode="Disabled", **asdict(config))  # one per zone, reset per episode
+        where = f"zone {zone:g} m" if zone else "clean"
+        try:
+            for j in range(episodes):
+                title = f"{info.policy_id}, {where}: episode {j + 1}/{episodes}"
+                for picture, end in _episode(policy, env, spec, episode_seed(spec.seed, repeat, j), title):
+                    pictures.append(picture)
+                    ends.append(end)
+                bar.advance()
+        finally:
+            env.close()
     bar.close()
-    data = _gif_bytes(pictures, ends, frame_s) if kind == "gif" else None
-    if data is not None:
-        write_bytes_atomic(data, out)
+    if kind == "gif":
+        write_bytes_atomic(_gif_bytes(pictures, ends, frame_s), out)
     else:
         _write_mp4(pictures, ends, frame_s, out)
     return out, len(pictures)
 
 
 def _episode(
-    policy: Policy, info: PolicyInfo, spec: EvalSpec, zone: float, seed: int, title: str
+    policy: Policy, env: DeniedNavVectorEnv, spec: EvalSpec, seed: int, title: str
 ) -> Iterator[tuple[np.ndarray, bool]]:
-    """The pictures of one episode at zone size ``zone``, each with whether it is the last (its outcome)."""
-    config = spec.condition(info.env, float(zone))
-    env = DeniedNavVectorEnv(1, autoreset_mode="Disabled", **asdict(config))
-    try:
-        obs, _ = env.reset(seed=seed)
-        path = [env.state.poses[0, :2].copy()]
-        start, state, outcome = np.ones(1, dtype=np.bool_), None, Outcome.NONE
-        while True:
-            frame = env.frame(0)
-            picture = agent_frame(frame, obs, np.array(path), f"{title}, step {frame.steps}", outcome)
-            yield picture, outcome != Outcome.NONE
-            if outcome != Outcome.NONE:
-                return
-            actions, state = policy.predict(
-                to_sb3_obs(obs), state=state, episode_start=start, deterministic=spec.deterministic
-            )
-            obs, _, terminated, truncated, step_info = env.step(actions)
-            start = np.zeros(1, dtype=np.bool_)
-            path.append(env.state.poses[0, :2].copy())
-            if terminated[0] or truncated[0]:
-                outcome = Outcome(int(step_info["outcome"][0]))
-    finally:
-        env.close()
+    """The pictures of one episode of ``env`` (one environment, the condition's) from its reset with ``seed``,
+    each with whether it is the last (its outcome)."""
+    obs, _ = env.reset(seed=seed)
+    path = [env.state.poses[0, :2].copy()]
+    start, state, outcome = np.ones(1, dtype=np.bool_), None, Outcome.NONE
+    while True:
+        frame = env.frame(0)
+        picture = agent_frame(frame, obs, np.array(path), f"{title}, step {frame.steps}", outcome)
+        yield picture, outcome != Outcome.NONE
+        if outcome != Outcome.NONE:
+            return
+        actions, state = policy.predict(
+            to_sb3_obs(obs), state=state, episode_start=start, deterministic=spec.deterministic
+        )
+        obs, _, terminated, truncated, step_info = env.step(actions)
+        start = np.zeros(1, dtype=np.bool_)
+        path.append(env.state.poses[0, :2].copy())
+        if terminated[0] or truncated[0]:
+            outcome = Outcome(int(step_info["outcome"][0]))
 
 
 def _gif_bytes(pictures: list[np.ndarray], ends: list[bool], frame_s: float) -> bytes:

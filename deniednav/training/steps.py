@@ -17,26 +17,22 @@ import math
 from deniednav.training.config import TrainConfig
 
 
-def step_unit(config: TrainConfig) -> int | None:
-    """The steps a run trains in whole units of (None: unknown, a TD3 ``train_freq`` counted in episodes)."""
+def step_unit(config: TrainConfig) -> int:
+    """The steps a run trains in whole units of (TD3's ``train_freq`` is a whole number of steps per environment:
+    :class:`~deniednav.agents.params.TD3Params` checks it)."""
     params = config.params
     n_envs = params.n_envs
     if config.algo in ("ppo", "recurrent_ppo"):
         return int(params.n_steps) * n_envs  # type: ignore[attr-defined]
     if config.algo == "td3":
-        freq = params.train_freq  # type: ignore[attr-defined]
-        if isinstance(freq, (tuple, list)):
-            freq = freq[0] if len(freq) == 2 and str(freq[1]) == "step" else None
-        return int(freq) * n_envs if isinstance(freq, int) and not isinstance(freq, bool) else None
+        return int(params.train_freq) * n_envs  # type: ignore[attr-defined]
     return n_envs
 
 
 def trained_steps(config: TrainConfig) -> int:
     """The steps the run trains in all: ``config.steps`` rounded to the algorithm's unit (:func:`step_unit`), up
-    for the SB3 algorithms, down for DreamerV3; ``config.steps`` itself when the unit is unknown."""
+    for the SB3 algorithms, down for DreamerV3."""
     unit = step_unit(config)
-    if unit is None:
-        return config.steps
     if config.algo == "dreamerv3":
         return config.steps // unit * unit
     return math.ceil(config.steps / unit) * unit
